@@ -1,0 +1,60 @@
+cmake_minimum_required(VERSION 3.20)
+project(trajcast VERSION 0.1.0 LANGUAGES C CXX
+        DESCRIPTION "Vehicle trajectory forecasting from a dashcam: offline toolchain and ECU runtime")
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_C_STANDARD 99)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo CACHE STRING "Build type" FORCE)
+endif()
+
+option(TRAJCAST_BUILD_TOOLCHAIN "Build the offline toolchain CLI (needs OpenCV and Eigen)" ON)
+option(TRAJCAST_BUILD_FIRMWARE_SIM "Build the firmware simulator" ON)
+option(TRAJCAST_BUILD_TESTS "Build the test suite" ON)
+option(TRAJCAST_BUILD_BENCH "Build the benchmarks in bench/ (peers optional)" OFF)
+option(TRAJCAST_WERROR "Treat compiler warnings as errors" OFF)
+option(TRAJCAST_NATIVE "Compile host code (toolchain, benchmarks) with -march=native" ON)
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(TrajcastWarnings)
+
+add_subdirectory(schemas)
+add_subdirectory(runtime)
+if(TRAJCAST_BUILD_TOOLCHAIN OR TRAJCAST_BUILD_FIRMWARE_SIM OR TRAJCAST_BUILD_TESTS)
+  add_subdirectory(formats)
+endif()
+if(TRAJCAST_BUILD_TOOLCHAIN)
+  add_subdirectory(toolchain)
+endif()
+if(TRAJCAST_BUILD_FIRMWARE_SIM)
+  add_subdirectory(firmware_sim)
+endif()
+if(TRAJCAST_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(TRAJCAST_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()
+
+# ---- install: the runtime as a CMake package (find_package(trajcast) -> trajcast::runtime) ----
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+install(TARGETS trajcast_runtime EXPORT trajcastTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(DIRECTORY runtime/include/trajcast DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(FILES schemas/trajcast_model.fbs DESTINATION ${CMAKE_INSTALL_DATADIR}/trajcast)
+install(EXPORT trajcastTargets NAMESPACE trajcast::
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/trajcast)
+configure_package_config_file(cmake/trajcastConfig.cmake.in
+        ${CMAKE_CURRENT_BINARY_DIR}/trajcastConfig.cmake
+        INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/trajcast)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/trajcastConfigVersion.cmake
+        COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/trajcastConfig.cmake
+              ${CMAKE_CURRENT_BINARY_DIR}/trajcastConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/trajcast)

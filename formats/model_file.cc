@@ -1,0 +1,189 @@
+#include "formats/model_file.h"
+
+#include <stdexcept>
+
+#include "trajcast/status.h"
+#include "trajcast_model_generated.h"
+
+namespace trajcast::formats {
+namespace fb = ::flatbuffers;
+namespace s = ::trajcast::schema;
+
+namespace {
+
+std::vector<uint8_t> Serialize(const ModelSpec& spec, uint64_t scratch_bytes) {
+  fb::FlatBufferBuilder b(1 << 16);
+  std::vector<fb::Offset<s::Network>> networks;
+  for (const NetworkSpec& n : spec.networks) {
+    std::vector<fb::Offset<s::Layer>> layers;
+    for (const LayerSpec& l : n.layers) {
+      const auto act = static_cast<s::Activation>(l.activation);
+      switch (l.kind) {
+        case LayerKind::kConv1D: {
+          auto w = b.CreateVector(l.weights);
+          auto bias = b.CreateVector(l.bias);
+          auto op = s::CreateConv1D(b, l.in, l.out, l.kernel_size, act, w, bias);
+          layers.push_back(s::CreateLayer(b, s::LayerOp::Conv1D, op.Union()));
+          break;
+        }
+        case LayerKind::kDense: {
+          auto w = b.CreateVector(l.weights);
+          auto bias = b.CreateVector(l.bias);
+          auto op = s::CreateDense(b, l.in, l.out, act, w, bias);
+          layers.push_back(s::CreateLayer(b, s::LayerOp::Dense, op.Union()));
+          break;
+        }
+        case LayerKind::kGlobalMaxPool1D: {
+          auto op = s::CreateGlobalMaxPool1D(b);
+          layers.push_back(s::CreateLayer(b, s::LayerOp::GlobalMaxPool1D, op.Union()));
+          break;
+        }
+      }
+    }
+    networks.push_back(s::CreateNetwork(b, n.first_step, n.output_steps, b.CreateVector(layers)));
+  }
+  const NormalizationSpec& ns = spec.normalization;
+  auto norm = s::CreateNormalization(
+      b, ns.relative_to_last, b.CreateVector(ns.input_mean.data(), 2), b.CreateVector(ns.input_std.data(), 2),
+      b.CreateVector(ns.output_mean.data(), 2), b.CreateVector(ns.output_std.data(), 2));
+  const ProvenanceSpec& ps = spec.provenance;
+  std::vector<fb::Offset<s::Metric>> metrics;
+  for (const auto& [name, value] : ps.metrics) metrics.push_back(s::CreateMetric(b, b.CreateString(name), value));
+  auto prov = s::CreateProvenance(b, b.CreateString(ps.tool_version), b.CreateString(ps.created_utc),
+                                  b.CreateString(ps.training_data_sha256), b.CreateString(ps.method),
+                                  b.CreateString(ps.settings_json), b.CreateVectorOfSortedTables(&metrics));
+  auto model = s::CreateModel(b, spec.schema_major, spec.schema_minor, spec.alpha, spec.beta,
+                              static_cast<s::Strategy>(spec.strategy), b.CreateVector(networks), norm,
+                              scratch_bytes, prov);
+  s::FinishModelBuffer(b, model);
+  return std::vector<uint8_t>(b.GetBufferPointer(), b.GetBufferPointer() + b.GetSize());
+}
+
+template <typename T>
+std::vector<float> Floats(const fb::Vector<T>* v) {
+  return v ? std::vector<float>(v->begin(), v->end()) : std::vector<float>();
+}
+
+std::string Str(const fb::String* str) { return str ? str->str() : std::string(); }
+
+}  // namespace
+
+std::vector<uint8_t> BuildModelFile(const ModelSpec& spec, std::optional<uint64_t> force_scratch_bytes) {
+  if (force_scratch_bytes) return Serialize(spec, *force_scratch_bytes);
+  std::vector<uint8_t> draft = Serialize(spec, 0);
+  uint64_t scratch = 0;
+  const Status st = Forecaster::PlanScratchBytes(draft.data(), draft.size(), &scratch);
+  if (st != Status::kOk) {
+    throw std::runtime_error(std::string("the runtime rejects this model: ") + StatusName(st));
+  }
+  return Serialize(spec, scratch);
+}
+
+ModelSpec ParseModelFile(const std::vector<uint8_t>& bytes) {
+  if (bytes.empty()) throw std::runtime_error("empty model file");
+  if (!s::ModelBufferHasIdentifier(bytes.data())) {
+    throw std::runtime_error("not a trajcast model file (identifier is not \"TCM1\")");
+  }
+  fb::Verifier verifier(bytes.data(), bytes.size());
+  if (!s::VerifyModelBuffer(verifier)) throw std::runtime_error("corrupt model file (FlatBuffers verifier failed)");
+  const s::Model* m = s::GetModel(bytes.data());
+  ModelSpec spec;
+  spec.schema_major = m->schema_major();
+  spec.schema_minor = m->schema_minor();
+  spec.alpha = m->alpha();
+  spec.beta = m->beta();
+  spec.strategy = static_cast<Strategy>(m->strategy());
+  spec.scratch_arena_bytes = m->scratch_arena_bytes();
+  if (m->networks()) {
+    for (const s::Network* n : *m->networks()) {
+      NetworkSpec ns;
+      ns.first_step = n->first_step();
+      ns.output_steps = n->output_steps();
+      if (n->layers()) {
+        for (const s::Layer* l : *n->layers()) {
+          LayerSpec ls;
+          if (const auto* c = l->op_as_Conv1D()) {
+            ls.kind = LayerKind::kConv1D;
+            ls.in = c->in_channels();
+            ls.out = c->out_channels();
+            ls.kernel_size = c->kernel_size();
+            ls.activation = static_cast<Activation>(c->activation());
+            ls.weights = Floats(c->weights());
+            ls.bias = Floats(c->bias());
+          } else if (const auto* d = l->op_as_Dense()) {
+            ls.kind = LayerKind::kDense;
+            ls.in = d->in_features();
+            ls.out = d->out_features();
+            ls.activation = static_cast<Activation>(d->activation());
+            ls.weights = Floats(d->weights());
+            ls.bias = Floats(d->bias());
+          } else if (l->op_as_GlobalMaxPool1D()) {
+            ls.kind = LayerKind::kGlobalMaxPool1D;
+          } else {
+            throw std::runtime_error("model file holds a layer type this tool does not know");
+          }
+          ns.layers.push_back(std::move(ls));
+        }
+      }
+      spec.networks.push_back(std::move(ns));
+    }
+  }
+  if (const s::Normalization* n = m->normalization()) {
+    auto copy2 = [](const fb::Vector<float>* v, std::array<float, 2>& dst) {
+      if (v && v->size() == 2) dst = {v->Get(0), v->Get(1)};
+    };
+    spec.normalization.relative_to_last = n->relative_to_last();
+    copy2(n->input_mean(), spec.normalization.input_mean);
+    copy2(n->input_std(), spec.normalization.input_std);
+    copy2(n->output_mean(), spec.normalization.output_mean);
+    copy2(n->output_std(), spec.normalization.output_std);
+  }
+  if (const s::Provenance* p = m->provenance()) {
+    spec.provenance.tool_version = Str(p->tool_version());
+    spec.provenance.created_utc = Str(p->created_utc());
+    spec.provenance.training_data_sha256 = Str(p->training_data_sha256());
+    spec.provenance.method = Str(p->method());
+    spec.provenance.settings_json = Str(p->settings_json());
+    if (p->metrics()) {
+      for (const s::Metric* mt : *p->metrics()) spec.provenance.metrics.emplace_back(Str(mt->name()), mt->value());
+    }
+  }
+  return spec;
+}
+
+std::vector<LayerSpec> CnnLayerShapes(const std::vector<uint32_t>& filters, uint32_t kernel,
+                                      const std::vector<uint32_t>& dense, uint32_t output_steps,
+                                      Activation activation) {
+  std::vector<LayerSpec> layers;
+  uint32_t channels = 2;
+  for (uint32_t f : filters) {
+    LayerSpec l;
+    l.kind = LayerKind::kConv1D;
+    l.in = channels;
+    l.out = f;
+    l.kernel_size = kernel;
+    l.activation = activation;
+    layers.push_back(l);
+    channels = f;
+  }
+  LayerSpec pool;
+  pool.kind = LayerKind::kGlobalMaxPool1D;
+  layers.push_back(pool);
+  for (uint32_t d : dense) {
+    LayerSpec l;
+    l.kind = LayerKind::kDense;
+    l.in = channels;
+    l.out = d;
+    l.activation = activation;
+    layers.push_back(l);
+    channels = d;
+  }
+  LayerSpec head;
+  head.kind = LayerKind::kDense;
+  head.in = channels;
+  head.out = 2 * output_steps;
+  layers.push_back(head);
+  return layers;
+}
+
+}  // namespace trajcast::formats

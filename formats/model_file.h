@@ -1,0 +1,78 @@
+// Host-side view of the model file (schemas/trajcast_model.fbs): build one from plain structs, or
+// read one back for `trajcast inspect`. The runtime has its own zero-copy reader; this one copies.
+#ifndef TRAJCAST_FORMATS_MODEL_FILE_H_
+#define TRAJCAST_FORMATS_MODEL_FILE_H_
+
+#include <array>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "trajcast/forecaster.h"
+
+namespace trajcast::formats {
+
+enum class LayerKind { kConv1D, kDense, kGlobalMaxPool1D };
+enum class Activation { kLinear = 0, kRelu = 1 };
+
+struct LayerSpec {
+  LayerKind kind = LayerKind::kDense;
+  uint32_t in = 0;           // Conv1D: in_channels; Dense: in_features
+  uint32_t out = 0;          // Conv1D: out_channels; Dense: out_features
+  uint32_t kernel_size = 0;  // Conv1D only
+  Activation activation = Activation::kLinear;
+  std::vector<float> weights;  // Conv1D [out][kernel][in]; Dense [out][in]
+  std::vector<float> bias;     // [out]
+};
+
+struct NetworkSpec {
+  uint32_t first_step = 0;
+  uint32_t output_steps = 0;
+  std::vector<LayerSpec> layers;
+};
+
+struct NormalizationSpec {
+  bool relative_to_last = false;
+  std::array<float, 2> input_mean{0, 0}, input_std{1, 1};
+  std::array<float, 2> output_mean{0, 0}, output_std{1, 1};
+};
+
+struct ProvenanceSpec {
+  std::string tool_version, created_utc, training_data_sha256, method, settings_json;
+  std::vector<std::pair<std::string, double>> metrics;
+};
+
+struct ModelSpec {
+  uint16_t schema_major = kSchemaMajor;
+  uint16_t schema_minor = kSchemaMinor;
+  uint32_t alpha = 25;
+  uint32_t beta = 50;
+  Strategy strategy = Strategy::kJoint;
+  std::vector<NetworkSpec> networks;
+  NormalizationSpec normalization;
+  ProvenanceSpec provenance;
+  uint64_t scratch_arena_bytes = 0;  // filled by BuildModelFile (or forced, see below)
+};
+
+// Serialises the spec. Unless force_scratch_bytes is given, the runtime's own planner computes
+// scratch_arena_bytes, and a spec the runtime rejects throws std::runtime_error with the status
+// name. Tests that need deliberately invalid files pass force_scratch_bytes.
+std::vector<uint8_t> BuildModelFile(const ModelSpec& spec,
+                                    std::optional<uint64_t> force_scratch_bytes = std::nullopt);
+
+// Reads a file back (FlatBuffers verifier only; semantic checks are the runtime's). Throws
+// std::runtime_error when the bytes are not a structurally valid model file.
+ModelSpec ParseModelFile(const std::vector<uint8_t>& bytes);
+
+// Convenience for tests and the exporter: the layer list of the paper's CNN and friends.
+// conv filters with the given kernel and activation, global max pool, dense hidden sizes, then a
+// linear head of 2 * output_steps. Weights are zero-sized: the caller fills them.
+std::vector<LayerSpec> CnnLayerShapes(const std::vector<uint32_t>& filters, uint32_t kernel,
+                                      const std::vector<uint32_t>& dense, uint32_t output_steps,
+                                      Activation activation);
+
+}  // namespace trajcast::formats
+
+#endif  // TRAJCAST_FORMATS_MODEL_FILE_H_

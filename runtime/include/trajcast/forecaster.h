@@ -1,0 +1,140 @@
+// trajcast runtime: the forecaster (C++ API). The C API in trajcast.h wraps this class.
+//
+// Ownership and lifetime: the caller owns the model bytes, the arena and the Forecaster object.
+// Model bytes and arena must outlive the Forecaster and stay unchanged: weights are read in place
+// from the model bytes, vehicle histories and activations live in the arena. Nothing here ever
+// calls the heap, throws, or reads a clock. Not thread-safe: one Forecaster per thread.
+//
+// Two phases, as TFLite Micro: Init validates everything (FlatBuffers verifier, then semantics:
+// identifier, version, shape chain, sizes, finite weights, arena size), so that Observe and
+// Forecast run bounded loops over data already known to be good.
+//
+// Vehicles: at most max_vehicles ids at once, each with a ring buffer of its last alpha positions.
+//  - Observe(id, frame, x, y) on an unknown id takes a free slot, or returns kCapacityFull.
+//  - Frames must increase per vehicle (kOutOfOrderFrame otherwise, nothing stored); a gap
+//    (frame > last + 1) restarts the history with this observation, as the trainer cuts tracks
+//    at gaps. Non-finite positions return kNonFiniteInput and are not stored.
+//  - A vehicle is ready once it has alpha consecutive observations.
+//  - Remove(id) and EvictStale(frame, max_age) free slots; the caller decides when.
+//
+// Forecast output: [horizon][2] floats, (x, y) per future step, in the pixels of the input.
+#ifndef TRAJCAST_FORECASTER_H_
+#define TRAJCAST_FORECASTER_H_
+
+#include <cstddef>
+#include <cstdint>
+
+#include "trajcast/status.h"
+
+namespace trajcast {
+
+enum class Strategy : uint8_t { kJoint = 0, kIndependent = 1, kIterative = 2 };
+
+// Version of the model schema this runtime reads (schemas/trajcast_model.fbs).
+inline constexpr uint16_t kSchemaMajor = 1;
+inline constexpr uint16_t kSchemaMinor = 0;
+
+// Limits checked at Init; they bound every loop.
+inline constexpr uint32_t kMaxAlpha = 256;
+inline constexpr uint32_t kMaxHorizon = 256;
+inline constexpr uint32_t kMaxChannels = 8192;
+inline constexpr uint32_t kMaxKernelSize = 64;
+inline constexpr uint32_t kMaxLayersPerNetwork = 64;
+inline constexpr uint32_t kMaxNetworks = 64;
+inline constexpr uint32_t kMaxVehicles = 4096;
+inline constexpr size_t kArenaAlignment = 16;
+inline constexpr size_t kModelAlignment = 8;  // FlatBuffers aligns the uint64 fields to 8
+
+struct ModelInfo {
+  uint32_t alpha = 0;    // observations per forecast
+  uint32_t beta = 0;     // alpha + horizon
+  uint32_t horizon = 0;  // forecast steps; output is 2 * horizon floats
+  Strategy strategy = Strategy::kJoint;
+  uint32_t num_networks = 0;
+  uint64_t scratch_arena_bytes = 0;  // per-model part of the arena
+};
+
+// Work done by the last Forecast (all vehicles for ForecastAll). It is a function of the model
+// alone, never of the values, which is what makes latency deterministic.
+struct Work {
+  uint64_t multiply_adds = 0;
+  uint32_t kernel_calls = 0;
+  uint32_t network_calls = 0;
+};
+
+struct ForecastEntry {
+  uint32_t vehicle_id = 0;
+  Status status = Status::kOk;
+  uint32_t output_offset = 0;  // first float of this vehicle's [horizon][2] block
+};
+
+namespace internal {
+struct Plan;  // the validated model: layers bound to kernels (defined in runtime/src)
+struct VehicleSlot;
+}  // namespace internal
+
+class Forecaster {
+ public:
+  Forecaster() = default;
+  Forecaster(const Forecaster&) = delete;
+  Forecaster& operator=(const Forecaster&) = delete;
+
+  // Arena bytes Init needs for this model and capacity (verifies the model first).
+  static Status RequiredArenaBytes(const uint8_t* model, size_t model_size, uint32_t max_vehicles,
+                                   size_t* bytes);
+
+  // The scratch bytes the runtime plans for this model: what the exporter stores in the file's
+  // scratch_arena_bytes. Verifies everything but that field.
+  static Status PlanScratchBytes(const uint8_t* model, size_t model_size, uint64_t* bytes);
+
+  // Verifies the model and carves the arena. May be called again to re-initialise; on failure
+  // the forecaster is left uninitialised.
+  Status Init(const uint8_t* model, size_t model_size, uint8_t* arena, size_t arena_size,
+              uint32_t max_vehicles);
+
+  bool initialized() const { return plan_ != nullptr; }
+  const ModelInfo& info() const { return info_; }
+  // Bytes of the arena actually used (== RequiredArenaBytes for the same model and capacity).
+  size_t arena_used_bytes() const { return arena_used_; }
+
+  Status Observe(uint32_t vehicle_id, uint32_t frame, float x, float y);
+  Status Remove(uint32_t vehicle_id);
+  Status EvictStale(uint32_t frame, uint32_t max_age, uint32_t* evicted);
+
+  uint32_t vehicle_count() const;
+  uint32_t ready_count() const;
+  bool IsReady(uint32_t vehicle_id) const;
+
+  // out: [horizon][2] floats; out_floats must be >= 2 * horizon.
+  Status Forecast(uint32_t vehicle_id, float* out, size_t out_floats);
+
+  // Every ready vehicle, in slot order; see tc_forecast_all in trajcast.h.
+  Status ForecastAll(ForecastEntry* entries, size_t max_entries, float* out, size_t out_floats,
+                     size_t* count);
+
+  // Streaming form of ForecastAll, without an entries array: start with *cursor = 0; each call
+  // forecasts the next ready vehicle after the cursor into out ([horizon][2]) and names it.
+  // Returns kUnknownVehicle when no ready vehicle is left (then *cursor is past the end).
+  // last_work() accumulates from the call with *cursor == 0.
+  Status ForecastNextReady(uint32_t* cursor, uint32_t* vehicle_id, float* out, size_t out_floats,
+                           Status* forecast_status);
+
+  const Work& last_work() const { return work_; }
+
+ private:
+  Status ForecastSlot(const internal::VehicleSlot& slot, float* out);
+  internal::VehicleSlot* FindSlot(uint32_t vehicle_id) const;
+
+  const internal::Plan* plan_ = nullptr;  // lives in the arena
+  internal::VehicleSlot* slots_ = nullptr;  // [max_vehicles_], in the arena
+  float* history_ = nullptr;                // [max_vehicles_][alpha][2], in the arena
+  float* scratch_ = nullptr;                // scratch_arena_bytes, in the arena
+  uint32_t max_vehicles_ = 0;
+  size_t arena_used_ = 0;
+  ModelInfo info_;
+  Work work_;
+};
+
+}  // namespace trajcast
+
+#endif  // TRAJCAST_FORECASTER_H_

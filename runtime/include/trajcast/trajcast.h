@@ -1,0 +1,145 @@
+/* trajcast runtime: C API (C99).
+ *
+ * A forecaster predicts the next (beta - alpha) image positions of each tracked vehicle from
+ * its last alpha observed positions, with a model file exported by the trajcast toolchain.
+ *
+ * Memory: nothing here allocates. The caller owns three things and keeps them alive, unchanged,
+ * for as long as the forecaster is used:
+ *   - the model bytes (weights are read in place, never copied; 8-byte aligned);
+ *   - the arena (tc_required_arena_bytes() tells its size; 16-byte aligned);
+ *   - the tc_forecaster storage itself (a plain struct; zero it or call tc_init before any other
+ *     call on it; static storage is zeroed).
+ * Threads: a forecaster is not thread-safe; use one per thread.
+ * Errors: every call returns a tc_status; TC_OK is 0. tc_status_name() names each value.
+ *
+ *   static tc_forecaster fc;
+ *   static uint8_t arena[256 * 1024] __attribute__((aligned(16)));   (C11: _Alignas(16))
+ *   size_t need = 0;
+ *   if (tc_required_arena_bytes(model, model_size, 8, &need) != TC_OK || need > sizeof arena) ...
+ *   if (tc_init(&fc, model, model_size, arena, sizeof arena, 8) != TC_OK) ...
+ *   tc_observe(&fc, vehicle_id, frame, x, y);                    each frame, each vehicle
+ *   float out[2 * TC_MAX_HORIZON];
+ *   if (tc_forecast(&fc, vehicle_id, out, 2 * TC_MAX_HORIZON) == TC_OK) ...  out = [step][x, y]
+ */
+#ifndef TRAJCAST_TRAJCAST_H_
+#define TRAJCAST_TRAJCAST_H_
+
+#include <stddef.h>
+#include <stdint.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* Status codes; the C++ enum trajcast::Status has the same values. */
+typedef enum tc_status {
+  TC_OK = 0,
+  TC_INVALID_ARGUMENT = 1,      /* null pointer, zero size, max_vehicles == 0, ... */
+  TC_NOT_INITIALIZED = 2,       /* call before a successful tc_init */
+  TC_MODEL_EMPTY = 3,           /* zero-length model buffer */
+  TC_MODEL_MISALIGNED = 4,      /* model bytes not 8-byte aligned */
+  TC_MODEL_WRONG_IDENTIFIER = 5,/* not a trajcast model file ("TCM1") */
+  TC_MODEL_CORRUPT = 6,         /* the FlatBuffers verifier rejected the bytes */
+  TC_MODEL_WRONG_VERSION = 7,   /* schema major version this runtime does not know */
+  TC_MODEL_BAD_SHAPE = 8,       /* layer shapes do not chain, sizes disagree, bad alpha/beta */
+  TC_MODEL_BAD_STRATEGY = 9,    /* networks do not tile the horizon as the strategy requires */
+  TC_MODEL_NON_FINITE = 10,     /* NaN or infinity in weights or normalisation */
+  TC_MODEL_UNSUPPORTED = 11,    /* a layer or activation this runtime cannot run */
+  TC_MODEL_TOO_LARGE = 12,      /* dimensions beyond the runtime's limits */
+  TC_MODEL_ARENA_MISMATCH = 13, /* the file's scratch_arena_bytes disagrees with the runtime plan */
+  TC_ARENA_MISALIGNED = 14,     /* arena not 16-byte aligned */
+  TC_ARENA_TOO_SMALL = 15,      /* arena smaller than tc_required_arena_bytes() */
+  TC_CAPACITY_FULL = 16,        /* a new vehicle arrived and all max_vehicles slots are taken */
+  TC_UNKNOWN_VEHICLE = 17,      /* no such vehicle id is tracked */
+  TC_TOO_FEW_OBSERVATIONS = 18, /* fewer than alpha consecutive observations so far */
+  TC_NON_FINITE_INPUT = 19,     /* NaN or infinite observation; it was not stored */
+  TC_OUT_OF_ORDER_FRAME = 20,   /* frame not after the vehicle's last frame; not stored */
+  TC_OUTPUT_TOO_SMALL = 21,     /* output buffer cannot hold the forecast */
+  TC_NON_FINITE_OUTPUT = 22     /* the forecast overflowed (inputs far outside any training range) */
+} tc_status;
+
+typedef enum tc_strategy {
+  TC_STRATEGY_JOINT = 0,
+  TC_STRATEGY_INDEPENDENT = 1,
+  TC_STRATEGY_ITERATIVE = 2
+} tc_strategy;
+
+/* Largest horizon (beta - alpha) and window (alpha) the runtime accepts. */
+#define TC_MAX_HORIZON 256
+#define TC_MAX_ALPHA 256
+
+/* Opaque, caller-owned storage for one forecaster. */
+#define TC_FORECASTER_STORAGE_BYTES 512
+typedef struct tc_forecaster {
+  union {
+    uint64_t align_;
+    unsigned char bytes_[TC_FORECASTER_STORAGE_BYTES];
+  } storage_;
+} tc_forecaster;
+
+typedef struct tc_model_info {
+  uint32_t alpha;        /* observations a forecast needs */
+  uint32_t beta;         /* alpha + horizon */
+  uint32_t horizon;      /* future steps per forecast; output is 2 * horizon floats */
+  tc_strategy strategy;
+  uint32_t num_networks;
+  uint64_t scratch_arena_bytes;
+} tc_model_info;
+
+/* Work done by the last forecast; it depends on the model only, never on the values. */
+typedef struct tc_work {
+  uint64_t multiply_adds;
+  uint32_t kernel_calls;
+  uint32_t network_calls;
+} tc_work;
+
+/* One entry of a batch forecast. */
+typedef struct tc_forecast_entry {
+  uint32_t vehicle_id;
+  tc_status status;      /* TC_OK, or why this vehicle has no forecast */
+  uint32_t output_offset;/* index of the first float of this vehicle's [horizon][2] block */
+} tc_forecast_entry;
+
+const char* tc_status_name(tc_status status);
+
+/* Arena bytes Init will need for this model and vehicle capacity. Verifies the model too. */
+tc_status tc_required_arena_bytes(const uint8_t* model, size_t model_size, uint32_t max_vehicles,
+                                  size_t* bytes);
+
+/* Verifies the model, plans the arena and starts with no vehicles. On failure the forecaster
+ * stays uninitialised and every other call returns TC_NOT_INITIALIZED. */
+tc_status tc_init(tc_forecaster* fc, const uint8_t* model, size_t model_size, uint8_t* arena,
+                  size_t arena_size, uint32_t max_vehicles);
+
+tc_status tc_model_info_get(const tc_forecaster* fc, tc_model_info* info);
+
+/* Records the vehicle's position at a frame. A new id takes a free slot (TC_CAPACITY_FULL if
+ * none). Frames must increase per vehicle; a gap (frame > last + 1) restarts its history. */
+tc_status tc_observe(tc_forecaster* fc, uint32_t vehicle_id, uint32_t frame, float x, float y);
+
+/* Forgets one vehicle, or every vehicle whose last frame is older than frame - max_age.
+ * *evicted (may be NULL) receives how many were removed. */
+tc_status tc_remove(tc_forecaster* fc, uint32_t vehicle_id);
+tc_status tc_evict_stale(tc_forecaster* fc, uint32_t frame, uint32_t max_age, uint32_t* evicted);
+
+/* Number of vehicles tracked, and number with at least alpha consecutive observations. */
+uint32_t tc_vehicle_count(const tc_forecaster* fc);
+uint32_t tc_ready_count(const tc_forecaster* fc);
+
+/* Forecast of one vehicle into out[0 .. 2*horizon): [step][x, y], pixels. */
+tc_status tc_forecast(tc_forecaster* fc, uint32_t vehicle_id, float* out, size_t out_floats);
+
+/* Forecast of every ready vehicle (at least alpha consecutive observations), in slot order.
+ * entries[i] names the vehicle and where its [horizon][2] block starts in out; *count receives
+ * the number of entries. Returns TC_OUTPUT_TOO_SMALL, with nothing forecast, when entries or out
+ * cannot hold tc_ready_count() forecasts. */
+tc_status tc_forecast_all(tc_forecaster* fc, tc_forecast_entry* entries, size_t max_entries,
+                          float* out, size_t out_floats, size_t* count);
+
+tc_status tc_last_work(const tc_forecaster* fc, tc_work* work);
+
+#ifdef __cplusplus
+} /* extern "C" */
+#endif
+
+#endif /* TRAJCAST_TRAJCAST_H_ */

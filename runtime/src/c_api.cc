@@ -1,0 +1,119 @@
+// The C API: a thin veneer over trajcast::Forecaster, constructed inside the caller's storage.
+#include <new>
+
+#include "trajcast/forecaster.h"
+#include "trajcast/trajcast.h"
+
+namespace {
+
+using trajcast::Forecaster;
+using trajcast::Status;
+
+static_assert(sizeof(Forecaster) <= TC_FORECASTER_STORAGE_BYTES, "raise TC_FORECASTER_STORAGE_BYTES");
+static_assert(alignof(Forecaster) <= alignof(uint64_t), "tc_forecaster storage is 8-byte aligned");
+static_assert(TC_MAX_HORIZON == trajcast::kMaxHorizon && TC_MAX_ALPHA == trajcast::kMaxAlpha, "limits");
+static_assert(static_cast<int>(Status::kNonFiniteOutput) == TC_NON_FINITE_OUTPUT, "status values");
+static_assert(static_cast<int>(Status::kArenaTooSmall) == TC_ARENA_TOO_SMALL, "status values");
+
+// Zeroed storage reads as an uninitialised forecaster (all pointers null), so it is safe too.
+Forecaster* Get(tc_forecaster* fc) { return std::launder(reinterpret_cast<Forecaster*>(fc->storage_.bytes_)); }
+const Forecaster* Get(const tc_forecaster* fc) {
+  return std::launder(reinterpret_cast<const Forecaster*>(fc->storage_.bytes_));
+}
+tc_status C(Status s) { return static_cast<tc_status>(s); }
+
+}  // namespace
+
+extern "C" {
+
+const char* tc_status_name(tc_status status) { return trajcast::StatusName(static_cast<Status>(status)); }
+
+tc_status tc_required_arena_bytes(const uint8_t* model, size_t model_size, uint32_t max_vehicles,
+                                  size_t* bytes) {
+  return C(Forecaster::RequiredArenaBytes(model, model_size, max_vehicles, bytes));
+}
+
+tc_status tc_init(tc_forecaster* fc, const uint8_t* model, size_t model_size, uint8_t* arena,
+                  size_t arena_size, uint32_t max_vehicles) {
+  if (fc == nullptr) return TC_INVALID_ARGUMENT;
+  Forecaster* f = new (fc->storage_.bytes_) Forecaster();
+  return C(f->Init(model, model_size, arena, arena_size, max_vehicles));
+}
+
+tc_status tc_model_info_get(const tc_forecaster* fc, tc_model_info* info) {
+  if (fc == nullptr || info == nullptr) return TC_INVALID_ARGUMENT;
+  const Forecaster* f = Get(fc);
+  if (!f->initialized()) return TC_NOT_INITIALIZED;
+  const trajcast::ModelInfo& m = f->info();
+  info->alpha = m.alpha;
+  info->beta = m.beta;
+  info->horizon = m.horizon;
+  info->strategy = static_cast<tc_strategy>(m.strategy);
+  info->num_networks = m.num_networks;
+  info->scratch_arena_bytes = m.scratch_arena_bytes;
+  return TC_OK;
+}
+
+tc_status tc_observe(tc_forecaster* fc, uint32_t vehicle_id, uint32_t frame, float x, float y) {
+  if (fc == nullptr) return TC_INVALID_ARGUMENT;
+  return C(Get(fc)->Observe(vehicle_id, frame, x, y));
+}
+
+tc_status tc_remove(tc_forecaster* fc, uint32_t vehicle_id) {
+  if (fc == nullptr) return TC_INVALID_ARGUMENT;
+  return C(Get(fc)->Remove(vehicle_id));
+}
+
+tc_status tc_evict_stale(tc_forecaster* fc, uint32_t frame, uint32_t max_age, uint32_t* evicted) {
+  if (fc == nullptr) return TC_INVALID_ARGUMENT;
+  return C(Get(fc)->EvictStale(frame, max_age, evicted));
+}
+
+uint32_t tc_vehicle_count(const tc_forecaster* fc) {
+  return fc == nullptr || !Get(fc)->initialized() ? 0u : Get(fc)->vehicle_count();
+}
+
+uint32_t tc_ready_count(const tc_forecaster* fc) {
+  return fc == nullptr || !Get(fc)->initialized() ? 0u : Get(fc)->ready_count();
+}
+
+tc_status tc_forecast(tc_forecaster* fc, uint32_t vehicle_id, float* out, size_t out_floats) {
+  if (fc == nullptr) return TC_INVALID_ARGUMENT;
+  return C(Get(fc)->Forecast(vehicle_id, out, out_floats));
+}
+
+tc_status tc_forecast_all(tc_forecaster* fc, tc_forecast_entry* entries, size_t max_entries, float* out,
+                          size_t out_floats, size_t* count) {
+  if (fc == nullptr || count == nullptr) return TC_INVALID_ARGUMENT;
+  Forecaster* f = Get(fc);
+  if (!f->initialized()) return TC_NOT_INITIALIZED;
+  const size_t ready = f->ready_count();
+  const size_t block = 2 * static_cast<size_t>(f->info().horizon);
+  *count = 0;
+  if (ready > 0 && (entries == nullptr || out == nullptr)) return TC_INVALID_ARGUMENT;
+  if (ready > max_entries || ready * block > out_floats) return TC_OUTPUT_TOO_SMALL;
+  uint32_t cursor = 0;
+  size_t n = 0;
+  uint32_t id = 0;
+  Status forecast_status = Status::kOk;
+  while (n < ready && f->ForecastNextReady(&cursor, &id, out + n * block, block, &forecast_status) == Status::kOk) {
+    entries[n].vehicle_id = id;
+    entries[n].status = C(forecast_status);
+    entries[n].output_offset = static_cast<uint32_t>(n * block);
+    ++n;
+  }
+  *count = n;
+  return TC_OK;
+}
+
+tc_status tc_last_work(const tc_forecaster* fc, tc_work* work) {
+  if (fc == nullptr || work == nullptr) return TC_INVALID_ARGUMENT;
+  const Forecaster* f = Get(fc);
+  if (!f->initialized()) return TC_NOT_INITIALIZED;
+  work->multiply_adds = f->last_work().multiply_adds;
+  work->kernel_calls = f->last_work().kernel_calls;
+  work->network_calls = f->last_work().network_calls;
+  return TC_OK;
+}
+
+}  // extern "C"

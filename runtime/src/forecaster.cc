@@ -1,0 +1,311 @@
+#include "trajcast/forecaster.h"
+
+#include <cmath>
+#include <new>
+
+#include "plan.h"
+
+namespace trajcast {
+namespace {
+
+using internal::LayerPlan;
+using internal::NetworkPlan;
+using internal::OpKind;
+using internal::Plan;
+using internal::VehicleSlot;
+
+// Runs one network on input A ([alpha][2], normalised); returns the buffer holding its output
+// ([output_steps][2], normalised). Work is added to `work`.
+const float* RunNetwork(const Plan& plan, const NetworkPlan& net, float* a, float* b, Work* work) {
+  const internal::KernelSet& k = *plan.kernels;
+  uint32_t steps = plan.info.alpha;
+  float* cur = a;
+  float* next = b;
+  for (uint32_t i = 0; i < net.num_layers; ++i) {
+    const LayerPlan& l = plan.layers[net.first_layer + i];
+    switch (l.kind) {
+      case OpKind::kConv1D: {
+        const internal::Conv1DParams p{steps, l.in, l.out, l.kernel_size, l.activation, l.weights, l.bias};
+        work->multiply_adds += k.conv1d(p, cur, next);
+        break;
+      }
+      case OpKind::kDense: {
+        const internal::DenseParams p{l.in, l.out, l.activation, l.weights, l.bias};
+        work->multiply_adds += k.dense(p, cur, next);
+        break;
+      }
+      case OpKind::kGlobalMaxPool1D:
+        work->multiply_adds += k.global_max_pool(steps, l.in, cur, next);
+        break;
+    }
+    ++work->kernel_calls;
+    float* t = cur;
+    cur = next;
+    next = t;
+  }
+  ++work->network_calls;
+  return cur;
+}
+
+// window: [alpha][2] pixels, oldest first. Normalises into `dst` and returns the reference point.
+void Normalise(const Plan& plan, const float* window, float* dst, float ref[2]) {
+  const uint32_t alpha = plan.info.alpha;
+  ref[0] = plan.relative_to_last ? window[2 * (alpha - 1)] : 0.0f;
+  ref[1] = plan.relative_to_last ? window[2 * (alpha - 1) + 1] : 0.0f;
+  for (uint32_t t = 0; t < alpha; ++t) {
+    for (uint32_t c = 0; c < 2; ++c) {
+      dst[2 * t + c] = (window[2 * t + c] - ref[c] - plan.input_mean[c]) / plan.input_std[c];
+    }
+  }
+}
+
+void Denormalise(const Plan& plan, const float* net_out, uint32_t steps, const float ref[2], float* out) {
+  for (uint32_t s = 0; s < steps; ++s) {
+    for (uint32_t c = 0; c < 2; ++c) {
+      out[2 * s + c] = net_out[2 * s + c] * plan.output_std[c] + plan.output_mean[c] + ref[c];
+    }
+  }
+}
+
+}  // namespace
+
+Status Forecaster::PlanScratchBytes(const uint8_t* model, size_t model_size, uint64_t* bytes) {
+  if (bytes == nullptr) return Status::kInvalidArgument;
+  internal::ModelSizes sizes{};
+  TRAJCAST_RETURN_IF_ERROR(internal::CheckModel(model, model_size, &sizes));
+  *bytes = sizes.scratch_bytes;
+  return Status::kOk;
+}
+
+Status Forecaster::RequiredArenaBytes(const uint8_t* model, size_t model_size, uint32_t max_vehicles,
+                                      size_t* bytes) {
+  if (bytes == nullptr || max_vehicles == 0) return Status::kInvalidArgument;
+  if (max_vehicles > kMaxVehicles) return Status::kInvalidArgument;
+  internal::ModelSizes sizes{};
+  TRAJCAST_RETURN_IF_ERROR(internal::CheckModel(model, model_size, &sizes));
+  if (sizes.stored_scratch != sizes.scratch_bytes) return Status::kModelArenaMismatch;
+  *bytes = internal::LayoutFor(sizes, max_vehicles).total;
+  return Status::kOk;
+}
+
+Status Forecaster::Init(const uint8_t* model, size_t model_size, uint8_t* arena, size_t arena_size,
+                        uint32_t max_vehicles) {
+  plan_ = nullptr;  // uninitialised until every check has passed
+  slots_ = nullptr;
+  history_ = nullptr;
+  scratch_ = nullptr;
+  max_vehicles_ = 0;
+  arena_used_ = 0;
+  info_ = ModelInfo{};
+  work_ = Work{};
+  size_t needed = 0;
+  TRAJCAST_RETURN_IF_ERROR(RequiredArenaBytes(model, model_size, max_vehicles, &needed));
+  if (arena == nullptr) return Status::kInvalidArgument;
+  if (reinterpret_cast<uintptr_t>(arena) % kArenaAlignment != 0) return Status::kArenaMisaligned;
+  if (arena_size < needed) return Status::kArenaTooSmall;
+
+  internal::ModelSizes sizes{};
+  TRAJCAST_RETURN_IF_ERROR(internal::CheckModel(model, model_size, &sizes));
+  const internal::ArenaLayout layout = internal::LayoutFor(sizes, max_vehicles);
+  uint8_t* p = arena;
+  Plan* plan = new (p) Plan{};
+  p += layout.plan;
+  NetworkPlan* networks = reinterpret_cast<NetworkPlan*>(p);
+  p += layout.networks;
+  LayerPlan* layers = reinterpret_cast<LayerPlan*>(p);
+  p += layout.layers;
+  VehicleSlot* slots = reinterpret_cast<VehicleSlot*>(p);
+  p += layout.slots;
+  float* history = reinterpret_cast<float*>(p);
+  p += layout.history;
+  float* scratch = reinterpret_cast<float*>(p);
+
+  internal::BuildPlan(model, sizes, plan, networks, layers);
+  for (uint32_t i = 0; i < max_vehicles; ++i) slots[i] = VehicleSlot{};
+  for (size_t i = 0; i < layout.history / sizeof(float); ++i) history[i] = 0.0f;
+  for (size_t i = 0; i < layout.scratch / sizeof(float); ++i) scratch[i] = 0.0f;
+
+  slots_ = slots;
+  history_ = history;
+  scratch_ = scratch;
+  max_vehicles_ = max_vehicles;
+  arena_used_ = layout.total;
+  info_ = plan->info;
+  plan_ = plan;
+  return Status::kOk;
+}
+
+internal::VehicleSlot* Forecaster::FindSlot(uint32_t vehicle_id) const {
+  for (uint32_t i = 0; i < max_vehicles_; ++i) {
+    if (slots_[i].used && slots_[i].id == vehicle_id) return &slots_[i];
+  }
+  return nullptr;
+}
+
+Status Forecaster::Observe(uint32_t vehicle_id, uint32_t frame, float x, float y) {
+  if (plan_ == nullptr) return Status::kNotInitialized;
+  if (!std::isfinite(x) || !std::isfinite(y)) return Status::kNonFiniteInput;
+  VehicleSlot* slot = FindSlot(vehicle_id);
+  if (slot == nullptr) {
+    for (uint32_t i = 0; i < max_vehicles_ && slot == nullptr; ++i) {
+      if (!slots_[i].used) slot = &slots_[i];
+    }
+    if (slot == nullptr) return Status::kCapacityFull;
+    *slot = VehicleSlot{vehicle_id, frame, 0, 0, true};
+  } else if (slot->count > 0) {
+    if (frame <= slot->last_frame) return Status::kOutOfOrderFrame;
+    if (frame != slot->last_frame + 1) {  // a gap: the history restarts, as the trainer cuts runs
+      slot->count = 0;
+      slot->head = 0;
+    }
+  }
+  const uint32_t alpha = info_.alpha;
+  float* ring = history_ + static_cast<size_t>(slot - slots_) * alpha * 2;
+  ring[2 * slot->head] = x;
+  ring[2 * slot->head + 1] = y;
+  slot->head = slot->head + 1 == alpha ? 0 : slot->head + 1;
+  if (slot->count < alpha) ++slot->count;
+  slot->last_frame = frame;
+  return Status::kOk;
+}
+
+Status Forecaster::Remove(uint32_t vehicle_id) {
+  if (plan_ == nullptr) return Status::kNotInitialized;
+  VehicleSlot* slot = FindSlot(vehicle_id);
+  if (slot == nullptr) return Status::kUnknownVehicle;
+  *slot = VehicleSlot{};
+  return Status::kOk;
+}
+
+Status Forecaster::EvictStale(uint32_t frame, uint32_t max_age, uint32_t* evicted) {
+  if (plan_ == nullptr) return Status::kNotInitialized;
+  uint32_t n = 0;
+  for (uint32_t i = 0; i < max_vehicles_; ++i) {
+    VehicleSlot& s = slots_[i];
+    // Frames after the slot's last one count as age; a slot "from the future" is kept.
+    if (s.used && frame > s.last_frame && frame - s.last_frame > max_age) {
+      s = VehicleSlot{};
+      ++n;
+    }
+  }
+  if (evicted != nullptr) *evicted = n;
+  return Status::kOk;
+}
+
+uint32_t Forecaster::vehicle_count() const {
+  uint32_t n = 0;
+  for (uint32_t i = 0; i < max_vehicles_; ++i) n += slots_[i].used ? 1u : 0u;
+  return n;
+}
+
+uint32_t Forecaster::ready_count() const {
+  uint32_t n = 0;
+  for (uint32_t i = 0; i < max_vehicles_; ++i) n += (slots_[i].used && slots_[i].count >= info_.alpha) ? 1u : 0u;
+  return n;
+}
+
+bool Forecaster::IsReady(uint32_t vehicle_id) const {
+  if (plan_ == nullptr) return false;
+  const VehicleSlot* slot = FindSlot(vehicle_id);
+  return slot != nullptr && slot->count >= info_.alpha;
+}
+
+Status Forecaster::ForecastSlot(const VehicleSlot& slot, float* out) {
+  const Plan& plan = *plan_;
+  const uint32_t alpha = info_.alpha;
+  const size_t act_stride = internal::AlignUp(plan.activation_floats * sizeof(float)) / sizeof(float);
+  float* a = scratch_;
+  float* b = scratch_ + act_stride;
+  float* window = scratch_ + 2 * act_stride;  // [alpha][2] pixels, oldest first
+
+  // Unroll the ring: when full, the oldest observation sits at head.
+  const float* ring = history_ + static_cast<size_t>(&slot - slots_) * alpha * 2;
+  for (uint32_t t = 0; t < alpha; ++t) {
+    const uint32_t r = slot.head + t < alpha ? slot.head + t : slot.head + t - alpha;
+    window[2 * t] = ring[2 * r];
+    window[2 * t + 1] = ring[2 * r + 1];
+  }
+
+  float ref[2];
+  if (info_.strategy == Strategy::kIterative) {
+    for (uint32_t step = 0; step < info_.horizon; ++step) {
+      Normalise(plan, window, a, ref);
+      const float* y = RunNetwork(plan, plan.networks[0], a, b, &work_);
+      float* p = out + 2 * step;
+      Denormalise(plan, y, 1, ref, p);
+      for (uint32_t t = 0; t + 1 < alpha; ++t) {  // drop the oldest, append the prediction
+        window[2 * t] = window[2 * t + 2];
+        window[2 * t + 1] = window[2 * t + 3];
+      }
+      window[2 * (alpha - 1)] = p[0];
+      window[2 * (alpha - 1) + 1] = p[1];
+    }
+  } else {
+    for (uint32_t n = 0; n < info_.num_networks; ++n) {
+      const NetworkPlan& net = plan.networks[n];
+      Normalise(plan, window, a, ref);
+      const float* y = RunNetwork(plan, net, a, b, &work_);
+      Denormalise(plan, y, net.output_steps, ref, out + 2 * net.first_step);
+    }
+  }
+  for (uint32_t i = 0; i < 2 * info_.horizon; ++i) {
+    if (!std::isfinite(out[i])) return Status::kNonFiniteOutput;
+  }
+  return Status::kOk;
+}
+
+Status Forecaster::Forecast(uint32_t vehicle_id, float* out, size_t out_floats) {
+  if (plan_ == nullptr) return Status::kNotInitialized;
+  if (out == nullptr) return Status::kInvalidArgument;
+  if (out_floats < 2 * static_cast<size_t>(info_.horizon)) return Status::kOutputTooSmall;
+  const VehicleSlot* slot = FindSlot(vehicle_id);
+  if (slot == nullptr) return Status::kUnknownVehicle;
+  if (slot->count < info_.alpha) return Status::kTooFewObservations;
+  work_ = Work{};
+  return ForecastSlot(*slot, out);
+}
+
+Status Forecaster::ForecastAll(ForecastEntry* entries, size_t max_entries, float* out, size_t out_floats,
+                               size_t* count) {
+  if (plan_ == nullptr) return Status::kNotInitialized;
+  if (count == nullptr) return Status::kInvalidArgument;
+  *count = 0;
+  const size_t ready = ready_count();
+  const size_t block = 2 * static_cast<size_t>(info_.horizon);
+  if (ready > 0 && (entries == nullptr || out == nullptr)) return Status::kInvalidArgument;
+  if (ready > max_entries || ready * block > out_floats) return Status::kOutputTooSmall;
+  work_ = Work{};
+  size_t n = 0;
+  for (uint32_t i = 0; i < max_vehicles_; ++i) {
+    const VehicleSlot& s = slots_[i];
+    if (!s.used || s.count < info_.alpha) continue;
+    entries[n].vehicle_id = s.id;
+    entries[n].output_offset = static_cast<uint32_t>(n * block);
+    entries[n].status = ForecastSlot(s, out + n * block);
+    ++n;
+  }
+  *count = n;
+  return Status::kOk;
+}
+
+Status Forecaster::ForecastNextReady(uint32_t* cursor, uint32_t* vehicle_id, float* out, size_t out_floats,
+                                     Status* forecast_status) {
+  if (plan_ == nullptr) return Status::kNotInitialized;
+  if (cursor == nullptr || vehicle_id == nullptr || out == nullptr || forecast_status == nullptr) {
+    return Status::kInvalidArgument;
+  }
+  if (out_floats < 2 * static_cast<size_t>(info_.horizon)) return Status::kOutputTooSmall;
+  if (*cursor == 0) work_ = Work{};
+  for (uint32_t i = *cursor; i < max_vehicles_; ++i) {
+    const VehicleSlot& s = slots_[i];
+    if (!s.used || s.count < info_.alpha) continue;
+    *cursor = i + 1;
+    *vehicle_id = s.id;
+    *forecast_status = ForecastSlot(s, out);
+    return Status::kOk;
+  }
+  *cursor = max_vehicles_;
+  return Status::kUnknownVehicle;
+}
+
+}  // namespace trajcast

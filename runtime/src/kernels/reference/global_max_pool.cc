@@ -1,0 +1,16 @@
+#include "kernels/reference/reference.h"
+
+namespace trajcast::internal::reference {
+
+uint64_t GlobalMaxPool(uint32_t steps, uint32_t channels, const float* input, float* output) {
+  for (uint32_t c = 0; c < channels; ++c) output[c] = input[c];
+  for (uint32_t t = 1; t < steps; ++t) {
+    const float* x = input + static_cast<uint64_t>(t) * channels;
+    for (uint32_t c = 0; c < channels; ++c) {
+      if (x[c] > output[c]) output[c] = x[c];  // strict: the first maximum wins on ties
+    }
+  }
+  return 0;  // comparisons, not multiply-adds
+}
+
+}  // namespace trajcast::internal::reference

@@ -1,0 +1,243 @@
+// The only translation unit that reads the generated schema: verification and plan building.
+// Order of checks (the first failure wins): argument, size, alignment, identifier, FlatBuffers
+// verifier, schema version, alpha/beta, strategy tiling, each layer's shapes and values,
+// normalisation, stored scratch size.
+#include <cmath>
+
+#include "kernels/reference/reference.h"
+#include "plan.h"
+#include "trajcast_model_generated.h"
+
+namespace trajcast::internal {
+namespace {
+
+namespace s = ::trajcast::schema;
+using FloatVector = ::flatbuffers::Vector<float>;
+
+bool AllFinite(const FloatVector* v) {
+  const float* p = v->data();
+  for (uint32_t i = 0, n = v->size(); i < n; ++i) {
+    if (!std::isfinite(p[i])) return false;
+  }
+  return true;
+}
+
+// A [2] vector with finite values (and positive ones when `positive`); absent means default.
+Status CheckPair(const FloatVector* v, bool positive) {
+  if (v == nullptr) return Status::kOk;
+  if (v->size() != 2) return Status::kModelBadShape;
+  if (!AllFinite(v)) return Status::kModelNonFinite;
+  if (positive && !(v->Get(0) > 0.0f && v->Get(1) > 0.0f)) return Status::kModelBadShape;
+  return Status::kOk;
+}
+
+Status CheckWeights(const FloatVector* weights, const FloatVector* bias, uint64_t weight_count,
+                    uint32_t bias_count) {
+  if (weights == nullptr || bias == nullptr) return Status::kModelBadShape;
+  if (weights->size() != weight_count || bias->size() != bias_count) return Status::kModelBadShape;
+  if (!AllFinite(weights) || !AllFinite(bias)) return Status::kModelNonFinite;
+  return Status::kOk;
+}
+
+Status CheckActivation(s::Activation a) {
+  return (a == s::Activation::Linear || a == s::Activation::Relu) ? Status::kOk : Status::kModelUnsupported;
+}
+
+// Walks one network: Conv1D* -> GlobalMaxPool1D -> Dense*, input [alpha][2], output
+// [output_steps][2]. Tracks the largest activation for the scratch plan.
+Status CheckNetwork(const s::Network* net, uint32_t alpha, size_t* activation_floats, uint32_t* num_layers) {
+  const auto* layers = net->layers();
+  if (layers == nullptr || layers->size() == 0) return Status::kModelBadShape;
+  if (layers->size() > kMaxLayersPerNetwork) return Status::kModelTooLarge;
+  bool pooled = false;
+  uint32_t width = 2;  // channels before the pool, features after
+  size_t largest = static_cast<size_t>(alpha) * 2;
+  for (const s::Layer* layer : *layers) {
+    switch (layer->op_type()) {
+      case s::LayerOp::Conv1D: {
+        const s::Conv1D* c = layer->op_as_Conv1D();
+        if (pooled || c->in_channels() != width) return Status::kModelBadShape;
+        if (c->out_channels() == 0 || c->kernel_size() == 0) return Status::kModelBadShape;
+        if (c->out_channels() > kMaxChannels || c->kernel_size() > kMaxKernelSize) return Status::kModelTooLarge;
+        TRAJCAST_RETURN_IF_ERROR(CheckActivation(c->activation()));
+        const uint64_t count = static_cast<uint64_t>(c->out_channels()) * c->kernel_size() * c->in_channels();
+        TRAJCAST_RETURN_IF_ERROR(CheckWeights(c->weights(), c->bias(), count, c->out_channels()));
+        width = c->out_channels();
+        const size_t floats = static_cast<size_t>(alpha) * width;
+        if (floats > largest) largest = floats;
+        break;
+      }
+      case s::LayerOp::GlobalMaxPool1D:
+        if (pooled) return Status::kModelBadShape;
+        pooled = true;
+        break;
+      case s::LayerOp::Dense: {
+        const s::Dense* d = layer->op_as_Dense();
+        if (!pooled || d->in_features() != width) return Status::kModelBadShape;
+        if (d->out_features() == 0) return Status::kModelBadShape;
+        if (d->out_features() > kMaxChannels) return Status::kModelTooLarge;
+        TRAJCAST_RETURN_IF_ERROR(CheckActivation(d->activation()));
+        const uint64_t count = static_cast<uint64_t>(d->out_features()) * d->in_features();
+        TRAJCAST_RETURN_IF_ERROR(CheckWeights(d->weights(), d->bias(), count, d->out_features()));
+        width = d->out_features();
+        if (width > largest) largest = width;
+        break;
+      }
+      default:
+        return Status::kModelUnsupported;  // NONE, or a member from a newer schema
+    }
+  }
+  if (!pooled || width != 2 * net->output_steps()) return Status::kModelBadShape;
+  if (largest > *activation_floats) *activation_floats = largest;
+  *num_layers += layers->size();
+  return Status::kOk;
+}
+
+// Each strategy's rule for how networks cover horizon steps [0, horizon).
+Status CheckStrategy(const s::Model* m, uint32_t horizon) {
+  const auto* nets = m->networks();
+  const uint32_t n = nets->size();
+  switch (m->strategy()) {
+    case s::Strategy::Joint:
+      if (n != 1 || nets->Get(0)->first_step() != 0 || nets->Get(0)->output_steps() != horizon) {
+        return Status::kModelBadStrategy;
+      }
+      return Status::kOk;
+    case s::Strategy::Iterative:
+      if (n != 1 || nets->Get(0)->first_step() != 0 || nets->Get(0)->output_steps() != 1) {
+        return Status::kModelBadStrategy;
+      }
+      return Status::kOk;
+    case s::Strategy::Independent: {
+      uint32_t next = 0;  // blocks in order, no gaps, no overlaps
+      for (const s::Network* net : *nets) {
+        if (net->output_steps() == 0 || net->first_step() != next) return Status::kModelBadStrategy;
+        if (net->output_steps() > horizon - next) return Status::kModelBadStrategy;
+        next += net->output_steps();
+      }
+      return next == horizon ? Status::kOk : Status::kModelBadStrategy;
+    }
+    default:
+      return Status::kModelUnsupported;
+  }
+}
+
+s::Activation Act(const s::Layer* layer) {
+  if (const auto* c = layer->op_as_Conv1D()) return c->activation();
+  if (const auto* d = layer->op_as_Dense()) return d->activation();
+  return s::Activation::Linear;
+}
+
+}  // namespace
+
+Status CheckModel(const uint8_t* model, size_t model_size, ModelSizes* sizes) {
+  if (sizes == nullptr) return Status::kInvalidArgument;
+  if (model_size == 0) return Status::kModelEmpty;
+  if (model == nullptr) return Status::kInvalidArgument;
+  if (reinterpret_cast<uintptr_t>(model) % kModelAlignment != 0) return Status::kModelMisaligned;
+  // The identifier sits after the 4-byte root offset; shorter buffers cannot hold a model at all.
+  if (model_size < 8) return Status::kModelCorrupt;
+  if (!s::ModelBufferHasIdentifier(model)) return Status::kModelWrongIdentifier;
+  ::flatbuffers::Verifier verifier(model, model_size, /*max_depth=*/16, /*max_tables=*/100000);
+  if (!s::VerifyModelBuffer(verifier)) return Status::kModelCorrupt;
+
+  const s::Model* m = s::GetModel(model);
+  if (m->schema_major() != kSchemaMajor) return Status::kModelWrongVersion;
+  const uint32_t alpha = m->alpha();
+  if (alpha == 0 || m->beta() <= alpha) return Status::kModelBadShape;
+  if (alpha > kMaxAlpha || m->beta() - alpha > kMaxHorizon) return Status::kModelTooLarge;
+  const auto* nets = m->networks();
+  if (nets == nullptr || nets->size() == 0) return Status::kModelBadStrategy;
+  if (nets->size() > kMaxNetworks) return Status::kModelTooLarge;
+  TRAJCAST_RETURN_IF_ERROR(CheckStrategy(m, m->beta() - alpha));
+
+  ModelSizes out{};
+  out.num_networks = nets->size();
+  out.alpha = alpha;
+  for (const s::Network* net : *nets) {
+    TRAJCAST_RETURN_IF_ERROR(CheckNetwork(net, alpha, &out.activation_floats, &out.num_layers));
+  }
+  if (const s::Normalization* norm = m->normalization()) {
+    TRAJCAST_RETURN_IF_ERROR(CheckPair(norm->input_mean(), false));
+    TRAJCAST_RETURN_IF_ERROR(CheckPair(norm->input_std(), true));
+    TRAJCAST_RETURN_IF_ERROR(CheckPair(norm->output_mean(), false));
+    TRAJCAST_RETURN_IF_ERROR(CheckPair(norm->output_std(), true));
+  }
+  out.scratch_bytes = 2 * AlignUp(out.activation_floats * sizeof(float)) +
+                      AlignUp(static_cast<size_t>(alpha) * 2 * sizeof(float));
+  out.stored_scratch = m->scratch_arena_bytes();
+  *sizes = out;
+  return Status::kOk;
+}
+
+ArenaLayout LayoutFor(const ModelSizes& sizes, uint32_t max_vehicles) {
+  ArenaLayout a{};
+  a.plan = AlignUp(sizeof(Plan));
+  a.networks = AlignUp(sizeof(NetworkPlan) * sizes.num_networks);
+  a.layers = AlignUp(sizeof(LayerPlan) * sizes.num_layers);
+  a.slots = AlignUp(sizeof(VehicleSlot) * max_vehicles);
+  a.history = AlignUp(sizeof(float) * 2 * static_cast<size_t>(sizes.alpha) * max_vehicles);
+  a.scratch = static_cast<size_t>(sizes.scratch_bytes);
+  a.total = a.plan + a.networks + a.layers + a.slots + a.history + a.scratch;
+  return a;
+}
+
+void BuildPlan(const uint8_t* model, const ModelSizes& sizes, Plan* plan, NetworkPlan* networks,
+               LayerPlan* layers) {
+  const s::Model* m = s::GetModel(model);
+  plan->info.alpha = m->alpha();
+  plan->info.beta = m->beta();
+  plan->info.horizon = m->beta() - m->alpha();
+  plan->info.strategy = static_cast<Strategy>(m->strategy());
+  plan->info.num_networks = sizes.num_networks;
+  plan->info.scratch_arena_bytes = sizes.scratch_bytes;
+
+  const s::Normalization* norm = m->normalization();
+  plan->relative_to_last = norm != nullptr && norm->relative_to_last();
+  auto pair = [](const FloatVector* v, float fallback, float* dst) {
+    dst[0] = v ? v->Get(0) : fallback;
+    dst[1] = v ? v->Get(1) : fallback;
+  };
+  pair(norm ? norm->input_mean() : nullptr, 0.0f, plan->input_mean);
+  pair(norm ? norm->input_std() : nullptr, 1.0f, plan->input_std);
+  pair(norm ? norm->output_mean() : nullptr, 0.0f, plan->output_mean);
+  pair(norm ? norm->output_std() : nullptr, 1.0f, plan->output_std);
+
+  uint32_t layer_index = 0;
+  for (uint32_t n = 0; n < sizes.num_networks; ++n) {
+    const s::Network* net = m->networks()->Get(n);
+    networks[n] = NetworkPlan{net->first_step(), net->output_steps(), layer_index, net->layers()->size()};
+    uint32_t width = 2;
+    for (const s::Layer* layer : *net->layers()) {
+      LayerPlan& lp = layers[layer_index++];
+      lp = LayerPlan{};
+      lp.activation = static_cast<Activation>(Act(layer));
+      if (const auto* c = layer->op_as_Conv1D()) {
+        lp.kind = OpKind::kConv1D;
+        lp.in = c->in_channels();
+        lp.out = c->out_channels();
+        lp.kernel_size = c->kernel_size();
+        lp.weights = c->weights()->data();
+        lp.bias = c->bias()->data();
+      } else if (const auto* d = layer->op_as_Dense()) {
+        lp.kind = OpKind::kDense;
+        lp.in = d->in_features();
+        lp.out = d->out_features();
+        lp.weights = d->weights()->data();
+        lp.bias = d->bias()->data();
+      } else {
+        lp.kind = OpKind::kGlobalMaxPool1D;
+        lp.in = width;
+        lp.out = width;
+      }
+      width = lp.out;
+    }
+  }
+  plan->networks = networks;
+  plan->layers = layers;
+  plan->num_layers = sizes.num_layers;
+  plan->kernels = &reference::Kernels();
+  plan->activation_floats = sizes.activation_floats;
+}
+
+}  // namespace trajcast::internal

@@ -1,0 +1,24 @@
+# doctest suites; doctest_discover_tests gives one CTest test per TEST_CASE.
+find_package(doctest REQUIRED)
+include(doctest)
+
+# trajcast_add_test_suite(name SOURCES a.cc ... [LIBS lib ...] [LABELS l ...])
+function(trajcast_add_test_suite name)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  add_executable(${name} ${PROJECT_SOURCE_DIR}/tests/support/doctest_main.cc ${ARG_SOURCES})
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
+  target_link_libraries(${name} PRIVATE doctest::doctest ${ARG_LIBS})
+  target_compile_definitions(${name} PRIVATE
+    TRAJCAST_SOURCE_DIR="${PROJECT_SOURCE_DIR}" TRAJCAST_BINARY_DIR="${PROJECT_BINARY_DIR}"
+    TRAJCAST_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
+  trajcast_set_warnings(${name})
+  doctest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} TEST_PREFIX "${name}: "
+                         PROPERTIES LABELS "${ARG_LABELS}")
+endfunction()
+
+add_subdirectory(runtime)
+foreach(part formats plot nn train synth review bootstrap firmware_sim toolchain)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
+    add_subdirectory(${part})
+  endif()
+endforeach()

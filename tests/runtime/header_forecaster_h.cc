@@ -1,0 +1,1 @@
+#include "trajcast/forecaster.h"  // compiled alone: the header is self-contained

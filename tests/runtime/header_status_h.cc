@@ -1,0 +1,1 @@
+#include "trajcast/status.h"  // compiled alone: the header is self-contained

@@ -1,0 +1,1 @@
+#include "trajcast/trajcast.h"  // compiled alone: the header is self-contained

@@ -1,0 +1,204 @@
+// Model files built in the tests, and a double-precision reference forward pass written
+// independently of the runtime (straight from the schema's definitions), to check it against.
+#ifndef TRAJCAST_TESTS_SUPPORT_MODEL_FIXTURES_H_
+#define TRAJCAST_TESTS_SUPPORT_MODEL_FIXTURES_H_
+
+#include <cstdint>
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <random>
+#include <vector>
+
+#include "formats/model_file.h"
+
+namespace trajcast::testing {
+
+// Fills every layer's weights and biases with uniform values in [-scale/sqrt(fan_in), +...].
+inline void FillRandom(formats::NetworkSpec& net, uint32_t seed, double scale = 1.0) {
+  std::mt19937 rng(seed);
+  for (formats::LayerSpec& l : net.layers) {
+    if (l.kind == formats::LayerKind::kGlobalMaxPool1D) continue;
+    const size_t fan_in = l.kind == formats::LayerKind::kConv1D ? size_t{l.in} * l.kernel_size : l.in;
+    const size_t count = l.kind == formats::LayerKind::kConv1D ? size_t{l.out} * l.kernel_size * l.in
+                                                               : size_t{l.out} * l.in;
+    std::uniform_real_distribution<float> u(static_cast<float>(-scale / std::sqrt(double(fan_in))),
+                                            static_cast<float>(scale / std::sqrt(double(fan_in))));
+    l.weights.resize(count);
+    l.bias.resize(l.out);
+    for (float& w : l.weights) w = u(rng);
+    for (float& b : l.bias) b = u(rng);
+  }
+}
+
+struct SmallModelOptions {
+  Strategy strategy = Strategy::kJoint;
+  uint32_t alpha = 8;
+  uint32_t beta = 14;
+  std::vector<uint32_t> filters{4, 6};
+  uint32_t kernel = 3;
+  std::vector<uint32_t> dense{5};
+  formats::Activation activation = formats::Activation::kRelu;
+  uint32_t block = 2;  // independent: steps per network (the last one takes the rest)
+  uint32_t seed = 1;
+  bool relative = true;
+};
+
+// A complete model spec for a strategy, with random weights and non-trivial normalisation.
+inline formats::ModelSpec SmallModel(const SmallModelOptions& o) {
+  formats::ModelSpec spec;
+  spec.alpha = o.alpha;
+  spec.beta = o.beta;
+  spec.strategy = o.strategy;
+  const uint32_t horizon = o.beta - o.alpha;
+  auto make = [&](uint32_t first, uint32_t steps, uint32_t seed) {
+    formats::NetworkSpec n;
+    n.first_step = first;
+    n.output_steps = steps;
+    n.layers = formats::CnnLayerShapes(o.filters, o.kernel, o.dense, steps, o.activation);
+    FillRandom(n, seed);
+    return n;
+  };
+  switch (o.strategy) {
+    case Strategy::kJoint: spec.networks.push_back(make(0, horizon, o.seed)); break;
+    case Strategy::kIterative: spec.networks.push_back(make(0, 1, o.seed)); break;
+    case Strategy::kIndependent:
+      for (uint32_t first = 0, i = 0; first < horizon; first += o.block, ++i) {
+        spec.networks.push_back(make(first, std::min(o.block, horizon - first), o.seed + i));
+      }
+      break;
+  }
+  spec.normalization.relative_to_last = o.relative;
+  spec.normalization.input_mean = {-3.0f, 1.5f};
+  spec.normalization.input_std = {20.0f, 8.0f};
+  spec.normalization.output_mean = {2.0f, -1.0f};
+  spec.normalization.output_std = {15.0f, 6.0f};
+  spec.provenance.tool_version = "test";
+  spec.provenance.method = "test";
+  return spec;
+}
+
+// The paper's CNN: 7 conv layers 24..1024, kernel 3, dense 256/128/64, joint head of 25 steps.
+inline formats::ModelSpec PaperJointModel(uint32_t seed = 7) {
+  formats::ModelSpec spec;
+  spec.alpha = 25;
+  spec.beta = 50;
+  spec.strategy = Strategy::kJoint;
+  formats::NetworkSpec n;
+  n.output_steps = 25;
+  n.layers = formats::CnnLayerShapes({24, 32, 64, 128, 256, 512, 1024}, 3, {256, 128, 64}, 25,
+                                     formats::Activation::kLinear);
+  FillRandom(n, seed);
+  spec.networks.push_back(std::move(n));
+  return spec;
+}
+
+// ---- double-precision reference -------------------------------------------------------------
+
+// x: [T][C] -> [T][out]
+inline std::vector<double> RefConv1D(const formats::LayerSpec& l, const std::vector<double>& x, size_t steps) {
+  std::vector<double> y(steps * l.out, 0.0);
+  const long pad = (static_cast<long>(l.kernel_size) - 1) / 2;
+  for (size_t t = 0; t < steps; ++t) {
+    for (size_t o = 0; o < l.out; ++o) {
+      double acc = l.bias[o];
+      for (size_t k = 0; k < l.kernel_size; ++k) {
+        const long src = static_cast<long>(t) + static_cast<long>(k) - pad;
+        if (src < 0 || src >= static_cast<long>(steps)) continue;  // zero padding
+        for (size_t i = 0; i < l.in; ++i) {
+          acc += double(l.weights[(o * l.kernel_size + k) * l.in + i]) * x[size_t(src) * l.in + i];
+        }
+      }
+      y[t * l.out + o] = (l.activation == formats::Activation::kRelu && acc < 0) ? 0.0 : acc;
+    }
+  }
+  return y;
+}
+
+inline std::vector<double> RefDense(const formats::LayerSpec& l, const std::vector<double>& x) {
+  std::vector<double> y(l.out);
+  for (size_t o = 0; o < l.out; ++o) {
+    double acc = l.bias[o];
+    for (size_t i = 0; i < l.in; ++i) acc += double(l.weights[o * l.in + i]) * x[i];
+    y[o] = (l.activation == formats::Activation::kRelu && acc < 0) ? 0.0 : acc;
+  }
+  return y;
+}
+
+inline std::vector<double> RefNetwork(const formats::NetworkSpec& n, std::vector<double> x, size_t steps) {
+  size_t channels = 2;
+  for (const formats::LayerSpec& l : n.layers) {
+    if (l.kind == formats::LayerKind::kConv1D) {
+      x = RefConv1D(l, x, steps);
+      channels = l.out;
+    } else if (l.kind == formats::LayerKind::kGlobalMaxPool1D) {
+      std::vector<double> m(x.begin(), x.begin() + long(channels));
+      for (size_t t = 1; t < steps; ++t)
+        for (size_t c = 0; c < channels; ++c) m[c] = std::max(m[c], x[t * channels + c]);
+      x = m;
+    } else {
+      x = RefDense(l, x);
+    }
+  }
+  return x;
+}
+
+// past: [alpha][2] pixels, oldest first -> [horizon][2] pixels.
+inline std::vector<double> RefForecast(const formats::ModelSpec& spec, const std::vector<double>& past) {
+  const auto& nz = spec.normalization;
+  const size_t alpha = spec.alpha, horizon = spec.beta - spec.alpha;
+  std::vector<double> out(2 * horizon);
+  auto run = [&](const formats::NetworkSpec& net, const std::vector<double>& window, double* dst) {
+    const double rx = nz.relative_to_last ? window[2 * (alpha - 1)] : 0.0;
+    const double ry = nz.relative_to_last ? window[2 * (alpha - 1) + 1] : 0.0;
+    std::vector<double> in(2 * alpha);
+    for (size_t t = 0; t < alpha; ++t) {
+      in[2 * t] = (window[2 * t] - rx - nz.input_mean[0]) / nz.input_std[0];
+      in[2 * t + 1] = (window[2 * t + 1] - ry - nz.input_mean[1]) / nz.input_std[1];
+    }
+    const std::vector<double> y = RefNetwork(net, in, alpha);
+    for (size_t s = 0; s < net.output_steps; ++s) {
+      dst[2 * s] = y[2 * s] * nz.output_std[0] + nz.output_mean[0] + rx;
+      dst[2 * s + 1] = y[2 * s + 1] * nz.output_std[1] + nz.output_mean[1] + ry;
+    }
+  };
+  if (spec.strategy == Strategy::kIterative) {
+    std::vector<double> window = past;
+    for (size_t s = 0; s < horizon; ++s) {
+      run(spec.networks[0], window, &out[2 * s]);
+      window.erase(window.begin(), window.begin() + 2);
+      window.push_back(out[2 * s]);
+      window.push_back(out[2 * s + 1]);
+    }
+  } else {
+    for (const auto& net : spec.networks) run(net, past, &out[2 * net.first_step]);
+  }
+  return out;
+}
+
+// Model bytes in storage aligned for the runtime (std::vector<uint8_t> data is malloc-aligned,
+// but be explicit: a test that misaligns on purpose offsets into this).
+struct AlignedBytes {
+  std::vector<uint64_t> storage;
+  size_t size = 0;
+  explicit AlignedBytes(const std::vector<uint8_t>& bytes) : storage((bytes.size() + 7) / 8 + 1), size(bytes.size()) {
+    std::memcpy(storage.data(), bytes.data(), bytes.size());
+  }
+  const uint8_t* data() const { return reinterpret_cast<const uint8_t*>(storage.data()); }
+  uint8_t* data() { return reinterpret_cast<uint8_t*>(storage.data()); }
+};
+
+// A 16-byte aligned arena of n bytes.
+struct Arena {
+  std::vector<uint64_t> storage;
+  size_t size;
+  explicit Arena(size_t n) : storage(n / 8 + 4), size(n) {}
+  uint8_t* data() {
+    auto p = reinterpret_cast<uintptr_t>(storage.data());
+    return reinterpret_cast<uint8_t*>((p + 15) / 16 * 16);
+  }
+};
+
+}  // namespace trajcast::testing
+
+#endif  // TRAJCAST_TESTS_SUPPORT_MODEL_FIXTURES_H_
