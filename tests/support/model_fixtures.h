@@ -182,7 +182,7 @@ struct AlignedBytes {
   std::vector<uint64_t> storage;
   size_t size = 0;
   explicit AlignedBytes(const std::vector<uint8_t>& bytes) : storage((bytes.size() + 7) / 8 + 1), size(bytes.size()) {
-    std::memcpy(storage.data(), bytes.data(), bytes.size());
+    if (!bytes.empty()) std::memcpy(storage.data(), bytes.data(), bytes.size());
   }
   const uint8_t* data() const { return reinterpret_cast<const uint8_t*>(storage.data()); }
   uint8_t* data() { return reinterpret_cast<uint8_t*>(storage.data()); }
