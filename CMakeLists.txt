@@ -25,6 +25,7 @@ add_subdirectory(schemas)
 add_subdirectory(runtime)
 if(TRAJCAST_BUILD_TOOLCHAIN OR TRAJCAST_BUILD_FIRMWARE_SIM OR TRAJCAST_BUILD_TESTS)
   add_subdirectory(formats)
+  add_subdirectory(toolchain/plot)  # PNG charts: std + libpng, shared by the toolchain and firmware_sim
 endif()
 if(TRAJCAST_BUILD_TOOLCHAIN)
   add_subdirectory(toolchain)
