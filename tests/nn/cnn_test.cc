@@ -1,0 +1,552 @@
+// trajcast::nn::Cnn against a double-precision reference (tests/nn/reference.h): forward pass,
+// gradients by central differences, Adam, checkpoints, determinism, export layout.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <cstring>
+#include <random>
+#include <sstream>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "tests/nn/reference.h"
+#include "toolchain/nn/cnn.h"
+
+namespace trajcast::nn {
+namespace {
+
+using testing::MakeRef;
+using testing::RefForward;
+using testing::RefLoss;
+using testing::RefNet;
+
+Matrix RandomMatrix(Eigen::Index rows, Eigen::Index cols, uint64_t seed, float scale = 1.0f) {
+  std::mt19937_64 rng(seed);
+  std::normal_distribution<float> normal(0.0f, scale);
+  Matrix m(rows, cols);
+  for (Eigen::Index i = 0; i < m.size(); ++i) m.data()[i] = normal(rng);
+  return m;
+}
+
+CnnConfig SmallConfig(std::vector<uint32_t> filters, uint32_t kernel, std::vector<uint32_t> dense,
+                      uint32_t input_steps, uint32_t output_steps,
+                      Activation activation = Activation::kLinear) {
+  CnnConfig c;
+  c.filters = std::move(filters);
+  c.kernel = kernel;
+  c.dense = std::move(dense);
+  c.input_steps = input_steps;
+  c.output_steps = output_steps;
+  c.activation = activation;
+  return c;
+}
+
+// Central differences of the double-precision reference loss, h = 1e-6 * max(1, |p|), against
+// the float analytic gradient of every parameter. Tolerance, per tensor:
+//   max_j |g_j - fd_j| <= 1e-5 * max_j |fd_j| + 1e-9
+// (the FD error is ~1e-10; what remains is float rounding in our forward and backward, observed
+// at most 2.3e-7 of the tensor maximum).
+void CheckGradients(const CnnConfig& config, uint64_t seed, Eigen::Index batch) {
+  Cnn cnn(config, seed);
+  cnn.set_num_threads(1);
+  const Matrix x = RandomMatrix(batch, 2 * config.input_steps, seed + 1);
+  const Matrix y = RandomMatrix(batch, 2 * config.output_steps, seed + 2);
+  const double loss = cnn.LossAndGradients(x, y);
+  RefNet ref = MakeRef(cnn);
+  CHECK(loss == doctest::Approx(RefLoss(ref, x, y)).epsilon(1e-5));
+  const std::vector<ParamView> grads = cnn.Gradients();
+  REQUIRE(grads.size() == ref.tensors.size());
+  for (size_t ti = 0; ti < grads.size(); ++ti) {
+    std::vector<double>& p = ref.tensors[ti];
+    double max_err = 0, max_fd = 0;
+    for (size_t j = 0; j < p.size(); ++j) {
+      const double orig = p[j];
+      const double h = 1e-6 * std::max(1.0, std::abs(orig));
+      p[j] = orig + h;
+      const double plus = RefLoss(ref, x, y);
+      p[j] = orig - h;
+      const double minus = RefLoss(ref, x, y);
+      p[j] = orig;
+      const double fd = (plus - minus) / (2 * h);
+      max_fd = std::max(max_fd, std::abs(fd));
+      max_err = std::max(max_err, std::abs(fd - static_cast<double>(grads[ti].data[j])));
+    }
+    INFO(grads[ti].name << ": max |analytic - fd| = " << max_err << ", max |fd| = " << max_fd);
+    CHECK(max_fd > 0);  // a test that cannot see the gradient proves nothing
+    CHECK(max_err <= 1e-5 * max_fd + 1e-9);
+  }
+}
+
+TEST_SUITE("nn.gradients") {
+  TEST_CASE("conv gradients with kernel 1 match central differences") {
+    CheckGradients(SmallConfig({4, 3}, 1, {5}, 6, 2), 11, 3);
+  }
+  TEST_CASE("conv gradients with kernel 3 match central differences") {
+    CheckGradients(SmallConfig({4, 5, 3}, 3, {5}, 7, 3), 12, 3);
+  }
+  TEST_CASE("conv gradients with kernel 5 match central differences") {
+    CheckGradients(SmallConfig({3, 4}, 5, {4}, 8, 2), 13, 3);
+  }
+  TEST_CASE("conv gradients with the even kernel 4 (one zero left, two right) match") {
+    CheckGradients(SmallConfig({3, 4}, 4, {4}, 7, 2), 14, 3);
+  }
+  TEST_CASE("conv gradients for a sequence shorter than the kernel match") {
+    SUBCASE("two steps, kernel 5") { CheckGradients(SmallConfig({3, 2}, 5, {3}, 2, 1), 15, 2); }
+    SUBCASE("one step, kernel 4") { CheckGradients(SmallConfig({3}, 4, {}, 1, 1), 16, 2); }
+  }
+  TEST_CASE("dense gradients match central differences") {
+    CheckGradients(SmallConfig({3}, 3, {6, 5, 4}, 5, 2), 17, 4);
+  }
+  TEST_CASE("a head straight after the pool (no hidden dense layer) has correct gradients") {
+    CheckGradients(SmallConfig({4, 3}, 3, {}, 5, 3), 18, 3);
+  }
+  TEST_CASE("max-pool gradients match central differences over a long sequence") {
+    // Many time steps per channel, so the argmax moves around between windows and channels.
+    CheckGradients(SmallConfig({2, 6}, 3, {3}, 25, 2), 19, 5);
+  }
+  TEST_CASE("relu gradients match central differences") {
+    CheckGradients(SmallConfig({5, 6}, 3, {7, 4}, 6, 2, Activation::kRelu), 20, 4);
+  }
+  TEST_CASE("a one-step head (the iterative strategy) has correct gradients") {
+    CheckGradients(SmallConfig({4, 4}, 3, {4}, 6, 1), 21, 3);
+  }
+
+  TEST_CASE("max pool sends the gradient to the first maximum on ties") {
+    // One conv filter with zero weights: every time step outputs the bias, so all tie.
+    Cnn cnn(SmallConfig({1}, 1, {}, 4, 1), 3);
+    std::vector<ParamView> params = cnn.Parameters();
+    REQUIRE(params[0].name == "conv0.weight");
+    params[0].data[0] = 0.0f;
+    params[0].data[1] = 0.0f;
+    params[1].data[0] = 0.5f;
+    Matrix x(1, 8);
+    x << 1, 2, 3, 4, 5, 6, 7, 8;  // (x_t, y_t) differ at every step
+    Matrix y(1, 2);
+    y << 0.25f, -1.0f;
+    cnn.LossAndGradients(x, y);
+    const float* hw = params[2].data;  // head.weight [2][1]
+    const float* hb = params[3].data;
+    double d_pool = 0;
+    for (int o = 0; o < 2; ++o) {
+      const double out = hw[o] * 0.5 + hb[o];
+      d_pool += 2.0 * (out - y(0, o)) / 2.0 * hw[o];
+    }
+    const std::vector<ParamView> grads = cnn.Gradients();
+    CHECK(grads[0].data[0] == doctest::Approx(d_pool * x(0, 0)).epsilon(1e-6));
+    CHECK(grads[0].data[1] == doctest::Approx(d_pool * x(0, 1)).epsilon(1e-6));
+    CHECK(grads[1].data[0] == doctest::Approx(d_pool).epsilon(1e-6));
+  }
+}
+
+TEST_SUITE("nn.forward") {
+  void CheckForward(const CnnConfig& config, uint64_t seed, Eigen::Index batch) {
+    Cnn cnn(config, seed);
+    const Matrix x = RandomMatrix(batch, 2 * config.input_steps, seed + 7, 3.0f);
+    const Matrix y = cnn.Forward(x);
+    REQUIRE(y.rows() == batch);
+    REQUIRE(y.cols() == 2 * config.output_steps);
+    const auto ref = RefForward(MakeRef(cnn), x);
+    double max_err = 0, max_ref = 0;
+    for (Eigen::Index r = 0; r < batch; ++r) {
+      for (Eigen::Index j = 0; j < y.cols(); ++j) {
+        max_ref = std::max(max_ref, std::abs(ref[r][j]));
+        max_err = std::max(max_err, std::abs(ref[r][j] - y(r, j)));
+      }
+    }
+    INFO("max |float - double| = " << max_err << ", max |output| = " << max_ref);
+    CHECK(max_ref > 0);
+    CHECK(max_err <= 1e-5 * max_ref + 1e-6);
+  }
+
+  TEST_CASE("Forward of the paper's model matches the double-precision reference") {
+    CheckForward(CnnConfig{}, 1, 2);
+  }
+  TEST_CASE("Forward matches the reference for other kernels, activations and heads") {
+    SUBCASE("kernel 1") { CheckForward(SmallConfig({8, 16}, 1, {8}, 25, 25), 2, 3); }
+    SUBCASE("kernel 4") { CheckForward(SmallConfig({8, 16}, 4, {8}, 25, 25), 3, 3); }
+    SUBCASE("kernel 7, relu") {
+      CheckForward(SmallConfig({8, 16, 32}, 7, {16, 8}, 25, 5, Activation::kRelu), 4, 3);
+    }
+    SUBCASE("kernel longer than the sequence") {
+      CheckForward(SmallConfig({8, 4}, 9, {8}, 3, 1), 5, 3);
+    }
+  }
+  TEST_CASE("Forward of a large batch equals Forward of each window alone") {
+    // More rows than Forward's internal chunk, and a ragged last chunk.
+    const CnnConfig config = SmallConfig({6, 8}, 3, {5}, 10, 4);
+    Cnn cnn(config, 9);
+    const Matrix x = RandomMatrix(600, 20, 10);
+    const Matrix y = cnn.Forward(x);
+    double max_err = 0;
+    for (Eigen::Index r = 0; r < x.rows(); r += 37) {
+      const Matrix one = cnn.Forward(x.row(r));
+      max_err = std::max(max_err, static_cast<double>((one.row(0) - y.row(r)).cwiseAbs().maxCoeff()));
+    }
+    CHECK(max_err <= 1e-5);
+  }
+  TEST_CASE("Forward, Loss and LossAndGradients reject inputs of the wrong shape") {
+    Cnn cnn(SmallConfig({4}, 3, {4}, 5, 2), 1);
+    CHECK_THROWS_AS(cnn.Forward(Matrix::Zero(2, 9)), std::runtime_error);
+    CHECK_THROWS_AS(cnn.LossAndGradients(Matrix::Zero(2, 10), Matrix::Zero(2, 3)),
+                    std::runtime_error);
+    CHECK_THROWS_AS(cnn.LossAndGradients(Matrix::Zero(2, 10), Matrix::Zero(3, 4)),
+                    std::runtime_error);
+    CHECK_THROWS_AS(cnn.LossAndGradients(Matrix::Zero(0, 10), Matrix::Zero(0, 4)),
+                    std::runtime_error);
+    CHECK_THROWS_AS(cnn.Loss(Matrix::Zero(2, 10), Matrix::Zero(1, 4)), std::runtime_error);
+  }
+  TEST_CASE("an invalid config is rejected with a message") {
+    CHECK_THROWS_AS(Cnn(SmallConfig({}, 3, {4}, 5, 2), 1), std::runtime_error);
+    CHECK_THROWS_AS(Cnn(SmallConfig({4}, 0, {4}, 5, 2), 1), std::runtime_error);
+    CHECK_THROWS_AS(Cnn(SmallConfig({4, 0}, 3, {4}, 5, 2), 1), std::runtime_error);
+    CHECK_THROWS_AS(Cnn(SmallConfig({4}, 3, {0}, 5, 2), 1), std::runtime_error);
+    CHECK_THROWS_AS(Cnn(SmallConfig({4}, 3, {4}, 0, 2), 1), std::runtime_error);
+    CHECK_THROWS_AS(Cnn(SmallConfig({4}, 3, {4}, 5, 0), 1), std::runtime_error);
+  }
+  TEST_CASE("Loss and LossAndGradients both return the mean over batch, steps and coordinates") {
+    Cnn cnn(SmallConfig({4, 5}, 3, {6}, 8, 3), 5);
+    const Matrix x = RandomMatrix(4, 16, 1);
+    const Matrix t = RandomMatrix(4, 6, 2);
+    const Matrix y = cnn.Forward(x);
+    double sum = 0;
+    for (Eigen::Index i = 0; i < y.size(); ++i) {
+      sum += std::pow(static_cast<double>(y.data()[i]) - t.data()[i], 2);
+    }
+    CHECK(cnn.Loss(x, t) == doctest::Approx(sum / 24.0).epsilon(1e-6));
+    CHECK(cnn.LossAndGradients(x, t) == doctest::Approx(sum / 24.0).epsilon(1e-6));
+  }
+  TEST_CASE("two threads give the same forward and gradients as one, to float rounding") {
+    const CnnConfig config = SmallConfig({16, 64, 128}, 3, {32}, 25, 25);
+    Cnn a(config, 4);
+    a.set_num_threads(1);
+    Cnn b(config, 4);
+    b.set_num_threads(2);
+    CHECK(a.num_threads() == 1);
+    CHECK(b.num_threads() == 2);
+    const Matrix x = RandomMatrix(32, 50, 1);
+    const Matrix t = RandomMatrix(32, 50, 2);
+    CHECK((a.Forward(x) - b.Forward(x)).cwiseAbs().maxCoeff() <= 1e-5f);
+    a.LossAndGradients(x, t);
+    b.LossAndGradients(x, t);
+    const auto ga = a.Gradients();
+    const auto gb = b.Gradients();
+    for (size_t i = 0; i < ga.size(); ++i) {
+      Eigen::Map<const Eigen::VectorXf> va(ga[i].data, ga[i].size), vb(gb[i].data, gb[i].size);
+      INFO(ga[i].name);
+      CHECK((va - vb).cwiseAbs().maxCoeff() <= 1e-5f * (va.cwiseAbs().maxCoeff() + 1e-6f));
+    }
+  }
+}
+
+TEST_SUITE("nn.adam") {
+  TEST_CASE("the first Adam step moves each parameter by lr against the sign of its gradient") {
+    // Bias-corrected m = g and v = g^2 after one step: p1 = p0 - lr * g / (|g| + eps).
+    Cnn cnn(SmallConfig({3, 4}, 3, {5}, 6, 2), 7);
+    const Matrix x = RandomMatrix(3, 12, 1);
+    const Matrix t = RandomMatrix(3, 4, 2);
+    std::vector<float> p0;
+    for (const ParamView& p : cnn.Parameters()) p0.insert(p0.end(), p.data, p.data + p.size);
+    AdamOptions adam;
+    adam.lr = 0.01f;
+    const float loss = cnn.TrainStep(x, t, adam);
+    CHECK(cnn.adam_steps() == 1);
+    std::vector<float> g, p1;
+    for (const ParamView& v : cnn.Gradients()) g.insert(g.end(), v.data, v.data + v.size);
+    for (const ParamView& v : cnn.Parameters()) p1.insert(p1.end(), v.data, v.data + v.size);
+    int moved = 0;
+    for (size_t i = 0; i < p0.size(); ++i) {
+      const double expected = p0[i] - 0.01 * g[i] / (std::abs(static_cast<double>(g[i])) + 1e-8);
+      CHECK(p1[i] == doctest::Approx(expected).epsilon(1e-6));
+      if (std::abs(g[i]) > 1e-6f) moved += std::abs(std::abs(p1[i] - p0[i]) - 0.01f) < 1e-5f;
+    }
+    CHECK(moved > static_cast<int>(p0.size()) / 2);
+    Cnn fresh(SmallConfig({3, 4}, 3, {5}, 6, 2), 7);
+    CHECK(loss == doctest::Approx(fresh.Loss(x, t)).epsilon(1e-6));
+  }
+
+  TEST_CASE("four Adam steps match a double-precision torch.optim.Adam reference") {
+    Cnn cnn(SmallConfig({3, 4}, 3, {5}, 6, 2), 8);
+    const Matrix x = RandomMatrix(3, 12, 3);
+    const Matrix t = RandomMatrix(3, 4, 4);
+    AdamOptions adam;
+    adam.lr = 3e-3f;
+    adam.beta1 = 0.8f;
+    adam.beta2 = 0.99f;
+    adam.eps = 1e-6f;
+    std::vector<double> p, m, v;
+    for (const ParamView& view : cnn.Parameters()) p.insert(p.end(), view.data, view.data + view.size);
+    m.assign(p.size(), 0.0);
+    v.assign(p.size(), 0.0);
+    for (int step = 1; step <= 4; ++step) {
+      cnn.LossAndGradients(x, t);
+      std::vector<double> g;
+      for (const ParamView& view : cnn.Gradients()) g.insert(g.end(), view.data, view.data + view.size);
+      cnn.AdamUpdate(adam);
+      // torch/optim/adam.py, _single_tensor_adam, in double.
+      const double b1 = adam.beta1, b2 = adam.beta2;
+      const double bc1 = 1 - std::pow(b1, step), bc2 = 1 - std::pow(b2, step);
+      for (size_t i = 0; i < p.size(); ++i) {
+        m[i] = b1 * m[i] + (1 - b1) * g[i];
+        v[i] = b2 * v[i] + (1 - b2) * g[i] * g[i];
+        p[i] -= adam.lr / bc1 * m[i] / (std::sqrt(v[i]) / std::sqrt(bc2) + adam.eps);
+      }
+      std::vector<float> ours;
+      for (const ParamView& view : cnn.Parameters()) ours.insert(ours.end(), view.data, view.data + view.size);
+      double max_err = 0;
+      for (size_t i = 0; i < p.size(); ++i) max_err = std::max(max_err, std::abs(ours[i] - p[i]));
+      INFO("step " << step << ": max |ours - reference| = " << max_err);
+      CHECK(max_err <= 1e-6);
+    }
+    CHECK(cnn.adam_steps() == 4);
+  }
+
+  TEST_CASE("TrainStep returns the loss before its step and fits a fixed batch") {
+    Cnn cnn(SmallConfig({8, 8}, 3, {8}, 6, 2), 9);
+    const Matrix x = RandomMatrix(6, 12, 5);
+    const Matrix t = RandomMatrix(6, 4, 6);
+    AdamOptions adam;
+    adam.lr = 1e-2f;
+    const double initial = cnn.Loss(x, t);
+    float last = 0;
+    for (int i = 0; i < 200; ++i) {
+      const double before = cnn.Loss(x, t);
+      last = cnn.TrainStep(x, t, adam);
+      CHECK(last == doctest::Approx(before).epsilon(1e-5));
+    }
+    CHECK(cnn.Loss(x, t) < 0.5 * initial);
+  }
+}
+
+TEST_SUITE("nn.checkpoint") {
+  Cnn TrainedModel() {
+    Cnn cnn(SmallConfig({4, 6}, 4, {5}, 7, 3, Activation::kRelu), 21);
+    const Matrix x = RandomMatrix(3, 14, 1);
+    const Matrix t = RandomMatrix(3, 6, 2);
+    for (int i = 0; i < 3; ++i) cnn.TrainStep(x, t, AdamOptions{});
+    return cnn;
+  }
+  std::vector<float> Flat(std::vector<ParamView> views) {
+    std::vector<float> out;
+    for (const ParamView& v : views) out.insert(out.end(), v.data, v.data + v.size);
+    return out;
+  }
+
+  TEST_CASE("Save then Load restores config, weights, Adam moments and step") {
+    Cnn a = TrainedModel();
+    std::stringstream s;
+    a.Save(s);
+    Cnn b = Cnn::Load(s);
+    CHECK(b.config().filters == a.config().filters);
+    CHECK(b.config().kernel == a.config().kernel);
+    CHECK(b.config().dense == a.config().dense);
+    CHECK(b.config().input_steps == a.config().input_steps);
+    CHECK(b.config().output_steps == a.config().output_steps);
+    CHECK(b.config().activation == a.config().activation);
+    CHECK(b.adam_steps() == 3);
+    CHECK(Flat(b.Parameters()) == Flat(a.Parameters()));
+    // Identical next steps prove the Adam moments came back too.
+    a.set_num_threads(1);
+    b.set_num_threads(1);
+    const Matrix x = RandomMatrix(3, 14, 3);
+    const Matrix t = RandomMatrix(3, 6, 4);
+    CHECK(a.TrainStep(x, t, AdamOptions{}) == b.TrainStep(x, t, AdamOptions{}));
+    CHECK(Flat(b.Parameters()) == Flat(a.Parameters()));
+  }
+
+  TEST_CASE("Load reads exactly one checkpoint, so two can share a stream") {
+    Cnn a = TrainedModel();
+    Cnn c(SmallConfig({2}, 1, {}, 3, 1), 5);
+    std::stringstream s;
+    a.Save(s);
+    c.Save(s);
+    s << "tail";
+    Cnn a2 = Cnn::Load(s);
+    Cnn c2 = Cnn::Load(s);
+    CHECK(Flat(a2.Parameters()) == Flat(a.Parameters()));
+    CHECK(Flat(c2.Parameters()) == Flat(c.Parameters()));
+    std::string tail;
+    s >> tail;
+    CHECK(tail == "tail");
+  }
+
+  TEST_CASE("a truncated checkpoint is rejected at every length") {
+    std::stringstream s;
+    TrainedModel().Save(s);
+    const std::string bytes = s.str();
+    for (size_t cut = 0; cut < bytes.size(); cut += (cut < 80 ? 1 : 97)) {
+      std::stringstream in(bytes.substr(0, cut));
+      INFO("cut at " << cut << " of " << bytes.size());
+      CHECK_THROWS_AS(Cnn::Load(in), std::runtime_error);
+    }
+    std::stringstream last(bytes.substr(0, bytes.size() - 1));
+    CHECK_THROWS_AS(Cnn::Load(last), std::runtime_error);
+  }
+
+  TEST_CASE("a corrupted checkpoint is rejected") {
+    std::stringstream s;
+    TrainedModel().Save(s);
+    const std::string bytes = s.str();
+    SUBCASE("a flipped bit in the weights") {
+      std::string bad = bytes;
+      bad[bad.size() / 2] = static_cast<char>(bad[bad.size() / 2] ^ 0x10);
+      std::stringstream in(bad);
+      CHECK_THROWS_AS(Cnn::Load(in), std::runtime_error);
+    }
+    SUBCASE("wrong magic") {
+      std::string bad = bytes;
+      bad[0] = 'X';
+      std::stringstream in(bad);
+      CHECK_THROWS_AS(Cnn::Load(in), std::runtime_error);
+    }
+    SUBCASE("unknown version") {
+      std::string bad = bytes;
+      bad[4] = 9;
+      std::stringstream in(bad);
+      CHECK_THROWS_AS(Cnn::Load(in), std::runtime_error);
+    }
+    SUBCASE("an absurd layer width") {
+      std::string bad = bytes;
+      const uint32_t huge = 0x7fffffff;
+      std::memcpy(&bad[12], &huge, 4);  // filters[0]
+      std::stringstream in(bad);
+      CHECK_THROWS_AS(Cnn::Load(in), std::runtime_error);
+    }
+  }
+}
+
+TEST_SUITE("nn.determinism") {
+  TEST_CASE("the same seed gives the same initial weights and the same training run") {
+    const CnnConfig config = SmallConfig({8, 16}, 3, {8}, 10, 5);
+    Cnn a(config, 42), b(config, 42), c(config, 43);
+    auto flat = [](Cnn& n) {
+      std::vector<float> out;
+      for (const ParamView& v : n.Parameters()) out.insert(out.end(), v.data, v.data + v.size);
+      return out;
+    };
+    CHECK(flat(a) == flat(b));
+    CHECK(flat(a) != flat(c));
+    const Matrix x = RandomMatrix(3, 20, 1);
+    const Matrix t = RandomMatrix(3, 10, 2);
+    for (int i = 0; i < 5; ++i) {
+      CHECK(a.TrainStep(x, t, AdamOptions{}) == b.TrainStep(x, t, AdamOptions{}));
+    }
+    CHECK(flat(a) == flat(b));
+  }
+
+  TEST_CASE("two models training at once on two threads match the same runs one after another") {
+    // One of them gets the shared thread pool, the other falls back to serial chunks; the chunks
+    // and so the sums are the same either way.
+    const CnnConfig config = SmallConfig({16, 64, 128}, 3, {32}, 25, 25);
+    auto run = [&](uint64_t seed) {
+      Cnn net(config, seed);
+      net.set_num_threads(2);
+      const Matrix x = RandomMatrix(8, 50, seed + 1);
+      const Matrix t = RandomMatrix(8, 50, seed + 2);
+      for (int i = 0; i < 10; ++i) net.TrainStep(x, t, AdamOptions{});
+      std::vector<float> out;
+      for (const ParamView& v : net.Parameters()) out.insert(out.end(), v.data, v.data + v.size);
+      return out;
+    };
+    std::vector<float> a, b;
+    std::thread ta([&] { a = run(1); });
+    std::thread tb([&] { b = run(2); });
+    ta.join();
+    tb.join();
+    CHECK(a == run(1));
+    CHECK(b == run(2));
+  }
+
+  TEST_CASE("initial weights follow PyTorch's default uniform(-1/sqrt(fan_in), 1/sqrt(fan_in))") {
+    Cnn cnn(CnnConfig{}, 1);
+    const std::vector<ParamView> params = cnn.Parameters();
+    // fan_in per layer: conv in*kernel, dense in.
+    const std::vector<double> fan_in{2 * 3,    24 * 3,  32 * 3, 64 * 3, 128 * 3, 256 * 3,
+                                     512 * 3, 1024, 256,    128,    64};
+    REQUIRE(params.size() == 2 * fan_in.size());
+    for (size_t i = 0; i < params.size(); ++i) {
+      const double bound = 1.0 / std::sqrt(fan_in[i / 2]);
+      Eigen::Map<const Eigen::VectorXf> v(params[i].data, params[i].size);
+      INFO(params[i].name);
+      CHECK(v.cwiseAbs().maxCoeff() <= bound);
+      if (v.size() >= 128) {
+        // Uniform on [-b, b]: max near b, mean near 0, mean square near b^2 / 3.
+        CHECK(v.cwiseAbs().maxCoeff() > 0.9 * bound);
+        CHECK(std::abs(v.mean()) < 0.2 * bound);
+        CHECK(v.squaredNorm() / static_cast<double>(v.size()) == doctest::Approx(bound * bound / 3).epsilon(0.25));
+      }
+    }
+  }
+}
+
+TEST_SUITE("nn.layout") {
+  TEST_CASE("Parameters and Gradients name every tensor in the model-file layout") {
+    Cnn cnn(SmallConfig({4, 6}, 5, {7, 3}, 9, 2), 1);
+    CHECK(cnn.num_parameters() ==
+          (4 * 5 * 2 + 4) + (6 * 5 * 4 + 6) + (7 * 6 + 7) + (3 * 7 + 3) + (4 * 3 + 4));
+    const std::vector<ParamView> p = cnn.Parameters();
+    const std::vector<ParamView> g = cnn.Gradients();
+    const std::vector<std::pair<std::string, size_t>> expected{
+        {"conv0.weight", 4 * 5 * 2}, {"conv0.bias", 4}, {"conv1.weight", 6 * 5 * 4},
+        {"conv1.bias", 6},           {"dense0.weight", 7 * 6}, {"dense0.bias", 7},
+        {"dense1.weight", 3 * 7},    {"dense1.bias", 3},  {"head.weight", 4 * 3},
+        {"head.bias", 4}};
+    REQUIRE(p.size() == expected.size());
+    REQUIRE(g.size() == expected.size());
+    for (size_t i = 0; i < p.size(); ++i) {
+      CHECK(p[i].name == expected[i].first);
+      CHECK(p[i].size == expected[i].second);
+      CHECK(g[i].name == p[i].name);
+      CHECK(g[i].size == p[i].size);
+      CHECK(g[i].data != p[i].data);
+    }
+  }
+
+  TEST_CASE("a conv weight is indexed [out][kernel][in]") {
+    // One filter, kernel 3, zero weights but a single tap: output = w * x[t + k - 1][c].
+    Cnn cnn(SmallConfig({1}, 3, {}, 4, 1), 1);
+    std::vector<ParamView> p = cnn.Parameters();
+    std::fill(p[0].data, p[0].data + p[0].size, 0.0f);
+    p[0].data[2 * 2 + 1] = 1.0f;  // out 0, tap k = 2 (x[t+1]), in channel 1 (y)
+    p[1].data[0] = 0.0f;
+    p[2].data[0] = 1.0f;  // head: out = pooled, twice
+    p[2].data[1] = 1.0f;
+    p[3].data[0] = p[3].data[1] = 0.0f;
+    Matrix x(1, 8);
+    x << 0, 1, 0, 7, 0, 3, 0, 5;  // y = 1, 7, 3, 5: max over t of y[t+1] (zero past the end) = 7
+    const Matrix y = cnn.Forward(x);
+    CHECK(y(0, 0) == 7.0f);
+    CHECK(y(0, 1) == 7.0f);
+  }
+
+  TEST_CASE("ToNetworkSpec copies the weights in the schema's layer list") {
+    Cnn cnn(SmallConfig({4, 6}, 4, {7}, 9, 3, Activation::kRelu), 1);
+    const formats::NetworkSpec spec = cnn.ToNetworkSpec(5);
+    CHECK(spec.first_step == 5);
+    CHECK(spec.output_steps == 3);
+    REQUIRE(spec.layers.size() == 5);
+    CHECK(spec.layers[0].kind == formats::LayerKind::kConv1D);
+    CHECK(spec.layers[1].kind == formats::LayerKind::kConv1D);
+    CHECK(spec.layers[2].kind == formats::LayerKind::kGlobalMaxPool1D);
+    CHECK(spec.layers[3].kind == formats::LayerKind::kDense);
+    CHECK(spec.layers[4].kind == formats::LayerKind::kDense);
+    CHECK(spec.layers[1].kernel_size == 4);
+    CHECK(spec.layers[1].in == 4);
+    CHECK(spec.layers[1].out == 6);
+    CHECK(spec.layers[0].activation == formats::Activation::kRelu);
+    CHECK(spec.layers[3].activation == formats::Activation::kRelu);
+    CHECK(spec.layers[4].activation == formats::Activation::kLinear);
+    const std::vector<ParamView> p = cnn.Parameters();
+    const int layer_of[] = {0, 0, 1, 1, 3, 3, 4, 4};
+    for (size_t i = 0; i < p.size(); ++i) {
+      const formats::LayerSpec& l = spec.layers[layer_of[i]];
+      const std::vector<float>& v = i % 2 == 0 ? l.weights : l.bias;
+      INFO(p[i].name);
+      CHECK(v == std::vector<float>(p[i].data, p[i].data + p[i].size));
+    }
+  }
+}
+
+}  // namespace
+}  // namespace trajcast::nn
