@@ -1,0 +1,128 @@
+// `trajcast bootstrap`: trajectories from raw dashcam video (PAPER.md, "classic bootstrapping").
+//
+// Windows: window k starts at output frame t_k = k (beta + 1) and covers t_k .. t_k + beta, so
+// windows neither overlap nor leave gaps. At t_k the detector runs once; SelectVehicles picks at
+// most max_vehicles boxes; each gets a cv::TrackerMIL initialised on that frame and updated on
+// every later frame of the window. A track therefore has beta + 1 observations (the detection box
+// at t_k, then beta MIL boxes). A window the video ends inside is dropped (warning), so a video
+// shorter than beta + 1 frames yields a valid tracks CSV with a header and no rows.
+//
+// Speed: MIL runs on a grey, `track_scale`-downscaled copy of the frame, with its search radius
+// (`mil_search`, in downscaled pixels) and its Haar feature count as parameters. Frames are decoded
+// ahead in a thread of their own. The trackers of one frame run one after the other, because
+// OpenCV 4.6's MIL is not safe to run in parallel threads (ClfMilBoost::update keeps its scores
+// in function-local statics: concurrent updates race and the tracks change from run to run);
+// each update spreads its Haar feature extraction over `threads` OpenCV threads instead.
+// Boxes are mapped back to full-resolution pixels for output and for the failure test, which
+// always uses the full-resolution colour frames (failure_test.h).
+#ifndef TRAJCAST_TOOLCHAIN_BOOTSTRAP_BOOTSTRAP_H_
+#define TRAJCAST_TOOLCHAIN_BOOTSTRAP_BOOTSTRAP_H_
+
+#include <opencv2/core.hpp>
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "formats/tracks_csv.h"
+#include "toolchain/bootstrap/detector.h"
+#include "toolchain/bootstrap/failure_test.h"
+
+namespace trajcast::bootstrap {
+
+struct SelectionParams {
+  std::vector<std::string> classes = {"car", "bus", "truck"};
+  float conf = 0.4f;
+  cv::Size min_box = {20, 15};  // width, height in pixels
+  int max_vehicles = 3;
+  float nms_iou = 0.45f;        // across classes: one vehicle seen as "car" and "truck" is one
+};
+
+// Keeps detections of the listed classes with score >= conf and w >= min_box.width and
+// h >= min_box.height; suppresses overlaps across classes (IoU > nms_iou, higher score kept); then
+// orders by box area (largest first: nearest, best tracked), ties by score, and keeps the first
+// max_vehicles.
+std::vector<Detection> SelectVehicles(const std::vector<Detection>& dets, const SelectionParams& p);
+
+// Window start frames t_k = k (beta + 1) of the windows that fit completely in n_frames frames.
+std::vector<int64_t> WindowStarts(int64_t n_frames, int beta);
+
+// Defaults chosen on `trajcast synth` scenes (1280x720, 20 fps; README.md): full resolution, a
+// search radius of 8 px instead of OpenCV's 25, positives within 2 px instead of 3 and 30 instead
+// of 65 negatives per update: the mean centre error did not grow (it fell), the CPU time per
+// update fell to about a third.
+struct MilParams {
+  // Tracking frame = full frame scaled by track_scale (0 < s <= 1); 0: automatic, the scale that
+  // makes the tracking frame at most track_width pixels wide (1280x720 -> 0.5 with 640).
+  double track_scale = 1;
+  int track_width = 640;
+  // samplerSearchWinSize in tracking-frame pixels; 0: automatic, OpenCV's default 25 scaled with
+  // the frame (round(25 s)).
+  int search_radius = 8;
+  int init_radius = 2;       // samplerInitInRadius: positives within this radius (also on update)
+  int max_negatives = 30;    // samplerInitMaxNegNum: negatives drawn per init and update
+  int num_features = 250;    // featureSetNumFeatures (>= 250 in OpenCV 4.6, see CheckOptions)
+};
+
+struct BootstrapOptions {
+  std::string video;          // file or directory of frames
+  double fps = 0;             // resample to this rate; 0: keep the source rate
+  double dir_fps = 20;        // rate of a frame directory
+  int alpha = 25, beta = 50;
+  SelectionParams selection;
+  MilParams mil;
+  FailureTestParams failure;
+  int threads = 2;            // OpenCV threads (cv::setNumThreads) during the run
+  bool prefetch = true;       // decode the next frames in a thread of their own
+  std::string review_dir;     // empty: no review output
+  bool progress = true;       // progress bar on stderr (warnings are printed either way)
+  std::string sequence;       // the tracks CSV `sequence`; empty: the video's file stem
+};
+
+// Validates options that need no file; throws std::runtime_error naming the flag.
+void CheckOptions(const BootstrapOptions& o);
+
+// The scale and search radius actually used for a frame of the given width (resolves the 0s).
+MilParams EffectiveMilParams(const MilParams& p, int frame_width);
+
+struct BootTrack {
+  int64_t track_id = 0;
+  int window = 0;
+  int64_t start_frame = 0;
+  std::string cls;
+  float score = 0;
+  FailureVerdict verdict;
+  bool lost = false;  // MIL reported a loss; the track stops there and is marked failed
+  std::vector<cv::Rect2f> boxes;       // one per frame from start_frame, full-resolution pixels
+  std::vector<cv::Rect> negatives;     // the failure test's neighbour crops (detection frame)
+};
+
+struct BootstrapResult {
+  std::string sequence;
+  cv::Size frame_size;
+  double fps = 0;                   // rate of the frame indices below
+  double source_fps = 0;
+  std::vector<BootTrack> tracks;
+  std::vector<int64_t> source_index;  // output frame -> source frame
+  int windows = 0, windows_without_vehicles = 0;
+  int64_t frames = 0;               // output frames read
+  int64_t dropped_tail_frames = 0;  // frames of an incomplete last window
+  std::vector<std::string> warnings;
+  MilParams mil;                    // effective tracking parameters
+  // Wall-clock seconds; decode counts only the time the pipeline waited for a frame.
+  double seconds_total = 0, seconds_decode = 0, seconds_detect = 0, seconds_track = 0,
+         seconds_failure_test = 0, seconds_review = 0;
+};
+
+// Runs the bootstrap. The detector must already be loaded (MakeDetector) so that model errors
+// come before any frame is read. Warnings go to result.warnings and, if progress is on, stderr.
+BootstrapResult RunBootstrap(const BootstrapOptions& o, Detector& detector);
+
+// Tracks CSV of the result (formats/tracks_csv.h): sequence = the video's stem, score = the
+// detection score on every row, class, failed, kl_positive, kl_negative.
+formats::TracksFile ToTracksFile(const BootstrapResult& r);
+
+}  // namespace trajcast::bootstrap
+
+#endif  // TRAJCAST_TOOLCHAIN_BOOTSTRAP_BOOTSTRAP_H_

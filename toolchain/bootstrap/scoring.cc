@@ -1,0 +1,162 @@
+#include "toolchain/bootstrap/scoring.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <stdexcept>
+
+#include "formats/atomic_file.h"
+
+namespace trajcast::bootstrap {
+namespace {
+
+cv::Rect2f BoxOf(const formats::Observation& o) { return {o.cx - o.w / 2, o.cy - o.h / 2, o.w, o.h}; }
+
+float Iou(const cv::Rect2f& a, const cv::Rect2f& b) {
+  const float inter = (a & b).area();
+  const float uni = a.area() + b.area() - inter;
+  return uni > 0 ? inter / uni : 0.f;
+}
+
+}  // namespace
+
+std::set<int64_t> ReadOppositeTrackIds(const std::string& path) {
+  const std::vector<uint8_t> bytes = formats::ReadFileBytes(path);
+  nlohmann::json j;
+  try {
+    j = nlohmann::json::parse(bytes.begin(), bytes.end());
+  } catch (const std::exception& e) {
+    throw std::runtime_error("scene '" + path + "' is not valid JSON: " + e.what());
+  }
+  std::set<int64_t> ids;
+  for (const char* key : {"opposite_track_ids", "failure_candidates"}) {
+    if (j.contains(key) && j[key].is_array()) {
+      for (const auto& v : j[key]) ids.insert(v.get<int64_t>());
+    }
+  }
+  if (j.contains("vehicles") && j["vehicles"].is_array()) {
+    for (const auto& v : j["vehicles"]) {
+      bool opposite = v.value("opposite", false);
+      for (const char* key : {"carriageway", "direction"}) {
+        if (v.contains(key) && v[key].is_string()) {
+          const std::string s = v[key].get<std::string>();
+          opposite = opposite || s == "opposite" || s == "oncoming";
+        }
+      }
+      if (!opposite) continue;
+      if (v.contains("track_id")) {
+        ids.insert(v["track_id"].get<int64_t>());
+      } else if (v.contains("id")) {
+        ids.insert(v["id"].get<int64_t>());
+      } else {
+        throw std::runtime_error("scene '" + path + "': an opposite-carriageway vehicle has no track_id/id");
+      }
+    }
+  }
+  return ids;
+}
+
+Scores ScoreAgainstTruth(const BootstrapResult& result, const formats::TracksFile& truth,
+                         const std::set<int64_t>& opposite, const ScoreParams& p) {
+  // truth id -> frame -> observation
+  std::map<int64_t, std::map<int64_t, formats::Observation>> by_id;
+  for (const formats::Track& t : truth.tracks) {
+    for (const formats::Observation& o : t.observations) by_id[t.track_id][o.frame] = o;
+  }
+  auto src = [&](int64_t out_frame) {
+    return out_frame >= 0 && out_frame < static_cast<int64_t>(result.source_index.size())
+               ? result.source_index[static_cast<size_t>(out_frame)]
+               : out_frame;
+  };
+  Scores s;
+  double err_sum = 0;
+  std::vector<double> track_means;
+  for (const BootTrack& t : result.tracks) {
+    TrackScore ts;
+    ts.track_id = t.track_id;
+    ts.flagged = t.verdict.failed;
+    const int64_t f0 = src(t.start_frame);
+    for (const auto& [id, frames] : by_id) {
+      auto it = frames.find(f0);
+      if (it == frames.end()) continue;
+      const float iou = Iou(BoxOf(it->second), t.boxes.front());
+      if (iou > ts.match_iou) ts.match_iou = iou, ts.truth_id = id;
+    }
+    if (ts.match_iou < p.match_iou) ts.truth_id = -1;
+    if (ts.truth_id < 0) {
+      ts.truly_failed = true;
+      ts.why = "unmatched";
+    } else {
+      ++s.matched;
+      const auto& frames = by_id[ts.truth_id];
+      double sum = 0;
+      int n = 0;
+      for (size_t i = 0; i < t.boxes.size(); ++i) {
+        auto it = frames.find(src(t.start_frame + static_cast<int64_t>(i)));
+        if (it == frames.end()) continue;
+        const cv::Rect2f& b = t.boxes[i];
+        const double e = std::hypot(b.x + b.width / 2 - it->second.cx, b.y + b.height / 2 - it->second.cy);
+        sum += e, ++n;
+        if (i + 1 == t.boxes.size()) ts.end_error_px = e;
+      }
+      ts.mean_error_px = n > 0 ? sum / n : 0;
+      err_sum += sum;
+      s.observations += n;
+      if (n > 0) track_means.push_back(ts.mean_error_px);
+      const int64_t end_frame = src(t.start_frame + static_cast<int64_t>(t.boxes.size()) - 1);
+      auto end = frames.find(end_frame);
+      if (opposite.count(ts.truth_id) != 0) {
+        ts.truly_failed = true, ts.why = "opposite carriageway";
+      } else if (end == frames.end() || t.lost) {
+        ts.truly_failed = true, ts.why = t.lost ? "tracker lost" : "vehicle gone at the end";
+      } else if (ts.end_error_px > p.fail_frac * end->second.w) {
+        ts.truly_failed = true, ts.why = "end error above fail_frac x width";
+      }
+    }
+    if (ts.flagged && ts.truly_failed) ++s.tp;
+    if (ts.flagged && !ts.truly_failed) ++s.fp;
+    if (!ts.flagged && ts.truly_failed) ++s.fn;
+    if (!ts.flagged && !ts.truly_failed) ++s.tn;
+    s.tracks.push_back(ts);
+  }
+  s.mean_centre_error_px = s.observations > 0 ? err_sum / static_cast<double>(s.observations) : 0;
+  if (!track_means.empty()) {
+    std::sort(track_means.begin(), track_means.end());
+    const size_t m = track_means.size();
+    s.median_track_error_px = m % 2 ? track_means[m / 2] : (track_means[m / 2 - 1] + track_means[m / 2]) / 2;
+  }
+  s.precision_defined = s.tp + s.fp > 0;
+  s.recall_defined = s.tp + s.fn > 0;
+  s.precision = s.precision_defined ? static_cast<double>(s.tp) / (s.tp + s.fp) : 0;
+  s.recall = s.recall_defined ? static_cast<double>(s.tp) / (s.tp + s.fn) : 0;
+  s.f1 = s.precision + s.recall > 0 ? 2 * s.precision * s.recall / (s.precision + s.recall) : 0;
+  return s;
+}
+
+nlohmann::json ScoresToJson(const Scores& s, const ScoreParams& p) {
+  nlohmann::json j;
+  j["rule"] = {{"match_iou", p.match_iou}, {"fail_frac", p.fail_frac},
+               {"matching", "largest IoU with a truth box at the detection frame, >= match_iou"},
+               {"true_failure",
+                "unmatched, or truth absent at the last frame, or end centre error > fail_frac x truth width, "
+                "or opposite carriageway"}};
+  j["tracks"] = s.tracks.size();
+  j["matched"] = s.matched;
+  j["observations"] = s.observations;
+  j["mean_centre_error_px"] = s.mean_centre_error_px;
+  j["median_track_error_px"] = s.median_track_error_px;
+  j["failure_test"] = {{"tp", s.tp}, {"fp", s.fp}, {"fn", s.fn}, {"tn", s.tn},
+                       {"precision", s.precision_defined ? nlohmann::json(s.precision) : nlohmann::json()},
+                       {"recall", s.recall_defined ? nlohmann::json(s.recall) : nlohmann::json()},
+                       {"f1", s.f1}};
+  nlohmann::json per = nlohmann::json::array();
+  for (const TrackScore& t : s.tracks) {
+    per.push_back({{"track_id", t.track_id}, {"truth_id", t.truth_id}, {"match_iou", t.match_iou},
+                   {"mean_error_px", t.mean_error_px}, {"end_error_px", t.end_error_px},
+                   {"truly_failed", t.truly_failed}, {"why", t.why}, {"flagged", t.flagged}});
+  }
+  j["per_track"] = per;
+  return j;
+}
+
+}  // namespace trajcast::bootstrap
