@@ -2,7 +2,7 @@
 # OpenCV is used by bootstrap/ only, Eigen by train/ only (DESIGN.md).
 find_package(CLI11 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
-find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio dnn tracking)
+find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio video dnn tracking)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
 

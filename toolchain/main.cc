@@ -12,6 +12,15 @@ int main(int argc, char** argv) {
   app.set_version_flag("--version", std::string("trajcast ") + trajcast::kToolVersion);
   app.require_subcommand(1);
   // BEGIN subcommands (keep one line per command; each part adds its own)
+  trajcast::cli::SetupSimulateCommand(app);
+  trajcast::cli::SetupImportCommand(app);
+  trajcast::cli::SetupTrainCommand(app);
+  trajcast::cli::SetupEvalCommand(app);
+  trajcast::cli::SetupExportCommand(app);
+  trajcast::cli::SetupInspectCommand(app);
+  trajcast::cli::SetupSynthCommand(app);
+  trajcast::cli::SetupReviewCommand(app);
+  trajcast::cli::SetupBootstrapCommand(app);
   // END subcommands
   try {
     app.parse(argc, argv);

@@ -1,0 +1,211 @@
+// End to end on small synthetic tracks with a tiny CNN: report keys, checkpoints, resume, eval,
+// export round trip through the runtime, inspect.
+#include <doctest/doctest.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+
+#include "formats/atomic_file.h"
+#include "formats/tracks_csv.h"
+#include "toolchain/train/cnn_model.h"
+#include "toolchain/train/export.h"
+#include "toolchain/train/run.h"
+
+namespace tt = trajcast::train;
+namespace tf = trajcast::formats;
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path TempDir(const std::string& name) {
+  const fs::path p = fs::temp_directory_path() / ("trajcast_train_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(p);
+  fs::create_directories(p);
+  return p;
+}
+
+// Curved tracks in 6 sequences: x drifts with a per-track velocity, y bends.
+std::string WriteSyntheticTracks(const fs::path& dir) {
+  tf::TracksFile f;
+  for (int s = 0; s < 6; ++s) {
+    for (int k = 0; k < 4; ++k) {
+      tf::Track t;
+      t.sequence = "s" + std::to_string(s);
+      t.track_id = k;
+      const double vx = -3 + 1.3 * k + 0.4 * s, vy = 0.2 * (k - 1.5), bend = 0.01 * (s - 2.5);
+      for (int i = 0; i < 150; ++i) {
+        tf::Observation o;
+        o.frame = i;
+        o.cx = static_cast<float>(400 + 20 * s + vx * i + 3 * std::sin(0.05 * i + k));
+        o.cy = static_cast<float>(150 + 10 * k + vy * i + bend * i * i);
+        o.w = 20;
+        o.h = 15;
+        t.observations.push_back(o);
+      }
+      f.tracks.push_back(t);
+    }
+  }
+  const std::string path = (dir / "tracks.csv").string();
+  tf::WriteTracksCsv(path, f);
+  return path;
+}
+
+tt::TrainSettings TinySettings(const std::string& tracks, const std::string& out) {
+  tt::TrainSettings s;
+  s.tracks = tracks;
+  s.out = out;
+  s.stride = 25;
+  s.cnn.cnn.filters = {4, 6};
+  s.cnn.cnn.dense = {8};
+  s.cnn.epochs = 2;
+  s.cnn.batch = 8;
+  s.cnn.lr = 1e-3f;
+  s.cnn.threads = 1;
+  s.progress = false;
+  return s;
+}
+
+nlohmann::json ReadJson(const fs::path& p) {
+  std::ifstream in(p);
+  return nlohmann::json::parse(in);
+}
+
+}  // namespace
+
+TEST_SUITE("train.run") {
+  TEST_CASE("a training run writes every method's metrics, checkpoints, baselines and plots") {
+    const fs::path dir = TempDir("run");
+    const std::string tracks = WriteSyntheticTracks(dir);
+    const std::string out = (dir / "run").string();
+    std::ostringstream log;
+    const nlohmann::json report = tt::RunTrain(TinySettings(tracks, out), log);
+    for (const auto& name : tt::MethodOrder()) {
+      CAPTURE(name);
+      REQUIRE(report.at("methods").contains(name));
+      const auto& m = report.at("methods").at(name);
+      for (const char* key : {"mse", "ade", "fde", "median_displacement", "p90_displacement"}) {
+        CAPTURE(key);
+        CHECK(std::isfinite(m.at(key).get<double>()));
+      }
+      CHECK(m.at("per_step_rmse").size() == 25);
+      CHECK(m.at("block_mse").size() == 5);
+    }
+    const auto& ind = report.at("methods").at("cnn_independent");
+    double sum = 0;
+    for (const auto& b : ind.at("block_mse")) sum += b.get<double>();
+    CHECK(ind.at("block_mse_sum").get<double>() == doctest::Approx(sum));
+    for (const char* key : {"split", "counts", "seed", "settings", "best_method", "tracks"}) CHECK(report.contains(key));
+    CHECK(report.at("counts").at("windows") == 24 * 5);  // (150 - 50) / 25 + 1 windows per track
+    CHECK(report.at("counts").at("train").get<int>() + report.at("counts").at("val").get<int>() +
+              report.at("counts").at("test").get<int>() == 120);
+    // Constant acceleration and Kalman beat the mean on smooth tracks.
+    CHECK(report.at("methods").at("constant_acceleration").at("mse") < report.at("methods").at("mean").at("mse"));
+    // The file on disk is the returned report.
+    CHECK(ReadJson(fs::path(out) / "report.json") == report);
+    for (const char* f : {"run.json", "baselines.json", "cnn_joint.ckpt", "cnn_independent.ckpt", "cnn_iterative.ckpt",
+                          "learning_joint.png", "fig4b_joint_blocks.png", "fig5_independent.png",
+                          "learning_iterative.png", "learning_curves.png", "fig3_trajectory.png",
+                          "error_vs_horizon.png"}) {
+      CAPTURE(f);
+      CHECK(fs::exists(fs::path(out) / f));
+    }
+    CHECK(log.str().find("Table 2") != std::string::npos);
+    // A second run into the same directory is refused without --resume / --overwrite.
+    CHECK_THROWS_WITH_AS(tt::RunTrain(TinySettings(tracks, out), log), doctest::Contains("--resume"), std::runtime_error);
+
+    // eval on the same tracks: every saved method, same format.
+    const nlohmann::json ev = tt::RunEval(tracks, out, (dir / "eval").string(), log, false);
+    CHECK(ev.at("methods").size() == 10);
+    CHECK(ev.at("counts").at("test") == 120);
+    CHECK(fs::exists(dir / "eval" / "report.json"));
+
+    // Export: runtime forecasts equal the Eigen forward pass, for every strategy.
+    for (const char* s : {"joint", "independent", "iterative"}) {
+      CAPTURE(s);
+      const std::string model = (dir / (std::string(s) + ".tcm")).string();
+      const tt::ExportResult r = tt::ExportCheckpoint((fs::path(out) / ("cnn_" + std::string(s) + ".ckpt")).string(), model);
+      CHECK(r.round_trip.windows == report.at("counts").at("test").get<size_t>());
+      CHECK(r.round_trip.max_abs_error < 1e-3);
+      MESSAGE(std::string(s) << ": round-trip max abs error " << r.round_trip.max_abs_error << " px");
+      std::ostringstream text;
+      CHECK(tt::InspectModel(tf::ReadFileBytes(model), text));
+      CHECK(text.str().find(std::string("strategy ") + s) != std::string::npos);
+      CHECK(text.str().find("test_mse") != std::string::npos);
+    }
+    fs::remove_all(dir);
+  }
+
+  TEST_CASE("resuming a run continues its epochs and matches an uninterrupted run") {
+    const fs::path dir = TempDir("resume");
+    const std::string tracks = WriteSyntheticTracks(dir);
+    tt::TrainSettings s = TinySettings(tracks, (dir / "a").string());
+    s.strategies = {tt::CnnStrategy::kJoint};
+    s.plots = false;
+    s.cnn.patience = 100;
+    std::ostringstream log;
+    tt::RunTrain(s, log);
+    const std::string ckpt = (dir / "a" / "cnn_joint.ckpt").string();
+    CHECK(tt::LoadCheckpoint(ckpt).header.at("epochs_done") == 2);
+    s.cnn.epochs = 4;
+    s.resume = true;
+    tt::RunTrain(s, log);
+    const tt::CnnCheckpoint resumed = tt::LoadCheckpoint(ckpt, true);
+    CHECK(resumed.header.at("epochs_done") == 4);
+    REQUIRE(resumed.header.at("nets")[0].at("history").size() == 4);
+
+    tt::TrainSettings fresh = s;
+    fresh.resume = false;
+    fresh.out = (dir / "b").string();
+    tt::RunTrain(fresh, log);
+    const tt::CnnCheckpoint straight = tt::LoadCheckpoint((dir / "b" / "cnn_joint.ckpt").string(), true);
+    const auto& h1 = resumed.header.at("nets")[0].at("history");
+    const auto& h2 = straight.header.at("nets")[0].at("history");
+    for (size_t e = 0; e < 4; ++e) {
+      CHECK(h1[e].at("val_mse").get<double>() == doctest::Approx(h2[e].at("val_mse").get<double>()).epsilon(1e-6));
+    }
+    // A resume with other settings is refused.
+    s.cnn.lr = 5e-4f;
+    CHECK_THROWS_WITH_AS(tt::RunTrain(s, log), doctest::Contains("other data or settings"), std::runtime_error);
+    // A corrupt checkpoint is reported, not half-read.
+    std::string bytes;
+    {
+      std::ifstream in(ckpt, std::ios::binary);
+      bytes.assign(std::istreambuf_iterator<char>(in), {});
+    }
+    tf::WriteFileAtomically(ckpt, bytes.substr(0, bytes.size() / 2));
+    CHECK_THROWS_AS(tt::LoadCheckpoint(ckpt), std::runtime_error);
+    fs::remove_all(dir);
+  }
+
+  TEST_CASE("the iterative forecaster re-takes its reference at every rolled-out step") {
+    // A 1-step "network" that predicts zero in normalised units: with relative normalisation and
+    // output mean m, each step adds m to the last position, so the forecast is last + k m.
+    trajcast::nn::CnnConfig cfg;
+    cfg.filters = {2};
+    cfg.dense = {};
+    cfg.input_steps = 3;
+    cfg.output_steps = 1;
+    trajcast::nn::Cnn net(cfg, 1);
+    for (auto& p : net.Parameters()) std::fill(p.data, p.data + p.size, 0.0f);
+    tt::CnnForecaster f;
+    f.strategy = tt::CnnStrategy::kIterative;
+    f.alpha = 3;
+    f.beta = 6;
+    f.normalization.relative_to_last = true;
+    f.normalization.output_mean = {2.0f, -1.0f};
+    f.nets.push_back(net);
+    f.first_step = {0};
+    tt::Matrix past(1, 6);
+    past << 10, 20, 11, 19, 12, 18;
+    const tt::Matrix out = f.Predict(past);
+    REQUIRE(out.cols() == 6);
+    for (int k = 0; k < 3; ++k) {
+      CHECK(out(0, 2 * k) == doctest::Approx(12 + 2.0 * (k + 1)));
+      CHECK(out(0, 2 * k + 1) == doctest::Approx(18 - 1.0 * (k + 1)));
+    }
+  }
+}

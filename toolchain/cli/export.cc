@@ -1,0 +1,41 @@
+// trajcast export --checkpoint DIR/cnn_joint.ckpt --out model.tcm
+#include <CLI/CLI.hpp>
+
+#include <cstdio>
+#include <iostream>
+#include <memory>
+
+#include "toolchain/cli/commands.h"
+#include "toolchain/train/export.h"
+
+namespace trajcast::cli {
+namespace {
+
+struct ExportOptions {
+  std::string checkpoint, out;
+  double tolerance = 1e-3;
+};
+
+void RunExport(const ExportOptions& o) {
+  const train::ExportResult r = train::ExportCheckpoint(o.checkpoint, o.out, o.tolerance);
+  std::printf("wrote %s (%zu bytes)\nround trip: runtime vs Eigen forward on %zu test windows: max abs error "
+              "%.3g px (limit %.3g px), arena %zu bytes for 1 vehicle: OK\n",
+              o.out.c_str(), r.bytes.size(), r.round_trip.windows, r.round_trip.max_abs_error, o.tolerance,
+              r.round_trip.arena_bytes);
+}
+
+}  // namespace
+
+void SetupExportCommand(CLI::App& app) {
+  auto opt = std::make_shared<ExportOptions>();
+  CLI::App* cmd = app.add_subcommand("export", "Write a trained CNN as a model file for the runtime and check "
+                                                "the runtime's forecasts against the Eigen forward pass");
+  cmd->add_option("--checkpoint", opt->checkpoint, "DIR/cnn_<strategy>.ckpt from `trajcast train`")
+      ->required()->check(CLI::ExistingFile);
+  cmd->add_option("--out", opt->out, "model file to write (.tcm)")->required();
+  cmd->add_option("--tolerance", opt->tolerance, "largest allowed |runtime - Eigen| in px")
+      ->capture_default_str()->check(CLI::PositiveNumber);
+  cmd->callback([opt] { RunExport(*opt); });
+}
+
+}  // namespace trajcast::cli

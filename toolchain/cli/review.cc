@@ -1,0 +1,87 @@
+// `trajcast review`: applies a person's keep/drop decisions to a tracks CSV and, given human
+// labels, scores the automatic tracking-failure test against them (toolchain/review/review.h).
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <memory>
+#include <optional>
+#include <string>
+
+#include "formats/atomic_file.h"
+#include "formats/tracks_csv.h"
+#include "toolchain/cli/commands.h"
+#include "toolchain/review/review.h"
+
+namespace trajcast::cli {
+namespace {
+
+struct ReviewOptions {
+  std::string tracks, decisions, out, json;
+  std::string undecided = "keep";
+};
+
+std::string Value(const std::optional<double>& v) {
+  if (!v) return "undefined";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.3f", *v);
+  return buf;
+}
+
+void RunReview(const ReviewOptions& o) {
+  const formats::TracksFile tracks = formats::ReadTracksCsv(o.tracks);
+  const review::DecisionsFile decisions = review::ReadDecisionsCsv(o.decisions);
+  const review::UndecidedRule rule = o.undecided == "drop" ? review::UndecidedRule::kDrop : review::UndecidedRule::kKeep;
+  const review::ApplyResult applied = review::ApplyDecisions(tracks, decisions, rule, o.decisions, o.tracks);
+  std::optional<review::Agreement> agreement;
+  const review::Confusion confusion = review::CompareWithLabels(tracks, decisions, o.tracks);
+  if (confusion.total() > 0) agreement = review::ComputeAgreement(confusion);
+
+  formats::WriteTracksCsv(o.out, applied.clean);
+  if (!o.json.empty()) formats::WriteFileAtomically(o.json, review::SummaryJson(applied, rule, agreement));
+
+  if (!applied.undecided.empty()) {
+    std::string some;
+    for (size_t i = 0; i < applied.undecided.size() && i < 5; ++i) {
+      some += (i ? ", " : "") + applied.undecided[i].first + "/" + std::to_string(applied.undecided[i].second);
+    }
+    if (applied.undecided.size() > 5) some += ", ...";
+    std::fprintf(stderr, "review: warning: %zu track(s) of %s have no decision in %s and are %s (--undecided %s): %s\n",
+                 applied.undecided.size(), o.tracks.c_str(), o.decisions.c_str(),
+                 rule == review::UndecidedRule::kKeep ? "kept" : "dropped", o.undecided.c_str(), some.c_str());
+  }
+  std::printf("review: %zu tracks: %zu kept, %zu dropped; wrote %s\n", applied.kept + applied.dropped, applied.kept,
+              applied.dropped, o.out.c_str());
+  if (agreement) {
+    const review::Confusion& c = agreement->confusion;
+    std::printf("review: automatic failure test vs human labels (%lld labelled tracks, positive = failed)\n",
+                static_cast<long long>(c.total()));
+    std::printf("                 human failed   human ok\n");
+    std::printf("  auto failed    TP %-10lld  FP %lld\n", static_cast<long long>(c.tp), static_cast<long long>(c.fp));
+    std::printf("  auto ok        FN %-10lld  TN %lld\n", static_cast<long long>(c.fn), static_cast<long long>(c.tn));
+    std::printf("  precision %s  recall %s  F1 %s  accuracy %s  Cohen's kappa %s\n", Value(agreement->precision).c_str(),
+                Value(agreement->recall).c_str(), Value(agreement->f1).c_str(), Value(agreement->accuracy).c_str(),
+                Value(agreement->kappa).c_str());
+  } else if (decisions.has_label) {
+    std::printf("review: the label column is empty: no agreement statistics\n");
+  }
+  if (!o.json.empty()) std::printf("review: wrote %s\n", o.json.c_str());
+}
+
+}  // namespace
+
+void SetupReviewCommand(CLI::App& app) {
+  auto o = std::make_shared<ReviewOptions>();
+  CLI::App* cmd = app.add_subcommand(
+      "review",
+      "Apply keep/drop decisions (decisions.csv: sequence,track_id,decision[,label]; decision keep|drop, "
+      "label failed|ok) and score the automatic failure flags against human labels");
+  cmd->add_option("--tracks", o->tracks, "Tracks CSV (e.g. from trajcast bootstrap)")->required();
+  cmd->add_option("--decisions", o->decisions, "decisions.csv: sequence,track_id,decision[,label]")->required();
+  cmd->add_option("--out", o->out, "Clean tracks CSV (written atomically)")->required();
+  cmd->add_option("--undecided", o->undecided, "What happens to tracks without a decision (a warning counts them)")
+      ->check(CLI::IsMember({"keep", "drop"}))
+      ->capture_default_str();
+  cmd->add_option("--json", o->json, "Also write the counts and agreement statistics as JSON");
+  cmd->callback([o]() { RunReview(*o); });
+}
+
+}  // namespace trajcast::cli

@@ -1,0 +1,493 @@
+#include "toolchain/train/baselines.h"
+
+#include <Eigen/Dense>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+#include <stdexcept>
+
+namespace trajcast::train {
+namespace {
+
+using Index = Eigen::Index;
+
+void CheckPast(const Matrix& past, int min_steps, const char* who) {
+  if (past.cols() < 2 * min_steps || past.cols() % 2 != 0) {
+    throw std::runtime_error(std::string(who) + ": needs at least " + std::to_string(min_steps) +
+                             " past steps");
+  }
+}
+
+double Seconds(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------- parameter-free
+
+Matrix PredictMean(const Matrix& past, uint32_t horizon) {
+  CheckPast(past, 1, "mean");
+  const Index steps = past.cols() / 2;
+  Matrix out(past.rows(), 2 * static_cast<Index>(horizon));
+  for (Index r = 0; r < past.rows(); ++r) {
+    double sx = 0, sy = 0;
+    for (Index t = 0; t < steps; ++t) {
+      sx += past(r, 2 * t);
+      sy += past(r, 2 * t + 1);
+    }
+    for (uint32_t k = 0; k < horizon; ++k) {
+      out(r, 2 * k) = static_cast<float>(sx / static_cast<double>(steps));
+      out(r, 2 * k + 1) = static_cast<float>(sy / static_cast<double>(steps));
+    }
+  }
+  return out;
+}
+
+Matrix PredictLastValue(const Matrix& past, uint32_t horizon) {
+  CheckPast(past, 1, "last_value");
+  Matrix out(past.rows(), 2 * static_cast<Index>(horizon));
+  for (Index r = 0; r < past.rows(); ++r) {
+    for (uint32_t k = 0; k < horizon; ++k) {
+      out(r, 2 * k) = past(r, past.cols() - 2);
+      out(r, 2 * k + 1) = past(r, past.cols() - 1);
+    }
+  }
+  return out;
+}
+
+Matrix PredictConstantVelocity(const Matrix& past, uint32_t horizon) {
+  CheckPast(past, 2, "constant_velocity");
+  const Index c = past.cols();
+  Matrix out(past.rows(), 2 * static_cast<Index>(horizon));
+  for (Index r = 0; r < past.rows(); ++r) {
+    for (int a = 0; a < 2; ++a) {
+      const double last = past(r, c - 2 + a);
+      const double v = last - past(r, c - 4 + a);
+      for (uint32_t k = 0; k < horizon; ++k) out(r, 2 * k + a) = static_cast<float>(last + (k + 1.0) * v);
+    }
+  }
+  return out;
+}
+
+Matrix PredictConstantAcceleration(const Matrix& past, uint32_t horizon) {
+  if (past.cols() < 6) return PredictConstantVelocity(past, horizon);
+  const Index c = past.cols();
+  Matrix out(past.rows(), 2 * static_cast<Index>(horizon));
+  for (Index r = 0; r < past.rows(); ++r) {
+    for (int a = 0; a < 2; ++a) {
+      const double p1 = past(r, c - 2 + a), p2 = past(r, c - 4 + a), p3 = past(r, c - 6 + a);
+      const double v = p1 - p2, acc = p1 - 2 * p2 + p3;
+      for (uint32_t k = 0; k < horizon; ++k) {
+        const double kk = k + 1.0;
+        out(r, 2 * k + a) = static_cast<float>(p1 + kk * v + kk * (kk + 1) / 2 * acc);
+      }
+    }
+  }
+  return out;
+}
+
+// ---------------------------------------------------------------- linear regression
+
+void LinearRegression::Fit(const MatrixD& x, const MatrixD& y) {
+  if (x.rows() != y.rows() || x.rows() == 0) throw std::runtime_error("linear regression: bad shapes");
+  const Eigen::RowVectorXd xm = x.colwise().mean();
+  const Eigen::RowVectorXd ym = y.colwise().mean();
+  const Eigen::MatrixXd xc = x.rowwise() - xm;
+  const Eigen::MatrixXd yc = y.rowwise() - ym;
+  Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> cod(xc);
+  weights = cod.solve(yc);
+  const Eigen::RowVectorXd b = ym - xm * Eigen::MatrixXd(weights);
+  bias.assign(b.data(), b.data() + b.size());
+}
+
+MatrixD LinearRegression::Predict(const MatrixD& x) const {
+  if (x.cols() != weights.rows()) throw std::runtime_error("linear regression: input width differs");
+  MatrixD out = x * weights;
+  for (Index r = 0; r < out.rows(); ++r) {
+    for (Index k = 0; k < out.cols(); ++k) out(r, k) += bias[static_cast<size_t>(k)];
+  }
+  return out;
+}
+
+// ---------------------------------------------------------------- decision tree
+
+void DecisionTree::Fit(const Matrix& x, const MatrixD& y) {
+  if (x.rows() != y.rows() || x.rows() == 0) throw std::runtime_error("decision tree: bad shapes");
+  constexpr double kFeatureThreshold = 1e-7;
+  constexpr double kEpsilon = 2.220446049250313e-16;
+  const Index n = x.rows(), d = x.cols(), m = y.cols();
+  nodes.clear();
+  std::vector<std::vector<double>> leaf_values;
+  std::vector<Index> samples(static_cast<size_t>(n));
+  std::iota(samples.begin(), samples.end(), 0);
+  struct Pending {
+    size_t start, end;
+    int32_t node;
+  };
+  nodes.emplace_back();
+  std::vector<Pending> stack{{0, samples.size(), 0}};
+  std::vector<double> total(static_cast<size_t>(m)), left(static_cast<size_t>(m));
+  std::vector<std::pair<float, Index>> sorted;
+  while (!stack.empty()) {
+    const Pending p = stack.back();
+    stack.pop_back();
+    const size_t count = p.end - p.start;
+    std::fill(total.begin(), total.end(), 0.0);
+    double sq = 0;
+    for (size_t i = p.start; i < p.end; ++i) {
+      for (Index k = 0; k < m; ++k) {
+        const double v = y(samples[i], k);
+        total[static_cast<size_t>(k)] += v;
+        sq += v * v;
+      }
+    }
+    double impurity = sq / static_cast<double>(count);
+    for (Index k = 0; k < m; ++k) {
+      const double mu = total[static_cast<size_t>(k)] / static_cast<double>(count);
+      impurity -= mu * mu;
+    }
+    impurity /= static_cast<double>(m);
+    int32_t best_feature = -1;
+    double best_proxy = -std::numeric_limits<double>::infinity(), best_threshold = 0;
+    if (count >= 2 && impurity > kEpsilon) {
+      for (Index f = 0; f < d; ++f) {
+        sorted.clear();
+        for (size_t i = p.start; i < p.end; ++i) sorted.emplace_back(x(samples[i], f), samples[i]);
+        std::stable_sort(sorted.begin(), sorted.end(),
+                         [](const auto& a, const auto& b) { return a.first < b.first; });
+        if (static_cast<double>(sorted.back().first) <= static_cast<double>(sorted.front().first) + kFeatureThreshold) {
+          continue;
+        }
+        std::fill(left.begin(), left.end(), 0.0);
+        for (size_t pos = 1; pos < count; ++pos) {
+          for (Index k = 0; k < m; ++k) left[static_cast<size_t>(k)] += y(sorted[pos - 1].second, k);
+          const double a = sorted[pos - 1].first, b = sorted[pos].first;
+          if (b <= a + kFeatureThreshold) continue;
+          const double nl = static_cast<double>(pos), nr = static_cast<double>(count - pos);
+          double proxy = 0;
+          for (size_t k = 0; k < left.size(); ++k) {
+            const double r = total[k] - left[k];
+            proxy += left[k] * left[k] / nl + r * r / nr;
+          }
+          if (proxy > best_proxy) {
+            best_proxy = proxy;
+            best_feature = static_cast<int32_t>(f);
+            double t = a / 2.0 + b / 2.0;
+            if (t == b || !std::isfinite(t)) t = a;
+            best_threshold = t;
+          }
+        }
+      }
+    }
+    if (best_feature < 0) {
+      std::vector<double> v(static_cast<size_t>(m));
+      for (size_t k = 0; k < v.size(); ++k) v[k] = total[k] / static_cast<double>(count);
+      nodes[static_cast<size_t>(p.node)].value = static_cast<int32_t>(leaf_values.size());
+      leaf_values.push_back(std::move(v));
+      continue;
+    }
+    const auto mid = std::stable_partition(
+        samples.begin() + static_cast<std::ptrdiff_t>(p.start), samples.begin() + static_cast<std::ptrdiff_t>(p.end),
+        [&](Index s) { return static_cast<double>(x(s, best_feature)) <= best_threshold; });
+    const size_t split = static_cast<size_t>(mid - samples.begin());
+    const int32_t l = static_cast<int32_t>(nodes.size());
+    nodes.emplace_back();
+    nodes.emplace_back();
+    Node& node = nodes[static_cast<size_t>(p.node)];
+    node.feature = best_feature;
+    node.threshold = best_threshold;
+    node.left = l;
+    node.right = l + 1;
+    stack.push_back({split, p.end, l + 1});
+    stack.push_back({p.start, split, l});
+  }
+  values.resize(static_cast<Index>(leaf_values.size()), m);
+  for (size_t i = 0; i < leaf_values.size(); ++i) {
+    for (Index k = 0; k < m; ++k) values(static_cast<Index>(i), k) = leaf_values[i][static_cast<size_t>(k)];
+  }
+}
+
+MatrixD DecisionTree::Predict(const Matrix& x) const {
+  if (nodes.empty()) throw std::runtime_error("decision tree: not fitted");
+  MatrixD out(x.rows(), values.cols());
+  for (Index r = 0; r < x.rows(); ++r) {
+    size_t i = 0;
+    while (nodes[i].feature >= 0) {
+      if (nodes[i].feature >= x.cols()) throw std::runtime_error("decision tree: input width differs");
+      i = static_cast<size_t>(static_cast<double>(x(r, nodes[i].feature)) <= nodes[i].threshold ? nodes[i].left
+                                                                                              : nodes[i].right);
+    }
+    out.row(r) = values.row(nodes[i].value);
+  }
+  return out;
+}
+
+size_t DecisionTree::depth() const {
+  if (nodes.empty()) return 0;
+  size_t best = 0;
+  std::vector<std::pair<size_t, size_t>> stack{{0, 0}};
+  while (!stack.empty()) {
+    const auto [i, dep] = stack.back();
+    stack.pop_back();
+    best = std::max(best, dep);
+    if (nodes[i].feature >= 0) {
+      stack.push_back({static_cast<size_t>(nodes[i].left), dep + 1});
+      stack.push_back({static_cast<size_t>(nodes[i].right), dep + 1});
+    }
+  }
+  return best;
+}
+
+// ---------------------------------------------------------------- Kalman filter
+
+namespace {
+
+struct Kf {
+  double x = 0, v = 0, p00 = 0, p01 = 0, p11 = 0;
+  void Start(double z0, double z1, double r) {
+    x = z1;
+    v = z1 - z0;
+    p00 = r;
+    p01 = r;
+    p11 = 2 * r;
+  }
+  void Predict(double q) {
+    x += v;
+    const double n00 = p00 + 2 * p01 + p11 + q / 3, n01 = p01 + p11 + q / 2, n11 = p11 + q;
+    p00 = n00;
+    p01 = n01;
+    p11 = n11;
+  }
+  // Returns the innovation log-likelihood term.
+  double Update(double z, double r) {
+    const double s = p00 + r, e = z - x;
+    const double k0 = p00 / s, k1 = p01 / s;
+    x += k0 * e;
+    v += k1 * e;
+    const double n00 = p00 - k0 * p00, n01 = p01 - k0 * p01, n11 = p11 - k1 * p01;
+    p00 = n00;
+    p01 = n01;
+    p11 = n11;
+    return -0.5 * (std::log(2 * M_PI * s) + e * e / s);
+  }
+};
+
+}  // namespace
+
+double KalmanLogLikelihood(const Matrix& series, int axis, double q, double r) {
+  const Index steps = series.cols() / 2;
+  double ll = 0;
+  for (Index row = 0; row < series.rows(); ++row) {
+    Kf kf;
+    kf.Start(series(row, axis), series(row, 2 + axis), r);
+    for (Index t = 2; t < steps; ++t) {
+      kf.Predict(q);
+      ll += kf.Update(series(row, 2 * t + axis), r);
+    }
+  }
+  return ll;
+}
+
+KalmanParams FitKalman(const Matrix& series) {
+  if (series.cols() < 6 || series.rows() == 0) throw std::runtime_error("kalman: need series of >= 3 steps");
+  KalmanParams out;
+  for (int axis = 0; axis < 2; ++axis) {
+    double best = -std::numeric_limits<double>::infinity(), bq = 0, br = 0;
+    auto search = [&](double q_lo, double r_lo, double step, int count) {
+      const double q0 = bq, r0 = br;
+      (void)q0;
+      (void)r0;
+      for (int i = 0; i < count; ++i) {
+        for (int j = 0; j < count; ++j) {
+          const double lq = q_lo + step * i, lr = r_lo + step * j;
+          const double ll = KalmanLogLikelihood(series, axis, std::pow(10.0, lq), std::pow(10.0, lr));
+          if (ll > best) {
+            best = ll;
+            bq = lq;
+            br = lr;
+          }
+        }
+      }
+    };
+    search(-4.0, -4.0, 0.25, 33);
+    search(bq - 0.25, br - 0.25, 0.025, 21);
+    out.q[static_cast<size_t>(axis)] = std::pow(10.0, bq);
+    out.r[static_cast<size_t>(axis)] = std::pow(10.0, br);
+    out.log_likelihood[static_cast<size_t>(axis)] = best;
+  }
+  return out;
+}
+
+Matrix PredictKalman(const KalmanParams& p, const Matrix& past, uint32_t horizon) {
+  CheckPast(past, 2, "kalman");
+  const Index steps = past.cols() / 2;
+  Matrix out(past.rows(), 2 * static_cast<Index>(horizon));
+  for (Index row = 0; row < past.rows(); ++row) {
+    for (int a = 0; a < 2; ++a) {
+      const double q = p.q[static_cast<size_t>(a)], r = p.r[static_cast<size_t>(a)];
+      Kf kf;
+      kf.Start(past(row, a), past(row, 2 + a), r);
+      for (Index t = 2; t < steps; ++t) {
+        kf.Predict(q);
+        kf.Update(past(row, 2 * t + a), r);
+      }
+      for (uint32_t k = 0; k < horizon; ++k) out(row, 2 * k + a) = static_cast<float>(kf.x + (k + 1.0) * kf.v);
+    }
+  }
+  return out;
+}
+
+// ---------------------------------------------------------------- the set
+
+namespace {
+
+// Inputs / targets of the learned regressors: pixels, or relative to the last past position.
+Matrix RegressorInputs(const Matrix& past, bool relative) {
+  Matrix x = past;
+  if (relative) {
+    for (Index r = 0; r < x.rows(); ++r) {
+      const float lx = past(r, past.cols() - 2), ly = past(r, past.cols() - 1);
+      for (Index k = 0; k < x.cols(); k += 2) {
+        x(r, k) -= lx;
+        x(r, k + 1) -= ly;
+      }
+    }
+  }
+  return x;
+}
+
+MatrixD ShiftTargets(const Matrix& past, const Matrix& future, bool relative, double sign) {
+  MatrixD y = future.cast<double>();
+  if (relative) {
+    for (Index r = 0; r < y.rows(); ++r) {
+      const double lx = past(r, past.cols() - 2), ly = past(r, past.cols() - 1);
+      for (Index k = 0; k < y.cols(); k += 2) {
+        y(r, k) += sign * lx;
+        y(r, k + 1) += sign * ly;
+      }
+    }
+  }
+  return y;
+}
+
+}  // namespace
+
+void Baselines::Fit(const Matrix& past, const Matrix& future, bool relative_fit) {
+  alpha = static_cast<uint32_t>(past.cols() / 2);
+  horizon = static_cast<uint32_t>(future.cols() / 2);
+  relative = relative_fit;
+  const Matrix x = RegressorInputs(past, relative);
+  const MatrixD y = ShiftTargets(past, future, relative, -1.0);
+  auto t0 = std::chrono::steady_clock::now();
+  linear.Fit(x.cast<double>(), y);
+  fit_seconds_linear = Seconds(t0);
+  t0 = std::chrono::steady_clock::now();
+  tree.Fit(x, y);
+  fit_seconds_tree = Seconds(t0);
+  t0 = std::chrono::steady_clock::now();
+  Matrix series(past.rows(), past.cols() + future.cols());
+  series << past, future;
+  kalman = FitKalman(series);
+  fit_seconds_kalman = Seconds(t0);
+}
+
+const std::vector<std::string>& Baselines::Names() {
+  static const std::vector<std::string> names{"mean",           "last_value",        "linear_regression",
+                                              "decision_tree",  "constant_velocity", "constant_acceleration",
+                                              "kalman"};
+  return names;
+}
+
+Matrix Baselines::Predict(const std::string& name, const Matrix& past) const {
+  if (past.cols() != 2 * static_cast<Index>(alpha)) {
+    throw std::runtime_error(name + ": expected " + std::to_string(alpha) + " past steps");
+  }
+  if (name == "mean") return PredictMean(past, horizon);
+  if (name == "last_value") return PredictLastValue(past, horizon);
+  if (name == "constant_velocity") return PredictConstantVelocity(past, horizon);
+  if (name == "constant_acceleration") return PredictConstantAcceleration(past, horizon);
+  if (name == "kalman") return PredictKalman(kalman, past, horizon);
+  const Matrix x = RegressorInputs(past, relative);
+  MatrixD y;
+  if (name == "linear_regression") {
+    y = linear.Predict(x.cast<double>());
+  } else if (name == "decision_tree") {
+    y = tree.Predict(x);
+  } else {
+    throw std::runtime_error("unknown baseline '" + name + "'");
+  }
+  return ShiftTargets(past, y.cast<float>(), relative, +1.0).cast<float>();
+}
+
+nlohmann::json Baselines::ToJson() const {
+  nlohmann::json j;
+  j["format"] = "trajcast-baselines";
+  j["version"] = 1;
+  j["alpha"] = alpha;
+  j["horizon"] = horizon;
+  j["relative"] = relative;
+  std::vector<double> w(linear.weights.data(), linear.weights.data() + linear.weights.size());
+  j["linear_regression"] = {{"inputs", linear.weights.rows()}, {"outputs", linear.weights.cols()},
+                            {"weights", w}, {"bias", linear.bias}};
+  nlohmann::json nodes = nlohmann::json::array();
+  for (const auto& n : tree.nodes) nodes.push_back({n.feature, n.threshold, n.left, n.right, n.value});
+  std::vector<double> v(tree.values.data(), tree.values.data() + tree.values.size());
+  j["decision_tree"] = {{"nodes", nodes}, {"outputs", tree.values.cols()}, {"values", v},
+                        {"leaves", tree.leaves()}, {"depth", tree.depth()}};
+  j["kalman"] = {{"q", kalman.q}, {"r", kalman.r}, {"log_likelihood", kalman.log_likelihood}};
+  j["fit_seconds"] = {{"linear_regression", fit_seconds_linear}, {"decision_tree", fit_seconds_tree},
+                      {"kalman", fit_seconds_kalman}};
+  return j;
+}
+
+Baselines Baselines::FromJson(const nlohmann::json& j) {
+  try {
+    if (j.at("format") != "trajcast-baselines" || j.at("version") != 1) {
+      throw std::runtime_error("not a trajcast baselines file (version 1)");
+    }
+    Baselines b;
+    b.alpha = j.at("alpha");
+    b.horizon = j.at("horizon");
+    b.relative = j.at("relative");
+    const auto& lr = j.at("linear_regression");
+    const Index in = lr.at("inputs"), out = lr.at("outputs");
+    const std::vector<double> w = lr.at("weights");
+    if (static_cast<Index>(w.size()) != in * out) throw std::runtime_error("linear_regression.weights size");
+    b.linear.weights = Eigen::Map<const MatrixD>(w.data(), in, out);
+    b.linear.bias = lr.at("bias").get<std::vector<double>>();
+    if (static_cast<Index>(b.linear.bias.size()) != out) throw std::runtime_error("linear_regression.bias size");
+    const auto& dt = j.at("decision_tree");
+    const Index outputs = dt.at("outputs");
+    const std::vector<double> v = dt.at("values");
+    if (outputs <= 0 || v.size() % static_cast<size_t>(outputs) != 0) throw std::runtime_error("decision_tree.values size");
+    b.tree.values = Eigen::Map<const MatrixD>(v.data(), static_cast<Index>(v.size()) / outputs, outputs);
+    for (const auto& n : dt.at("nodes")) {
+      DecisionTree::Node node;
+      node.feature = n.at(0);
+      node.threshold = n.at(1);
+      node.left = n.at(2);
+      node.right = n.at(3);
+      node.value = n.at(4);
+      b.tree.nodes.push_back(node);
+    }
+    const int32_t nn = static_cast<int32_t>(b.tree.nodes.size());
+    for (const auto& n : b.tree.nodes) {
+      const bool bad = n.feature >= 0 ? (n.left <= 0 || n.left >= nn || n.right <= 0 || n.right >= nn)
+                                      : (n.value < 0 || n.value >= b.tree.values.rows());
+      if (bad) throw std::runtime_error("decision_tree: node index out of range");
+    }
+    if (nn == 0) throw std::runtime_error("decision_tree: no nodes");
+    const auto& k = j.at("kalman");
+    b.kalman.q = k.at("q");
+    b.kalman.r = k.at("r");
+    b.kalman.log_likelihood = k.at("log_likelihood");
+    return b;
+  } catch (const nlohmann::json::exception& e) {
+    throw std::runtime_error(std::string("baselines: ") + e.what());
+  }
+}
+
+}  // namespace trajcast::train

@@ -1,0 +1,103 @@
+// Non-neural forecasters: the paper's baselines (mean, last value, linear regression, decision
+// tree) and the physical ones it lacks (constant velocity, constant acceleration, Kalman filter).
+//
+// Every forecaster maps past [n][2*alpha] pixels to future [n][2*horizon] pixels (dataset.h).
+// The learned regressors (linear regression, tree) are fitted either on raw pixels (relative =
+// false, the paper) or translation-invariantly on positions relative to the last past position
+// (relative = true: inputs p - last, targets future - last, prediction + last), matching the CNN's
+// --normalize setting.
+#ifndef TRAJCAST_TOOLCHAIN_TRAIN_BASELINES_H_
+#define TRAJCAST_TOOLCHAIN_TRAIN_BASELINES_H_
+
+#include <nlohmann/json.hpp>
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "toolchain/train/dataset.h"
+
+namespace trajcast::train {
+
+// ---- parameter-free ----
+Matrix PredictMean(const Matrix& past, uint32_t horizon);          // mean of the past, repeated
+Matrix PredictLastValue(const Matrix& past, uint32_t horizon);     // last position, repeated
+// v = p[-1] - p[-2]; p(k) = p[-1] + k v. Exact on constant-velocity motion.
+Matrix PredictConstantVelocity(const Matrix& past, uint32_t horizon);
+// v = p[-1] - p[-2], a = p[-1] - 2 p[-2] + p[-3]; p(k) = p[-1] + k v + k (k+1) / 2 a.
+// Exact on positions quadratic in time. Needs alpha >= 3 (falls back to velocity otherwise).
+Matrix PredictConstantAcceleration(const Matrix& past, uint32_t horizon);
+
+// ---- least squares: Y = X W + b, minimum-norm solution on centred data (as scikit-learn's
+// LinearRegression / scipy lstsq), computed in double with a complete orthogonal decomposition,
+// so rank-deficient inputs (e.g. the always-zero last relative position) are fine.
+struct LinearRegression {
+  MatrixD weights;             // [inputs][outputs]
+  std::vector<double> bias;    // [outputs]
+  void Fit(const MatrixD& x, const MatrixD& y);
+  MatrixD Predict(const MatrixD& x) const;
+};
+
+// ---- CART regression tree (scikit-learn DecisionTreeRegressor semantics with its defaults:
+// criterion squared_error averaged over outputs, min_samples_split = 2, min_samples_leaf = 1,
+// no depth limit): nodes split while they hold at least 2 samples with non-zero impurity and
+// some feature takes distinct values; the best split maximises the impurity decrease over every
+// feature and every midpoint between consecutive distinct values (features whose values differ by
+// at most 1e-7 are not split, as scikit-learn). Ties go to the lowest feature index (scikit-learn
+// visits features in a random order, so tied splits may pick a different threshold there).
+// Inputs are compared as float, thresholds are midpoints in double, as scikit-learn.
+struct DecisionTree {
+  struct Node {
+    int32_t feature = -1;  // -1: leaf
+    double threshold = 0;  // go left when x[feature] <= threshold
+    int32_t left = -1, right = -1;
+    int32_t value = -1;    // leaf: row of values
+  };
+  std::vector<Node> nodes;  // nodes[0] is the root
+  MatrixD values;           // [leaves][outputs]
+  void Fit(const Matrix& x, const MatrixD& y);
+  MatrixD Predict(const Matrix& x) const;
+  size_t leaves() const { return static_cast<size_t>(values.rows()); }
+  size_t depth() const;
+};
+
+// ---- Kalman filter, one per axis, constant-velocity state (position, velocity), dt = 1 step:
+//   F = [1 1; 0 1], H = [1 0], Q = q [1/3 1/2; 1/2 1] (white-noise acceleration), R = r.
+// Started from the first two observations (x = z1, v = z1 - z0, P = [r r; r 2r]), updated with
+// the rest of the past, then extrapolated. q and r per axis are fitted on the training windows by
+// maximising the Gaussian innovation log-likelihood over all their steps (a log10 grid from 1e-4
+// to 1e4, quarter decades, then a finer grid around the best point).
+struct KalmanParams {
+  std::array<double, 2> q{1, 1}, r{1, 1};
+  std::array<double, 2> log_likelihood{0, 0};  // per axis, at the fitted (q, r)
+};
+// series [n][2*T] pixels (T >= 3): the training windows' full trajectories.
+KalmanParams FitKalman(const Matrix& series);
+// Innovation log-likelihood of one axis for the given noise (tests and the grid search use it).
+double KalmanLogLikelihood(const Matrix& series, int axis, double q, double r);
+Matrix PredictKalman(const KalmanParams& p, const Matrix& past, uint32_t horizon);
+
+// ---- all baselines of a run, fitted and saved together (DIR/baselines.json) ----
+struct Baselines {
+  uint32_t alpha = 0, horizon = 0;
+  bool relative = true;  // how linear regression and the tree were fitted
+  LinearRegression linear;
+  DecisionTree tree;
+  KalmanParams kalman;
+  double fit_seconds_linear = 0, fit_seconds_tree = 0, fit_seconds_kalman = 0;
+
+  // past [n][2*alpha], future [n][2*horizon] pixels of the training windows.
+  void Fit(const Matrix& past, const Matrix& future, bool relative_fit);
+  // Method names in report order: mean, last_value, linear_regression, decision_tree,
+  // constant_velocity, constant_acceleration, kalman.
+  static const std::vector<std::string>& Names();
+  Matrix Predict(const std::string& name, const Matrix& past) const;
+
+  nlohmann::json ToJson() const;
+  static Baselines FromJson(const nlohmann::json& j);  // throws on missing or malformed fields
+};
+
+}  // namespace trajcast::train
+
+#endif  // TRAJCAST_TOOLCHAIN_TRAIN_BASELINES_H_

@@ -1,0 +1,129 @@
+// The paper's CNN under its three strategies, trained on windows with early stopping, saved as a
+// resumable checkpoint (DIR/cnn_<strategy>.ckpt).
+//
+//   joint:       one network, alpha past steps -> all horizon steps.
+//   independent: `blocks` networks; network b predicts steps [b*len, b*len + len_b) of the
+//                horizon (len = ceil(horizon / blocks)), each from the same alpha past steps.
+//   iterative:   one network, alpha past steps -> the next step; rolled out over the horizon,
+//                each prediction appended and the oldest step dropped. The normalisation reference
+//                (the last position of the window) is re-taken at every step, as the runtime does,
+//                and the network is trained on every one-step sub-window of the training windows
+//                (past steps [o, o+alpha), target o+alpha) with that same reference.
+//
+// Normalisation: one formats::NormalizationSpec per model (the model file's), fitted on the
+// training samples of that strategy (dataset.h).
+#ifndef TRAJCAST_TOOLCHAIN_TRAIN_CNN_MODEL_H_
+#define TRAJCAST_TOOLCHAIN_TRAIN_CNN_MODEL_H_
+
+#include <nlohmann/json.hpp>
+
+#include <cstdint>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "formats/model_file.h"
+#include "toolchain/nn/cnn.h"
+#include "toolchain/train/dataset.h"
+
+namespace trajcast::train {
+
+enum class CnnStrategy { kJoint, kIndependent, kIterative };
+const char* StrategyName(CnnStrategy s);  // "joint", "independent", "iterative"
+CnnStrategy ParseStrategy(const std::string& name);  // throws naming the valid choices
+trajcast::Strategy ToRuntimeStrategy(CnnStrategy s);
+
+// A trained forecaster: its networks and how to run them.
+struct CnnForecaster {
+  CnnStrategy strategy = CnnStrategy::kJoint;
+  uint32_t alpha = 25, beta = 50;
+  formats::NormalizationSpec normalization;
+  std::vector<nn::Cnn> nets;
+  std::vector<uint32_t> first_step;  // per network, into the horizon
+
+  uint32_t horizon() const { return beta - alpha; }
+  // past [n][2*alpha] pixels -> [n][2*horizon] pixels.
+  Matrix Predict(const Matrix& past) const;
+  // Networks, strategy, alpha, beta, normalisation (provenance left for the caller).
+  formats::ModelSpec ToModelSpec() const;
+};
+
+// Same as CnnForecaster::Predict on borrowed networks (the trainer validates its current ones).
+Matrix PredictWith(CnnStrategy strategy, uint32_t alpha, uint32_t horizon,
+                   const formats::NormalizationSpec& norm, const std::vector<const nn::Cnn*>& nets,
+                   const std::vector<uint32_t>& first_step, const Matrix& past);
+
+struct CnnTrainOptions {
+  nn::CnnConfig cnn;     // filters, kernel, dense, activation; steps are set per strategy
+  bool relative = true;  // --normalize relative (else raw pixels)
+  uint32_t epochs = 30;
+  uint32_t batch = 3;
+  float lr = 1e-4f;
+  uint32_t patience = 8;   // epochs without a validation improvement before a network stops
+  uint32_t blocks = 5;     // independent strategy
+  uint32_t report_block = 5;
+  uint64_t seed = 1;
+  uint32_t threads = 0;    // 0: all cores
+  // Iterative strategy: one-step samples drawn per training window and epoch (distinct random
+  // offsets, re-drawn every epoch); 0 = all beta - alpha of them. Keeps an epoch's cost near the
+  // other strategies' instead of 25 times it.
+  uint32_t iterative_offsets = 5;
+};
+
+// One epoch of one network: mean training loss (normalised units, mean of batch losses weighted
+// by batch size), the validation loss in the same units, and the validation forecast error in
+// px^2 (for the iterative strategy: of the rolled-out horizon) with its per-block breakdown.
+struct EpochRecord {
+  double train_loss = 0, val_loss = 0, val_mse = 0, seconds = 0;
+  std::vector<double> val_block_mse;
+};
+
+// Called after every batch and every epoch (for the progress bar).
+struct ProgressInfo {
+  std::string label;  // "joint", "independent", "iterative"
+  uint32_t epoch = 0, epochs = 0;  // 1-based epoch in progress
+  size_t batch = 0, batches = 0;   // of this epoch, over all networks still training
+  double running_loss = 0;         // this epoch so far
+  double last_val_mse = -1;        // of the previous epoch, -1 before the first
+  double elapsed_seconds = 0, eta_seconds = -1;
+  bool epoch_done = false;
+};
+using ProgressFn = std::function<void(const ProgressInfo&)>;
+
+struct TrainData {
+  Matrix train_past, train_future, val_past, val_future;  // pixels
+};
+
+struct CnnTrainResult {
+  CnnForecaster best;      // the networks at their best validation epoch
+  nlohmann::json header;   // what the checkpoint's header holds (history, best epochs, ...)
+  double seconds = 0;      // training time of this invocation
+  bool resumed = false;
+};
+
+// Trains (or resumes from `checkpoint_path` when resume is set and the file exists), writing the
+// checkpoint atomically after every epoch. `run_info` (settings, fingerprint, test inputs) is
+// stored in the header; on resume its "fingerprint" must equal the stored one.
+CnnTrainResult TrainCnn(CnnStrategy strategy, const CnnTrainOptions& options, const TrainData& data,
+                        const std::string& checkpoint_path, const nlohmann::json& run_info, bool resume,
+                        const ProgressFn& progress);
+
+// ---- the checkpoint container ----
+// "TCCK", version, JSON header, then the best networks and the current (resumable) ones, each in
+// nn::Cnn's own format.
+struct CnnCheckpoint {
+  nlohmann::json header;
+  CnnForecaster best;
+  std::vector<nn::Cnn> current;  // empty when loaded with with_current = false
+};
+void SaveCheckpoint(const std::string& path, const CnnCheckpoint& ckpt);
+CnnCheckpoint LoadCheckpoint(const std::string& path, bool with_current = false);
+// Rewrites the header of an existing checkpoint (e.g. to add the test metrics), atomically.
+void UpdateCheckpointHeader(const std::string& path, const nlohmann::json& header);
+
+nlohmann::json NormalizationToJson(const formats::NormalizationSpec& n);
+formats::NormalizationSpec NormalizationFromJson(const nlohmann::json& j);
+
+}  // namespace trajcast::train
+
+#endif  // TRAJCAST_TOOLCHAIN_TRAIN_CNN_MODEL_H_

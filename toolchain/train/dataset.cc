@@ -1,0 +1,103 @@
+#include "toolchain/train/dataset.h"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace trajcast::train {
+
+Matrix Steps(const std::vector<Window>& windows, const std::vector<size_t>& index, uint32_t first,
+             uint32_t steps) {
+  Matrix m(static_cast<Eigen::Index>(index.size()), 2 * static_cast<Eigen::Index>(steps));
+  for (size_t r = 0; r < index.size(); ++r) {
+    const Window& w = windows.at(index[r]);
+    if (w.xy.size() < 2 * static_cast<size_t>(first + steps)) throw std::runtime_error("window too short");
+    for (uint32_t k = 0; k < 2 * steps; ++k) m(static_cast<Eigen::Index>(r), k) = w.xy[2 * first + k];
+  }
+  return m;
+}
+
+namespace {
+
+void Ref(const formats::NormalizationSpec& n, const Matrix& past, Eigen::Index row, float* rx, float* ry) {
+  if (n.relative_to_last) {
+    *rx = past(row, past.cols() - 2);
+    *ry = past(row, past.cols() - 1);
+  } else {
+    *rx = 0;
+    *ry = 0;
+  }
+}
+
+void Stats(const Matrix& m, const Matrix& past, bool relative, std::array<float, 2>* mean,
+           std::array<float, 2>* stddev) {
+  for (int c = 0; c < 2; ++c) {
+    double s = 0, ss = 0;
+    size_t n = 0;
+    for (Eigen::Index r = 0; r < m.rows(); ++r) {
+      const double ref = relative ? past(r, past.cols() - 2 + c) : 0.0;
+      for (Eigen::Index k = c; k < m.cols(); k += 2) {
+        const double v = m(r, k) - ref;
+        s += v;
+        ss += v * v;
+        ++n;
+      }
+    }
+    const double mu = n ? s / static_cast<double>(n) : 0.0;
+    const double var = n ? std::max(0.0, ss / static_cast<double>(n) - mu * mu) : 1.0;
+    const double sd = std::sqrt(var);
+    (*mean)[c] = static_cast<float>(mu);
+    (*stddev)[c] = sd < 1e-6 ? 1.0f : static_cast<float>(sd);
+  }
+}
+
+}  // namespace
+
+formats::NormalizationSpec FitNormalization(bool relative, const Matrix& past, const Matrix& future) {
+  formats::NormalizationSpec n;
+  if (!relative) return n;
+  n.relative_to_last = true;
+  Stats(past, past, true, &n.input_mean, &n.input_std);
+  Stats(future, past, true, &n.output_mean, &n.output_std);
+  return n;
+}
+
+Matrix NormalizeInputs(const formats::NormalizationSpec& n, const Matrix& past) {
+  Matrix out(past.rows(), past.cols());
+  for (Eigen::Index r = 0; r < past.rows(); ++r) {
+    float ref[2];
+    Ref(n, past, r, &ref[0], &ref[1]);
+    for (Eigen::Index k = 0; k < past.cols(); ++k) {
+      const int c = static_cast<int>(k & 1);
+      out(r, k) = (past(r, k) - ref[c] - n.input_mean[c]) / n.input_std[c];
+    }
+  }
+  return out;
+}
+
+Matrix NormalizeTargets(const formats::NormalizationSpec& n, const Matrix& past, const Matrix& future) {
+  Matrix out(future.rows(), future.cols());
+  for (Eigen::Index r = 0; r < future.rows(); ++r) {
+    float ref[2];
+    Ref(n, past, r, &ref[0], &ref[1]);
+    for (Eigen::Index k = 0; k < future.cols(); ++k) {
+      const int c = static_cast<int>(k & 1);
+      out(r, k) = (future(r, k) - ref[c] - n.output_mean[c]) / n.output_std[c];
+    }
+  }
+  return out;
+}
+
+Matrix DenormalizeOutputs(const formats::NormalizationSpec& n, const Matrix& past, const Matrix& out) {
+  Matrix p(out.rows(), out.cols());
+  for (Eigen::Index r = 0; r < out.rows(); ++r) {
+    float ref[2];
+    Ref(n, past, r, &ref[0], &ref[1]);
+    for (Eigen::Index k = 0; k < out.cols(); ++k) {
+      const int c = static_cast<int>(k & 1);
+      p(r, k) = out(r, k) * n.output_std[c] + n.output_mean[c] + ref[c];
+    }
+  }
+  return p;
+}
+
+}  // namespace trajcast::train

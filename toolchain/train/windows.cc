@@ -1,0 +1,163 @@
+#include "toolchain/train/windows.h"
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <set>
+#include <stdexcept>
+
+namespace trajcast::train {
+
+uint64_t SplitMix64(uint64_t* state) {
+  uint64_t z = (*state += 0x9E3779B97F4A7C15ull);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
+void SeededShuffle(std::vector<size_t>* v, uint64_t seed) {
+  uint64_t state = seed;
+  for (size_t i = v->size(); i > 1; --i) {
+    const size_t j = static_cast<size_t>(SplitMix64(&state) % i);
+    std::swap((*v)[i - 1], (*v)[j]);
+  }
+}
+
+std::vector<Window> CutWindows(const formats::TracksFile& file, uint32_t alpha, uint32_t beta,
+                               uint32_t stride, WindowCounts* counts) {
+  if (alpha == 0) throw std::runtime_error("alpha must be at least 1");
+  if (alpha >= beta) {
+    throw std::runtime_error("alpha (" + std::to_string(alpha) + ") must be less than beta (" +
+                             std::to_string(beta) + ")");
+  }
+  if (stride == 0) throw std::runtime_error("stride must be at least 1");
+  WindowCounts c;
+  c.tracks = file.tracks.size();
+  for (const auto& t : file.tracks) c.skipped_failed_tracks += t.failed ? 1 : 0;
+  std::vector<Window> out;
+  for (const formats::Run& run : formats::SplitIntoRuns(file, beta)) {
+    const formats::Track& track = file.tracks[run.track_index];
+    if (track.failed) continue;
+    ++c.runs;
+    for (size_t start = 0; start + beta <= run.length; start += stride) {
+      Window w;
+      w.sequence = track.sequence;
+      w.track_id = track.track_id;
+      w.first_frame = track.observations[run.first + start].frame;
+      w.xy.resize(2 * static_cast<size_t>(beta));
+      for (size_t t = 0; t < beta; ++t) {
+        const auto& o = track.observations[run.first + start + t];
+        w.xy[2 * t] = o.cx;
+        w.xy[2 * t + 1] = o.cy;
+      }
+      out.push_back(std::move(w));
+    }
+  }
+  c.windows = out.size();
+  if (counts) *counts = c;
+  return out;
+}
+
+namespace {
+
+// Moves whole groups (in `order`) into `taken` until it holds about `target` windows: a group
+// that would overshoot the target by more than a quarter is passed over, so one large sequence
+// cannot swallow half the data; if none fits, the smallest is taken.
+void TakeGroups(const std::vector<std::string>& order, const std::map<std::string, std::vector<size_t>>& groups,
+                double target, std::set<std::string>* taken, size_t* taken_count) {
+  for (const auto& name : order) {
+    if (static_cast<double>(*taken_count) >= target) break;
+    const double after = static_cast<double>(*taken_count + groups.at(name).size());
+    if (after > 1.25 * target) continue;
+    taken->insert(name);
+    *taken_count += groups.at(name).size();
+  }
+  if (*taken_count == 0 && !order.empty()) {
+    const std::string* smallest = &order.front();
+    for (const auto& name : order) {
+      if (groups.at(name).size() < groups.at(*smallest).size()) smallest = &name;
+    }
+    taken->insert(*smallest);
+    *taken_count += groups.at(*smallest).size();
+  }
+}
+
+}  // namespace
+
+Split SplitWindows(const std::vector<Window>& windows, const SplitOptions& options) {
+  if (!(options.test_fraction > 0 && options.test_fraction < 1)) {
+    throw std::runtime_error("--test-fraction must be in (0, 1)");
+  }
+  if (!(options.val_fraction > 0 && options.val_fraction < 1)) {
+    throw std::runtime_error("--val-fraction must be in (0, 1)");
+  }
+  if (windows.size() < 3) {
+    throw std::runtime_error("only " + std::to_string(windows.size()) +
+                             " windows: need at least 3 for train, validation and test");
+  }
+  Split s;
+  if (options.mode == SplitMode::kRandom) {
+    std::vector<size_t> idx(windows.size());
+    for (size_t i = 0; i < idx.size(); ++i) idx[i] = i;
+    SeededShuffle(&idx, options.seed);
+    const size_t n = idx.size();
+    size_t n_test = static_cast<size_t>(std::lround(options.test_fraction * static_cast<double>(n)));
+    n_test = std::clamp<size_t>(n_test, 1, n - 2);
+    size_t n_val = static_cast<size_t>(std::lround(options.val_fraction * static_cast<double>(n - n_test)));
+    n_val = std::clamp<size_t>(n_val, 1, n - n_test - 1);
+    s.test.assign(idx.begin(), idx.begin() + static_cast<std::ptrdiff_t>(n_test));
+    s.val.assign(idx.begin() + static_cast<std::ptrdiff_t>(n_test),
+                 idx.begin() + static_cast<std::ptrdiff_t>(n_test + n_val));
+    s.train.assign(idx.begin() + static_cast<std::ptrdiff_t>(n_test + n_val), idx.end());
+  } else {
+    std::map<std::string, std::vector<size_t>> groups;
+    for (size_t i = 0; i < windows.size(); ++i) groups[windows[i].sequence].push_back(i);
+    if (groups.size() < 3) {
+      throw std::runtime_error("--split sequence needs windows from at least 3 sequences, got " +
+                               std::to_string(groups.size()) + " (use --split random)");
+    }
+    std::vector<std::string> names;
+    for (const auto& [name, members] : groups) names.push_back(name);
+    std::vector<size_t> perm(names.size());
+    for (size_t i = 0; i < perm.size(); ++i) perm[i] = i;
+    SeededShuffle(&perm, options.seed);
+    std::vector<std::string> order;
+    for (size_t i : perm) order.push_back(names[i]);
+    std::set<std::string> test, val;
+    size_t n_test = 0, n_val = 0;
+    // Always leave two sequences for training and validation.
+    std::vector<std::string> test_order(order.begin(), order.end() - 2);
+    TakeGroups(test_order, groups, options.test_fraction * static_cast<double>(windows.size()), &test, &n_test);
+    std::vector<std::string> rest;
+    for (const auto& n : order) {
+      if (!test.count(n)) rest.push_back(n);
+    }
+    std::vector<std::string> val_order(rest.begin(), rest.end() - 1);
+    TakeGroups(val_order, groups, options.val_fraction * static_cast<double>(windows.size() - n_test), &val, &n_val);
+    for (const auto& [name, members] : groups) {
+      auto* part = test.count(name) ? &s.test : val.count(name) ? &s.val : &s.train;
+      auto* names_of = test.count(name) ? &s.test_sequences : val.count(name) ? &s.val_sequences : &s.train_sequences;
+      part->insert(part->end(), members.begin(), members.end());
+      names_of->push_back(name);
+    }
+  }
+  if (options.mode == SplitMode::kRandom) {
+    std::set<std::string> tr, va, te;
+    for (size_t i : s.train) tr.insert(windows[i].sequence);
+    for (size_t i : s.val) va.insert(windows[i].sequence);
+    for (size_t i : s.test) te.insert(windows[i].sequence);
+    s.train_sequences.assign(tr.begin(), tr.end());
+    s.val_sequences.assign(va.begin(), va.end());
+    s.test_sequences.assign(te.begin(), te.end());
+  }
+  std::sort(s.train.begin(), s.train.end());
+  std::sort(s.val.begin(), s.val.end());
+  std::sort(s.test.begin(), s.test.end());
+  if (s.train.empty() || s.val.empty() || s.test.empty()) {
+    throw std::runtime_error("split left a part empty (train " + std::to_string(s.train.size()) + ", val " +
+                             std::to_string(s.val.size()) + ", test " + std::to_string(s.test.size()) + ")");
+  }
+  return s;
+}
+
+}  // namespace trajcast::train

@@ -1,0 +1,61 @@
+// Windows of beta consecutive steps cut from the runs of each track, and the train/val/test split.
+//
+// A window holds positions [beta][2] = (cx, cy) in pixels: steps 0..alpha-1 are the past the
+// forecaster sees, alpha..beta-1 the future it must predict. Windows start at run.first +
+// k * stride (k = 0, 1, ...) while they fit inside the run; stride == beta gives the paper's
+// non-overlapping windows.
+#ifndef TRAJCAST_TOOLCHAIN_TRAIN_WINDOWS_H_
+#define TRAJCAST_TOOLCHAIN_TRAIN_WINDOWS_H_
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "formats/tracks_csv.h"
+
+namespace trajcast::train {
+
+struct Window {
+  std::string sequence;
+  int64_t track_id = 0;
+  int64_t first_frame = 0;
+  std::vector<float> xy;  // [beta][2]
+};
+
+struct WindowCounts {
+  size_t tracks = 0, runs = 0, windows = 0;  // runs: of at least beta frames
+  size_t skipped_failed_tracks = 0;          // tracks with failed = 1 (not windowed)
+};
+
+// Cuts windows; tracks flagged failed are skipped. Throws std::runtime_error on alpha == 0,
+// alpha >= beta or stride == 0.
+std::vector<Window> CutWindows(const formats::TracksFile& file, uint32_t alpha, uint32_t beta,
+                               uint32_t stride, WindowCounts* counts = nullptr);
+
+enum class SplitMode { kSequence, kRandom };
+
+struct SplitOptions {
+  SplitMode mode = SplitMode::kSequence;
+  double test_fraction = 0.2;  // of all windows
+  double val_fraction = 0.15;  // of the windows left for training
+  uint64_t seed = 1;
+};
+
+// Indices into the window list. kSequence: whole sequences go to test, then (of the rest) to
+// validation, in a seeded random order, until each part holds about its fraction of the
+// windows; no sequence is in two parts. kRandom: windows are shuffled and cut (the paper's
+// protocol, which leaks neighbouring windows of one drive across the parts).
+// Throws std::runtime_error when a part would be empty (too few windows or sequences).
+struct Split {
+  std::vector<size_t> train, val, test;
+  std::vector<std::string> train_sequences, val_sequences, test_sequences;  // sorted, unique
+};
+Split SplitWindows(const std::vector<Window>& windows, const SplitOptions& options);
+
+// Deterministic across platforms (std::shuffle is not): Fisher-Yates on a splitmix64 stream.
+void SeededShuffle(std::vector<size_t>* v, uint64_t seed);
+uint64_t SplitMix64(uint64_t* state);
+
+}  // namespace trajcast::train
+
+#endif  // TRAJCAST_TOOLCHAIN_TRAIN_WINDOWS_H_
