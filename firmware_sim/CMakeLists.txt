@@ -5,7 +5,7 @@ find_package(nlohmann_json 3 REQUIRED)
 
 # The latency histogram PNG comes from trajcast_plot (std + libpng), added beside formats/.
 add_library(trajcast_firmware_sim STATIC
-  alloc_counter.cc feed.cc kitti.cc simulator.cc report.cc cli.cc)
+  alloc_counter.cc feed.cc simulator.cc report.cc cli.cc)
 target_include_directories(trajcast_firmware_sim PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(trajcast_firmware_sim
   PUBLIC trajcast_runtime trajcast_formats nlohmann_json::nlohmann_json CLI11::CLI11)

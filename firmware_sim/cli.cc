@@ -4,7 +4,7 @@
 #include <cstdio>
 #include <stdexcept>
 
-#include "firmware_sim/kitti.h"
+#include "formats/kitti_labels.h"
 #include "firmware_sim/report.h"
 #include "formats/atomic_file.h"
 #include "formats/model_file.h"
@@ -76,7 +76,7 @@ void RunSimulate(const CommandLine& cl) {
   const std::vector<uint8_t> model = formats::ReadFileBytes(cl.model);
   const bool kitti = !cl.kitti.empty();
   const std::string tracks_path = kitti ? cl.kitti : cl.tracks;
-  const formats::TracksFile tracks = kitti ? ReadKittiLabels(cl.kitti) : formats::ReadTracksCsv(cl.tracks);
+  const formats::TracksFile tracks = kitti ? formats::ReadKittiLabels(cl.kitti) : formats::ReadTracksCsv(cl.tracks);
   Feed feed;
   try {
     feed = BuildFeed(tracks, cl.faults);

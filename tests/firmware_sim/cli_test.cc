@@ -12,7 +12,7 @@
 #include <sys/wait.h>
 
 #include "firmware_sim/cli.h"
-#include "firmware_sim/kitti.h"
+#include "formats/kitti_labels.h"
 #include "firmware_sim/report.h"
 #include "formats/atomic_file.h"
 #include "tests/firmware_sim/sim_fixtures.h"
@@ -23,6 +23,13 @@ namespace {
 using namespace trajcast::firmware_sim;
 using namespace trajcast::firmware_sim::testing;
 namespace fs = std::filesystem;
+
+// One label file's text parsed the way --kitti reads it (Car, Van, Truck).
+trajcast::formats::TracksFile KittiText(const std::string& text, const std::string& sequence, const std::string& name) {
+  trajcast::formats::TracksFile f;
+  trajcast::formats::ParseKittiLabels(text, sequence, name, trajcast::formats::DefaultKittiClasses(), &f);
+  return f;
+}
 
 struct Outcome {
   int exit_code = -1;
@@ -195,7 +202,7 @@ TEST_SUITE("firmware_sim.kitti") {
         "0 1 Pedestrian 0 0 -1.79 10 10 20 40 2 1.8 4.4 -4.5 1.8 13.4 -2.1\n"
         "1 0 Van 0 0 -1.79 298.0 161.0 458.0 293.0 2 1.8 4.4 -4.5 1.8 13.4 -2.1\n"
         "1 2 Car 0 0 -1.79 700 180 760 220 2 1.8 4.4 -4.5 1.8 13.4 -2.1\n";
-    const trajcast::formats::TracksFile f = ParseKittiLabels(text, "0003", "0003.txt");
+    const trajcast::formats::TracksFile f = KittiText(text, "0003", "0003.txt");
     REQUIRE(f.tracks.size() == 2);
     CHECK(f.tracks[0].track_id == 0);
     CHECK(f.tracks[0].cls == "van");
@@ -208,18 +215,18 @@ TEST_SUITE("firmware_sim.kitti") {
   }
 
   TEST_CASE("a malformed KITTI line is an error naming the file and line") {
-    CHECK_THROWS_WITH(ParseKittiLabels("0 0 Car 0 0 0 1 2 3\n", "x", "x.txt"),
+    CHECK_THROWS_WITH(KittiText("0 0 Car 0 0 0 1 2 3\n", "x", "x.txt"),
                       doctest::Contains("x.txt:1: expected 17"));
-    CHECK_THROWS_WITH(ParseKittiLabels("\n0 0 Car 0 0 0 1 2 zz 4 1 1 1 1 1 1 1\n", "x", "x.txt"),
-                      doctest::Contains("x.txt:2: column right"));
-    CHECK_THROWS_WITH(ParseKittiLabels("0 0 Car 0 0 0 1 2 3 4 1 1 1 1 1 1 1\n0 0 Car 0 0 0 1 2 3 4 1 1 1 1 1 1 1\n", "x",
+    CHECK_THROWS_WITH(KittiText("\n0 0 Car 0 0 0 1 2 zz 4 1 1 1 1 1 1 1\n", "x", "x.txt"),
+                      doctest::Contains("x.txt:2: column 'right'"));
+    CHECK_THROWS_WITH(KittiText("0 0 Car 0 0 0 1 2 3 4 1 1 1 1 1 1 1\n0 0 Car 0 0 0 1 2 3 4 1 1 1 1 1 1 1\n", "x",
                                        "x.txt"),
                       doctest::Contains("frame 0 twice"));
   }
 
   TEST_CASE("a real KITTI sequence replays through the executable with no allocation after Init") {
     TRAJCAST_REQUIRE_SHARED_DATA(labels, "kitti_tracking/label_02/0000.txt");
-    const trajcast::formats::TracksFile f = ReadKittiLabels(labels);
+    const trajcast::formats::TracksFile f = trajcast::formats::ReadKittiLabels(labels);
     REQUIRE(!f.tracks.empty());
     int64_t lo = INT64_MAX, hi = INT64_MIN;
     for (const auto& t : f.tracks) lo = std::min(lo, t.observations.front().frame), hi = std::max(hi, t.observations.back().frame);
