@@ -291,6 +291,14 @@ void PlotTrajectory(const std::string& dir, const Window& w, const std::string& 
       c.series.push_back(f);
     }
     c.vertical_markers.push_back(static_cast<double>(w.first_frame + alpha) - 0.5);
+    // Frame the observed and true path: a diverging forecast (constant acceleration often is one)
+    // is clipped at the edge instead of flattening every other line.
+    double lo = vp.front(), hi = vp.front();
+    for (double v : vp) lo = std::min(lo, v), hi = std::max(hi, v);
+    for (double v : vf) lo = std::min(lo, v), hi = std::max(hi, v);
+    const double pad = 0.75 * std::max(hi - lo, 20.0);
+    c.y_min = lo - pad;
+    c.y_max = hi + pad;
   }
   const std::string path = (fs::path(dir) / "fig3_trajectory.png").string();
   plot::WritePanelsPng(panels, 2, path, 720, 480);
