@@ -2,9 +2,14 @@
 find_package(doctest REQUIRED)
 include(doctest)
 
-# trajcast_add_test_suite(name SOURCES a.cc ... [LIBS lib ...] [LABELS l ...])
+# trajcast_add_test_suite(name SOURCES a.cc ... [LIBS lib ...] [LABELS l ...] [SERIAL])
+# SERIAL: the suite's cases run alone (they start threads of their own and time-share badly).
 function(trajcast_add_test_suite name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "SERIAL" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  set(serial OFF)
+  if(ARG_SERIAL)
+    set(serial ON)
+  endif()
   add_executable(${name} ${PROJECT_SOURCE_DIR}/tests/support/doctest_main.cc ${ARG_SOURCES})
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR})
   target_link_libraries(${name} PRIVATE doctest::doctest ${ARG_LIBS})
@@ -13,7 +18,7 @@ function(trajcast_add_test_suite name)
     TRAJCAST_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
   trajcast_set_warnings(${name})
   doctest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} TEST_PREFIX "${name}: "
-                         PROPERTIES LABELS "${ARG_LABELS}")
+                         PROPERTIES LABELS "${ARG_LABELS}" RUN_SERIAL ${serial})
 endfunction()
 
 add_subdirectory(runtime)
@@ -29,3 +34,9 @@ foreach(part IN LISTS parts)
     add_subdirectory(${part})
   endif()
 endforeach()
+
+add_test(NAME tests.case_names_are_ctest_safe
+         COMMAND ${CMAKE_COMMAND} -DDIR=${CMAKE_CURRENT_SOURCE_DIR} -DEXCLUDE=name_fixture -P ${CMAKE_CURRENT_SOURCE_DIR}/check_test_names.cmake)
+add_test(NAME tests.case_name_check_fires_on_a_semicolon
+         COMMAND ${CMAKE_COMMAND} -DDIR=${CMAKE_CURRENT_SOURCE_DIR}/support/name_fixture -P ${CMAKE_CURRENT_SOURCE_DIR}/check_test_names.cmake)
+set_tests_properties(tests.case_name_check_fires_on_a_semicolon PROPERTIES WILL_FAIL ON)

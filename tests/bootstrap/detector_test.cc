@@ -171,7 +171,7 @@ TEST_SUITE("bootstrap.detector") {
     CHECK(kept[0].score == doctest::Approx(0.9));
   }
 
-  TEST_CASE("a labels CSV gives boxes per frame; class and score default to car and 1") {
+  TEST_CASE("a labels CSV gives boxes per frame, class and score default to car and 1") {
     const auto m = tb::ParseLabelsCsv("sequence,track_id,frame,cx,cy,w,h\ns,1,0,50,40,20,10\ns,2,0,10,10,4,4\n"
                                       "s,1,3,51,40,20,10\n",
                                       "l.csv");

@@ -195,7 +195,7 @@ TEST_SUITE("firmware_sim.cli") {
 }
 
 TEST_SUITE("firmware_sim.kitti") {
-  TEST_CASE("KITTI labels become vehicle tracks with box centres; other classes are skipped") {
+  TEST_CASE("KITTI labels become vehicle tracks with box centres, other classes are skipped") {
     const std::string text =
         "0 -1 DontCare -1 -1 -10 219.31 188.49 245.5 218.56 -1000 -1000 -1000 -10 -1 -1 -1\n"
         "0 0 Van 0 0 -1.79 296.0 161.0 456.0 293.0 2 1.8 4.4 -4.5 1.8 13.4 -2.1\n"

@@ -81,7 +81,7 @@ TEST_SUITE("firmware_sim.faults") {
     CHECK(b.all.fde == doctest::Approx(a.all.fde));
   }
 
-  TEST_CASE("a shuffled observation arrives a frame late; late truth is still scored") {
+  TEST_CASE("a shuffled observation arrives a frame late, late truth is still scored") {
     FaultOptions f;
     f.shuffle = 1;
     const Feed feed = BuildFeed(Tracks({LinearTrack(1, 0, 29)}), f);
@@ -96,7 +96,7 @@ TEST_SUITE("firmware_sim.faults") {
     CHECK(r.cv_baseline.ade < 1e-3);
   }
 
-  TEST_CASE("an identity switch makes a new vehicle; the old id is evicted") {
+  TEST_CASE("an identity switch makes a new vehicle, the old id is evicted") {
     FaultOptions f;
     f.id_switch = 1;
     const Feed feed = BuildFeed(Tracks({LinearTrack(1, 0, 29)}), f);

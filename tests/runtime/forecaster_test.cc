@@ -139,7 +139,7 @@ TEST_SUITE("runtime.forecast") {
     CHECK(rig.f.vehicle_count() == 0u);
   }
 
-  TEST_CASE("out-of-order and repeated frames are refused; a gap restarts the history") {
+  TEST_CASE("out-of-order and repeated frames are refused, a gap restarts the history") {
     Rig rig(SmallModel(SmallModelOptions{}), 1);
     for (uint32_t t = 0; t < 8; ++t) rig.f.Observe(1, t, 1, 1);
     CHECK(rig.f.IsReady(1));

@@ -156,7 +156,7 @@ TEST_SUITE("runtime.model_check") {
     CHECK(InitWith(BuildModelFile(spec, planned)) == Status::kOk);
   }
 
-  TEST_CASE("an arena one byte too small is kArenaTooSmall; the exact size works") {
+  TEST_CASE("an arena one byte too small is kArenaTooSmall, the exact size works") {
     const auto bytes = GoodModel();
     AlignedBytes model(bytes);
     size_t need = 0;

@@ -1,0 +1,17 @@
+# cmake -DDIR=tests -P check_test_names.cmake: a ';' in a TEST_CASE name splits it into CTest list
+# items, and the pieces then match no doctest case and "pass" without running anything.
+file(GLOB_RECURSE files ${DIR}/*.cc ${DIR}/*.cc.in)
+set(bad "")
+if(EXCLUDE)
+  list(FILTER files EXCLUDE REGEX "${EXCLUDE}")
+endif()
+foreach(f IN LISTS files)
+  file(READ ${f} text)
+  string(REGEX MATCH "TEST_CASE\\(\"[^\"\n]*[;]" hit "${text}")
+  if(hit)
+    string(APPEND bad "\n  ${f}")
+  endif()
+endforeach()
+if(bad)
+  message(FATAL_ERROR "TEST_CASE names with ';' (CTest splits them into cases that run nothing):${bad}")
+endif()
