@@ -49,7 +49,7 @@ typedef enum tc_status {
   TC_MODEL_ARENA_MISMATCH = 13, /* the file's scratch_arena_bytes disagrees with the runtime plan */
   TC_ARENA_MISALIGNED = 14,     /* arena not 16-byte aligned */
   TC_ARENA_TOO_SMALL = 15,      /* arena smaller than tc_required_arena_bytes() */
-  TC_CAPACITY_FULL = 16,        /* a new vehicle arrived and all max_vehicles slots are taken */
+  TC_CAPACITY_FULL = 16,        /* an untracked id arrived and all max_vehicles slots are taken */
   TC_UNKNOWN_VEHICLE = 17,      /* no such vehicle id is tracked */
   TC_TOO_FEW_OBSERVATIONS = 18, /* fewer than alpha consecutive observations so far */
   TC_NON_FINITE_INPUT = 19,     /* NaN or infinite observation; it was not stored */
