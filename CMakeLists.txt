@@ -18,6 +18,13 @@ option(TRAJCAST_BUILD_BENCH "Build the benchmarks in bench/ (peers optional)" OF
 option(TRAJCAST_WERROR "Treat compiler warnings as errors" OFF)
 option(TRAJCAST_NATIVE "Compile host code (toolchain, benchmarks) with -march=native" ON)
 
+option(TRAJCAST_CCACHE "Compile through ccache when it is installed" ON)
+find_program(TRAJCAST_CCACHE_PROGRAM ccache)
+if(TRAJCAST_CCACHE AND TRAJCAST_CCACHE_PROGRAM AND NOT CMAKE_CXX_COMPILER_LAUNCHER)
+  set(CMAKE_C_COMPILER_LAUNCHER ${TRAJCAST_CCACHE_PROGRAM})
+  set(CMAKE_CXX_COMPILER_LAUNCHER ${TRAJCAST_CCACHE_PROGRAM})
+endif()
+
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(TrajcastWarnings)
 
