@@ -30,15 +30,17 @@ include(TrajcastWarnings)
 
 add_subdirectory(schemas)
 add_subdirectory(runtime)
+# Bottom to top, as the layers depend on each other (docs/ARCHITECTURE.md): each folder only
+# uses targets of the folders added before it.
 if(TRAJCAST_BUILD_TOOLCHAIN OR TRAJCAST_BUILD_FIRMWARE_SIM OR TRAJCAST_BUILD_TESTS)
-  add_subdirectory(formats)
-  add_subdirectory(toolchain/plot)  # PNG charts: std + libpng, shared by the toolchain and firmware_sim
+  add_subdirectory(formats)   # every file contract: tracks, KITTI labels, decisions, model file
+  add_subdirectory(host)      # host-side library: PNG charts, SHA-256, the allocation counter
+endif()
+if(TRAJCAST_BUILD_FIRMWARE_SIM)
+  add_subdirectory(firmware_sim)
 endif()
 if(TRAJCAST_BUILD_TOOLCHAIN)
   add_subdirectory(toolchain)
-endif()
-if(TRAJCAST_BUILD_FIRMWARE_SIM AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/firmware_sim/CMakeLists.txt)
-  add_subdirectory(firmware_sim)
 endif()
 if(TRAJCAST_BUILD_TESTS)
   enable_testing()

@@ -10,13 +10,9 @@
 #include "formats/model_file.h"
 #include "formats/tracks_csv.h"
 
-#if TRAJCAST_FIRMWARE_SIM_HAVE_PLOT
-#include "toolchain/plot/plot.h"
-#endif
+#include "host/plot/plot.h"
 
 namespace trajcast::firmware_sim {
-
-bool HistogramPngSupported() { return TRAJCAST_FIRMWARE_SIM_HAVE_PLOT != 0; }
 
 void AddSimulateOptions(CLI::App& app, CommandLine& cl) {
   app.add_option("--model", cl.model, "model file (.tcm) exported by `trajcast export`")->required();
@@ -70,9 +66,6 @@ void AddSimulateOptions(CLI::App& app, CommandLine& cl) {
 }
 
 void RunSimulate(const CommandLine& cl) {
-  if (!cl.histogram_png.empty() && !HistogramPngSupported()) {
-    throw std::runtime_error("--histogram-png: this build has no PNG writer (trajcast_plot with libpng)");
-  }
   const std::vector<uint8_t> model = formats::ReadFileBytes(cl.model);
   const bool kitti = !cl.kitti.empty();
   const std::string tracks_path = kitti ? cl.kitti : cl.tracks;
@@ -102,7 +95,6 @@ void RunSimulate(const CommandLine& cl) {
   inputs.model_created_utc = spec.provenance.created_utc;
   const nlohmann::ordered_json report = ReportJson(result, feed, inputs);
 
-#if TRAJCAST_FIRMWARE_SIM_HAVE_PLOT
   if (!cl.histogram_png.empty()) {
     plot::Histogram h;
     h.title = "per-frame compute time, " + std::to_string(result.frames) + " frames (dashed: median, p99, deadline)";
@@ -115,7 +107,6 @@ void RunSimulate(const CommandLine& cl) {
     if (result.deadline_us <= result.histogram.edges_us.back()) h.vertical_markers.push_back(result.deadline_us);
     plot::WriteHistogramPng(h, cl.histogram_png);
   }
-#endif
   formats::WriteFileAtomically(cl.report, report.dump(2) + "\n");
 
   if (!cl.quiet) {

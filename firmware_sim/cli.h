@@ -28,9 +28,6 @@ void AddSimulateOptions(CLI::App& app, CommandLine& cl);
 // runtime rejects names the runtime's status); nothing is written then.
 void RunSimulate(const CommandLine& cl);
 
-// Whether this build can write --histogram-png (trajcast_plot was available).
-bool HistogramPngSupported();
-
 }  // namespace trajcast::firmware_sim
 
 #endif  // TRAJCAST_FIRMWARE_SIM_CLI_H_

@@ -2,6 +2,8 @@
 
 #include <cmath>
 
+#include "formats/model_file.h"
+
 namespace trajcast::firmware_sim {
 
 namespace {
@@ -9,15 +11,6 @@ namespace {
 using json = nlohmann::ordered_json;
 
 json Number(double v) { return std::isfinite(v) ? json(v) : json(nullptr); }
-
-const char* StrategyName(Strategy s) {
-  switch (s) {
-    case Strategy::kJoint: return "joint";
-    case Strategy::kIndependent: return "independent";
-    case Strategy::kIterative: return "iterative";
-  }
-  return "unknown";
-}
 
 json Means(const ErrorMeans& m) {
   return json{{"ade", Number(m.ade)}, {"fde", Number(m.fde)}, {"ade_forecasts", m.ade_count},
@@ -71,7 +64,7 @@ json ReportJson(const SimResult& r, const Feed& feed, const ReportInputs& in) {
   j["model"] = {{"alpha", r.model.alpha},
                 {"beta", r.model.beta},
                 {"horizon", r.model.horizon},
-                {"strategy", StrategyName(r.model.strategy)},
+                {"strategy", formats::StrategyName(r.model.strategy)},
                 {"networks", r.model.num_networks},
                 {"method", in.model_method},
                 {"tool_version", in.model_tool_version},

@@ -6,6 +6,46 @@
 #include "trajcast_model_generated.h"
 
 namespace trajcast::formats {
+
+namespace {
+namespace sc = ::trajcast::schema;
+constexpr int Int(sc::Activation a) { return static_cast<int>(a); }
+constexpr int Int(sc::Strategy a) { return static_cast<int>(a); }
+}  // namespace
+static_assert(static_cast<int>(Activation::kLinear) == Int(sc::Activation::Linear) &&
+                  static_cast<int>(Activation::kRelu) == Int(sc::Activation::Relu) &&
+                  sc::Activation::MAX == sc::Activation::Relu,
+              "formats::Activation mirrors the schema's");
+static_assert(static_cast<int>(Strategy::kJoint) == Int(sc::Strategy::Joint) &&
+                  static_cast<int>(Strategy::kIndependent) == Int(sc::Strategy::Independent) &&
+                  static_cast<int>(Strategy::kIterative) == Int(sc::Strategy::Iterative) &&
+                  sc::Strategy::MAX == sc::Strategy::Iterative,
+              "trajcast::Strategy mirrors the schema's");
+
+const char* ActivationName(Activation a) { return a == Activation::kRelu ? "relu" : "linear"; }
+
+const char* StrategyName(Strategy s) {
+  switch (s) {
+    case Strategy::kJoint: return "joint";
+    case Strategy::kIndependent: return "independent";
+    case Strategy::kIterative: return "iterative";
+  }
+  return "unknown";
+}
+
+Activation ParseActivation(const std::string& name) {
+  if (name == "linear") return Activation::kLinear;
+  if (name == "relu") return Activation::kRelu;
+  throw std::runtime_error("unknown activation '" + name + "' (linear, relu)");
+}
+
+Strategy ParseStrategy(const std::string& name) {
+  for (Strategy s : {Strategy::kJoint, Strategy::kIndependent, Strategy::kIterative}) {
+    if (name == StrategyName(s)) return s;
+  }
+  throw std::runtime_error("unknown strategy '" + name + "' (joint, independent, iterative)");
+}
+
 namespace fb = ::flatbuffers;
 namespace s = ::trajcast::schema;
 

@@ -15,7 +15,19 @@
 namespace trajcast::formats {
 
 enum class LayerKind { kConv1D, kDense, kGlobalMaxPool1D };
-enum class Activation { kLinear = 0, kRelu = 1 };
+
+// The schema (schemas/trajcast_model.fbs) is the one source of these values: Activation mirrors
+// schema::Activation and trajcast::Strategy (runtime/include/trajcast/forecaster.h) mirrors
+// schema::Strategy, each checked by static_asserts where the schema is compiled in
+// (model_file.cc here, model_check.cc in the runtime). Every other layer uses these two enums and
+// the names below; none declares its own.
+enum class Activation : uint8_t { kLinear = 0, kRelu = 1 };
+
+const char* ActivationName(Activation a);  // "linear", "relu"
+const char* StrategyName(Strategy s);      // "joint", "independent", "iterative"
+// Throw std::runtime_error "unknown activation 'x' (linear, relu)" (and likewise for strategies).
+Activation ParseActivation(const std::string& name);
+Strategy ParseStrategy(const std::string& name);
 
 struct LayerSpec {
   LayerKind kind = LayerKind::kDense;

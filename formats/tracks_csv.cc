@@ -1,7 +1,6 @@
 #include "formats/tracks_csv.h"
 
 #include <algorithm>
-#include <charconv>
 #include <cmath>
 #include <cstdio>
 #include <map>
@@ -10,6 +9,7 @@
 #include <string_view>
 
 #include "formats/atomic_file.h"
+#include "formats/csv.h"
 
 namespace trajcast::formats {
 namespace {
@@ -19,116 +19,35 @@ constexpr const char* kColumnNames[kNumColumns] = {"sequence", "track_id", "fram
                                                    "score", "class", "failed", "kl_positive", "kl_negative"};
 constexpr int kRequired = 7;
 
-std::string_view Trim(std::string_view s) {
-  while (!s.empty() && (s.back() == '\r' || s.back() == ' ' || s.back() == '\t')) s.remove_suffix(1);
-  while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-  return s;
-}
-
-std::vector<std::string_view> SplitFields(std::string_view line) {
-  std::vector<std::string_view> out;
-  size_t start = 0;
-  for (;;) {
-    const size_t comma = line.find(',', start);
-    out.push_back(Trim(line.substr(start, comma == std::string_view::npos ? std::string_view::npos : comma - start)));
-    if (comma == std::string_view::npos) break;
-    start = comma + 1;
-  }
-  return out;
-}
-
-[[noreturn]] void Fail(const std::string& name, size_t line, const std::string& what) {
-  throw std::runtime_error(name + ":" + std::to_string(line) + ": " + what);
-}
-
-int64_t ParseInt(std::string_view s, const std::string& name, size_t line, const char* column) {
-  int64_t v = 0;
-  const auto [p, ec] = std::from_chars(s.data(), s.data() + s.size(), v);
-  if (s.empty() || ec != std::errc() || p != s.data() + s.size()) {
-    Fail(name, line, std::string("column '") + column + "': '" + std::string(s) + "' is not an integer");
-  }
-  return v;
-}
-
-float ParseFloat(std::string_view s, const std::string& name, size_t line, const char* column) {
-  // strtod rather than from_chars<float>: libstdc++ 12 has it, but strtod is locale-proof enough
-  // for "C" and accepts exponents the same way.
-  std::string tmp(s);
-  char* end = nullptr;
-  const double v = std::strtod(tmp.c_str(), &end);
-  if (tmp.empty() || end != tmp.c_str() + tmp.size()) {
-    Fail(name, line, std::string("column '") + column + "': '" + tmp + "' is not a number");
-  }
-  if (!std::isfinite(v)) Fail(name, line, std::string("column '") + column + "': '" + tmp + "' is not finite");
-  return static_cast<float>(v);
-}
-
 }  // namespace
 
 TracksFile ParseTracksCsv(const std::string& text, const std::string& name) {
   TracksFile file;
-  std::istringstream in(text);
-  std::string line_text;
-  size_t line = 0;
-  int index_of[kNumColumns];
-  std::fill(std::begin(index_of), std::end(index_of), -1);
-  size_t num_fields = 0;
-  bool have_header = false;
+  CsvReader csv(text, name, {std::begin(kColumnNames), std::end(kColumnNames)}, kRequired);
   std::map<std::pair<std::string, int64_t>, size_t> track_of;
   std::map<std::pair<std::string, int64_t>, size_t> first_line_of;
-
-  while (std::getline(in, line_text)) {
-    ++line;
-    const std::string_view trimmed = Trim(line_text);
-    if (trimmed.empty() || trimmed.front() == '#') continue;
-    const auto fields = SplitFields(trimmed);
-    if (!have_header) {
-      for (size_t i = 0; i < fields.size(); ++i) {
-        int c = 0;
-        while (c < kNumColumns && fields[i] != kColumnNames[c]) ++c;
-        if (c == kNumColumns) {
-          Fail(name, line, "unknown column '" + std::string(fields[i]) +
-                               "' (expected sequence,track_id,frame,cx,cy,w,h and optionally "
-                               "score,class,failed,kl_positive,kl_negative)");
-        }
-        if (index_of[c] >= 0) Fail(name, line, "column '" + std::string(fields[i]) + "' appears twice");
-        index_of[c] = static_cast<int>(i);
-      }
-      for (int c = 0; c < kRequired; ++c) {
-        if (index_of[c] < 0) Fail(name, line, std::string("header lacks the required column '") + kColumnNames[c] + "'");
-      }
-      file.has_score = index_of[kScore] >= 0;
-      file.has_class = index_of[kClass] >= 0;
-      file.has_failed = index_of[kFailed] >= 0;
-      file.has_kl = index_of[kKlPos] >= 0 || index_of[kKlNeg] >= 0;
-      num_fields = fields.size();
-      have_header = true;
-      continue;
-    }
-    if (fields.size() != num_fields) {
-      Fail(name, line, "expected " + std::to_string(num_fields) + " fields, found " + std::to_string(fields.size()));
-    }
-    auto field = [&](Column c) { return fields[static_cast<size_t>(index_of[c])]; };
-    const std::string sequence(field(kSequence));
-    if (sequence.empty()) Fail(name, line, "column 'sequence' is empty");
+  while (csv.Next()) {
+    const size_t line = csv.line();
+    const std::string sequence(csv.Field(kSequence));
+    if (sequence.empty()) csv.Fail("column 'sequence' is empty");
     Observation o;
-    const int64_t track_id = ParseInt(field(kTrackId), name, line, "track_id");
-    o.frame = ParseInt(field(kFrame), name, line, "frame");
-    o.cx = ParseFloat(field(kCx), name, line, "cx");
-    o.cy = ParseFloat(field(kCy), name, line, "cy");
-    o.w = ParseFloat(field(kW), name, line, "w");
-    o.h = ParseFloat(field(kH), name, line, "h");
-    if (o.w < 0 || o.h < 0) Fail(name, line, "box size must not be negative");
-    if (file.has_score) o.score = ParseFloat(field(kScore), name, line, "score");
-    std::string cls = file.has_class ? std::string(field(kClass)) : std::string();
+    const int64_t track_id = csv.Int(kTrackId);
+    o.frame = csv.Int(kFrame);
+    o.cx = csv.Float(kCx);
+    o.cy = csv.Float(kCy);
+    o.w = csv.Float(kW);
+    o.h = csv.Float(kH);
+    if (o.w < 0 || o.h < 0) csv.Fail("box size must not be negative");
+    if (csv.Has(kScore)) o.score = csv.Float(kScore);
+    std::string cls = csv.Has(kClass) ? std::string(csv.Field(kClass)) : std::string();
     bool failed = false;
-    if (file.has_failed) {
-      const int64_t f = ParseInt(field(kFailed), name, line, "failed");
-      if (f != 0 && f != 1) Fail(name, line, "column 'failed' must be 0 or 1");
+    if (csv.Has(kFailed)) {
+      const int64_t f = csv.Int(kFailed);
+      if (f != 0 && f != 1) csv.Fail("column 'failed' must be 0 or 1");
       failed = f == 1;
     }
-    const float kl_pos = index_of[kKlPos] >= 0 ? ParseFloat(field(kKlPos), name, line, "kl_positive") : 0.0f;
-    const float kl_neg = index_of[kKlNeg] >= 0 ? ParseFloat(field(kKlNeg), name, line, "kl_negative") : 0.0f;
+    const float kl_pos = csv.Has(kKlPos) ? csv.Float(kKlPos) : 0.0f;
+    const float kl_neg = csv.Has(kKlNeg) ? csv.Float(kKlNeg) : 0.0f;
 
     const auto key = std::make_pair(sequence, track_id);
     auto it = track_of.find(key);
@@ -146,13 +65,16 @@ TracksFile ParseTracksCsv(const std::string& text, const std::string& name) {
     } else {
       const Track& t = file.tracks[it->second];
       if (t.cls != cls || t.failed != failed) {
-        Fail(name, line, "track " + sequence + "/" + std::to_string(track_id) +
-                             " has a different class or failed flag than on line " + std::to_string(first_line_of[key]));
+        csv.Fail("track " + sequence + "/" + std::to_string(track_id) +
+                 " has a different class or failed flag than on line " + std::to_string(first_line_of[key]));
       }
     }
     file.tracks[it->second].observations.push_back(o);
   }
-  if (!have_header) throw std::runtime_error(name + ": empty file (no header row)");
+  file.has_score = csv.Has(kScore);  // the header has been read, even when no row followed
+  file.has_class = csv.Has(kClass);
+  file.has_failed = csv.Has(kFailed);
+  file.has_kl = csv.Has(kKlPos) || csv.Has(kKlNeg);
 
   for (Track& t : file.tracks) {
     auto& obs = t.observations;

@@ -22,7 +22,7 @@ function(trajcast_add_test_suite name)
 endfunction()
 
 add_subdirectory(runtime)
-set(parts formats plot)
+set(parts formats host architecture)
 if(TRAJCAST_BUILD_TOOLCHAIN)
   list(APPEND parts nn train synth review bootstrap toolchain)
 endif()

@@ -2,7 +2,7 @@
 if(TARGET trajcast_firmware_sim)
   trajcast_add_test_suite(firmware_sim_tests
     SOURCES rules_test.cc faults_test.cc memory_work_test.cc cli_test.cc
-    LIBS trajcast_firmware_sim trajcast_formats trajcast_runtime
+    LIBS trajcast_firmware_sim trajcast_formats trajcast_runtime trajcast_alloc_counter
     LABELS firmware_sim)
   target_compile_definitions(firmware_sim_tests PRIVATE FIRMWARE_SIM_EXE="$<TARGET_FILE:firmware_sim>")
   add_dependencies(firmware_sim_tests firmware_sim)

@@ -110,10 +110,6 @@ TEST_SUITE("firmware_sim.cli") {
   }
 
   TEST_CASE("the latency histogram is drawn as a PNG when asked") {
-    if (!HistogramPngSupported()) {
-      MESSAGE("skipped: built without trajcast_plot");
-      return;
-    }
     Inputs in("png");
     const std::string png = in.dir + "/latency.png";
     const Outcome o = RunTool(in.dir, in.Base() + " --histogram-png " + png);

@@ -12,7 +12,7 @@
 #include <string>
 #include <vector>
 
-#include "firmware_sim/alloc_counter.h"
+#include "host/alloc_counter.h"
 #include "tests/firmware_sim/sim_fixtures.h"
 #include "tests/support/model_fixtures.h"
 
@@ -20,6 +20,8 @@ namespace {
 
 using namespace trajcast::firmware_sim;
 using namespace trajcast::firmware_sim::testing;
+using trajcast::host::AllocationCounterSelfTest;
+using trajcast::host::CurrentAllocations;
 using trajcast::Forecaster;
 using trajcast::Status;
 using trajcast::Work;

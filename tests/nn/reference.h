@@ -1,5 +1,5 @@
-// A straightforward double-precision CNN, written from the layer definitions alone (plain loops,
-// no Eigen products), to check trajcast::nn::Cnn against.
+// trajcast::nn::Cnn's parameters as the shared double-precision reference sees them
+// (tests/support/reference_cnn.h): forward pass and loss, to check the CNN and its gradients.
 #ifndef TRAJCAST_TESTS_NN_REFERENCE_H_
 #define TRAJCAST_TESTS_NN_REFERENCE_H_
 
@@ -7,6 +7,7 @@
 #include <cstddef>
 #include <vector>
 
+#include "tests/support/reference_cnn.h"
 #include "toolchain/nn/cnn.h"
 
 namespace trajcast::nn::testing {
@@ -24,57 +25,32 @@ inline RefNet MakeRef(Cnn& cnn) {
   return ref;
 }
 
-// One window: x [steps][2] -> [2 * output_steps].
+// One window: x [steps][2] -> [2 * output_steps], through the shared double reference
+// (tests/support/reference_cnn.h), reading the parameters in place (gradient checks perturb them).
 inline std::vector<double> RefForwardOne(const RefNet& net, const double* x) {
   const CnnConfig& c = net.config;
-  const int steps = static_cast<int>(c.input_steps);
-  const int k = static_cast<int>(c.kernel);
-  const int pad = (k - 1) / 2;
   const bool relu = c.activation == Activation::kRelu;
-  std::vector<double> a(x, x + 2 * steps);  // [t][channel]
-  int channels = 2;
-  size_t tensor = 0;
-  for (uint32_t f : c.filters) {
-    const std::vector<double>& w = net.tensors[tensor++];  // [out][k][in]
-    const std::vector<double>& b = net.tensors[tensor++];
-    const int out = static_cast<int>(f);
-    std::vector<double> y(static_cast<size_t>(steps) * out);
-    for (int t = 0; t < steps; ++t) {
-      for (int o = 0; o < out; ++o) {
-        double s = b[o];
-        for (int j = 0; j < k; ++j) {
-          const int src = t + j - pad;
-          if (src < 0 || src >= steps) continue;
-          for (int i = 0; i < channels; ++i) {
-            s += w[(static_cast<size_t>(o) * k + j) * channels + i] * a[src * channels + i];
-          }
-        }
-        y[static_cast<size_t>(t) * out + o] = relu ? std::max(s, 0.0) : s;
-      }
+  std::vector<trajcast::testing::RefLayer> layers;
+  size_t tensor = 0, channels = 2;
+  auto add = [&](formats::LayerKind kind, size_t out, size_t kernel, bool act) {
+    trajcast::testing::RefLayer l;
+    l.kind = kind;
+    l.in = channels;
+    l.out = out;
+    l.kernel = kernel;
+    l.relu = act;
+    if (kind != formats::LayerKind::kGlobalMaxPool1D) {
+      l.weights = net.tensors[tensor++].data();
+      l.bias = net.tensors[tensor++].data();
     }
-    a.swap(y);
+    layers.push_back(l);
     channels = out;
-  }
-  std::vector<double> h(channels);
-  for (int ch = 0; ch < channels; ++ch) {
-    double best = a[ch];
-    for (int t = 1; t < steps; ++t) best = std::max(best, a[t * channels + ch]);
-    h[ch] = best;
-  }
-  auto dense = [&](int out, bool act) {
-    const std::vector<double>& w = net.tensors[tensor++];  // [out][in]
-    const std::vector<double>& b = net.tensors[tensor++];
-    std::vector<double> y(out);
-    for (int o = 0; o < out; ++o) {
-      double s = b[o];
-      for (size_t i = 0; i < h.size(); ++i) s += w[o * h.size() + i] * h[i];
-      y[o] = act ? std::max(s, 0.0) : s;
-    }
-    h.swap(y);
   };
-  for (uint32_t d : c.dense) dense(static_cast<int>(d), relu);
-  dense(static_cast<int>(2 * c.output_steps), false);
-  return h;
+  for (uint32_t f : c.filters) add(formats::LayerKind::kConv1D, f, c.kernel, relu);
+  add(formats::LayerKind::kGlobalMaxPool1D, channels, 0, false);
+  for (uint32_t d : c.dense) add(formats::LayerKind::kDense, d, 0, relu);
+  add(formats::LayerKind::kDense, 2 * c.output_steps, 0, false);
+  return trajcast::testing::RefRun(layers, std::vector<double>(x, x + 2 * c.input_steps), c.input_steps);
 }
 
 inline std::vector<std::vector<double>> RefForward(const RefNet& net, const Matrix& inputs) {

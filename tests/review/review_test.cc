@@ -6,9 +6,12 @@
 #include <string>
 
 #include "formats/tracks_csv.h"
-#include "toolchain/review/review.h"
+#include "formats/decisions_csv.h"
+#include "toolchain/review/agreement.h"
+#include "toolchain/review/apply_decisions.h"
 
 using namespace trajcast::review;
+using trajcast::formats::ParseDecisionsCsv;
 using trajcast::formats::ParseTracksCsv;
 
 namespace {

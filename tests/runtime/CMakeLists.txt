@@ -1,16 +1,13 @@
-add_library(trajcast_test_support STATIC ${PROJECT_SOURCE_DIR}/tests/support/alloc_counter.cc)
-target_include_directories(trajcast_test_support PUBLIC ${PROJECT_SOURCE_DIR})
-
 trajcast_add_test_suite(runtime_tests
   SOURCES kernels_test.cc model_check_test.cc forecaster_test.cc no_alloc_test.cc c_api_test.cc
           c_api_smoke.c
-  LIBS trajcast_runtime trajcast_formats trajcast_test_support
+  LIBS trajcast_runtime trajcast_formats trajcast_alloc_counter
   LABELS runtime)
 # Kernel tests reach the reference kernels, which are internal.
 target_include_directories(runtime_tests PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src)
 
 # Each public header compiles alone (C++), and trajcast.h also as C99.
-add_library(runtime_header_check OBJECT header_trajcast_h.cc header_forecaster_h.cc header_status_h.cc
+add_library(runtime_header_check OBJECT header_trajcast_h.cc header_forecaster_h.cc header_status_h.cc header_extrapolate_h.cc
             header_trajcast_h.c)
 target_link_libraries(runtime_header_check PRIVATE trajcast_runtime)
 set_source_files_properties(header_trajcast_h.c PROPERTIES LANGUAGE C)

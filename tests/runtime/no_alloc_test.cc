@@ -5,26 +5,38 @@
 #include <memory>
 #include <string>
 
-#include "tests/support/alloc_counter.h"
+#include "host/alloc_counter.h"
 #include "tests/support/model_fixtures.h"
 #include "trajcast/forecaster.h"
 #include "trajcast/trajcast.h"
 
 using trajcast::Forecaster;
 using trajcast::Status;
-using trajcast::testing::AllocationCounter;
+using AllocationCounter = trajcast::host::ScopedAllocationCount;
 
 TEST_SUITE("runtime.no_alloc") {
-  TEST_CASE("positive control: the counter sees operator new and, outside ASan, malloc") {
+  TEST_CASE("positive control: the counter sees operator new, new[], malloc, aligned_alloc and posix_memalign") {
+    REQUIRE(trajcast::host::AllocationCounterSelfTest());
     AllocationCounter counter;
     auto p = std::make_unique<std::string>(100, 'x');
     CHECK(counter.count() >= 1u);
-    if (trajcast::testing::MallocIsCounted()) {
-      const uint64_t before = counter.count();
-      void* volatile m = std::malloc(64);
-      CHECK(counter.count() == before + 1);
-      std::free(m);
-    }
+    uint64_t before = counter.count();
+    int* volatile arr = new int[16];
+    CHECK(counter.count() == before + 1);
+    delete[] arr;
+    before = counter.count();
+    void* volatile m = std::malloc(64);
+    CHECK(counter.count() == before + 1);
+    std::free(m);
+    before = counter.count();
+    void* volatile a = std::aligned_alloc(64, 128);
+    CHECK(counter.count() == before + 1);
+    std::free(a);
+    before = counter.count();
+    void* pm = nullptr;
+    CHECK(posix_memalign(&pm, 64, 128) == 0);
+    CHECK(counter.count() == before + 1);
+    std::free(pm);
   }
 
   TEST_CASE("Init and thousands of Observe and Forecast calls allocate nothing") {

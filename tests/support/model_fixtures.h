@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "formats/model_file.h"
+#include "tests/support/reference_cnn.h"
 
 namespace trajcast::testing {
 
@@ -95,52 +96,35 @@ inline formats::ModelSpec PaperJointModel(uint32_t seed = 7) {
 
 // ---- double-precision reference -------------------------------------------------------------
 
-// x: [T][C] -> [T][out]
-inline std::vector<double> RefConv1D(const formats::LayerSpec& l, const std::vector<double>& x, size_t steps) {
-  std::vector<double> y(steps * l.out, 0.0);
-  const long pad = (static_cast<long>(l.kernel_size) - 1) / 2;
-  for (size_t t = 0; t < steps; ++t) {
-    for (size_t o = 0; o < l.out; ++o) {
-      double acc = l.bias[o];
-      for (size_t k = 0; k < l.kernel_size; ++k) {
-        const long src = static_cast<long>(t) + static_cast<long>(k) - pad;
-        if (src < 0 || src >= static_cast<long>(steps)) continue;  // zero padding
-        for (size_t i = 0; i < l.in; ++i) {
-          acc += double(l.weights[(o * l.kernel_size + k) * l.in + i]) * x[size_t(src) * l.in + i];
-        }
-      }
-      y[t * l.out + o] = (l.activation == formats::Activation::kRelu && acc < 0) ? 0.0 : acc;
-    }
-  }
-  return y;
-}
-
-inline std::vector<double> RefDense(const formats::LayerSpec& l, const std::vector<double>& x) {
-  std::vector<double> y(l.out);
-  for (size_t o = 0; o < l.out; ++o) {
-    double acc = l.bias[o];
-    for (size_t i = 0; i < l.in; ++i) acc += double(l.weights[o * l.in + i]) * x[i];
-    y[o] = (l.activation == formats::Activation::kRelu && acc < 0) ? 0.0 : acc;
-  }
-  return y;
-}
-
+// A model file's network through the shared reference (tests/support/reference_cnn.h).
 inline std::vector<double> RefNetwork(const formats::NetworkSpec& n, std::vector<double> x, size_t steps) {
-  size_t channels = 2;
+  std::vector<std::vector<double>> tensors;  // double copies; RefLayer points into them
+  tensors.reserve(2 * n.layers.size());
+  std::vector<RefLayer> layers;
   for (const formats::LayerSpec& l : n.layers) {
-    if (l.kind == formats::LayerKind::kConv1D) {
-      x = RefConv1D(l, x, steps);
-      channels = l.out;
-    } else if (l.kind == formats::LayerKind::kGlobalMaxPool1D) {
-      std::vector<double> m(x.begin(), x.begin() + long(channels));
-      for (size_t t = 1; t < steps; ++t)
-        for (size_t c = 0; c < channels; ++c) m[c] = std::max(m[c], x[t * channels + c]);
-      x = m;
-    } else {
-      x = RefDense(l, x);
-    }
+    RefLayer r;
+    r.kind = l.kind;
+    r.in = l.in;
+    r.out = l.out;
+    r.kernel = l.kernel_size;
+    r.relu = l.activation == formats::Activation::kRelu;
+    r.weights = tensors.emplace_back(l.weights.begin(), l.weights.end()).data();
+    r.bias = tensors.emplace_back(l.bias.begin(), l.bias.end()).data();
+    layers.push_back(r);
   }
-  return x;
+  return RefRun(layers, std::move(x), steps);
+}
+
+// One layer alone: Conv1D x [steps][in] -> [steps][out]; Dense x [in] -> [out].
+inline std::vector<double> RefConv1D(const formats::LayerSpec& l, const std::vector<double>& x, size_t steps) {
+  formats::NetworkSpec n;
+  n.layers = {l};
+  return RefNetwork(n, x, steps);
+}
+inline std::vector<double> RefDense(const formats::LayerSpec& l, const std::vector<double>& x) {
+  formats::NetworkSpec n;
+  n.layers = {l};
+  return RefNetwork(n, x, 1);
 }
 
 // past: [alpha][2] pixels, oldest first -> [horizon][2] pixels.

@@ -2,7 +2,7 @@
 # The scikit-learn cross-checks skip with a message when /usr/bin/python3 has no sklearn.
 trajcast_add_test_suite(train_tests
   SOURCES data_test.cc baselines_test.cc run_test.cc cli_test.cc
-  LIBS trajcast_train trajcast_formats trajcast_runtime
+  LIBS trajcast_train trajcast_export trajcast_formats trajcast_runtime
   LABELS train)
 target_compile_definitions(train_tests PRIVATE TRAJCAST_CLI_PATH="$<TARGET_FILE:trajcast>")
 add_dependencies(train_tests trajcast)

@@ -12,7 +12,7 @@
 #include "formats/atomic_file.h"
 #include "formats/tracks_csv.h"
 #include "toolchain/train/cnn_model.h"
-#include "toolchain/train/export.h"
+#include "toolchain/export/export.h"
 #include "toolchain/train/run.h"
 
 namespace tt = trajcast::train;
@@ -127,12 +127,12 @@ TEST_SUITE("train.run") {
     for (const char* s : {"joint", "independent", "iterative"}) {
       CAPTURE(s);
       const std::string model = (dir / (std::string(s) + ".tcm")).string();
-      const tt::ExportResult r = tt::ExportCheckpoint((fs::path(out) / ("cnn_" + std::string(s) + ".ckpt")).string(), model);
+      const trajcast::exporter::ExportResult r = trajcast::exporter::ExportCheckpoint((fs::path(out) / ("cnn_" + std::string(s) + ".ckpt")).string(), model);
       CHECK(r.round_trip.windows == report.at("counts").at("test").get<size_t>());
       CHECK(r.round_trip.max_abs_error < 1e-3);
       MESSAGE(std::string(s) << ": round-trip max abs error " << r.round_trip.max_abs_error << " px");
       std::ostringstream text;
-      CHECK(tt::InspectModel(tf::ReadFileBytes(model), text));
+      CHECK(trajcast::exporter::InspectModel(tf::ReadFileBytes(model), text));
       CHECK(text.str().find(std::string("strategy ") + s) != std::string::npos);
       CHECK(text.str().find("test_mse") != std::string::npos);
     }

@@ -21,7 +21,7 @@
 
 #include "formats/atomic_file.h"
 #include "toolchain/bootstrap/frame_source.h"
-#include "toolchain/bootstrap/review.h"
+#include "toolchain/bootstrap/contact_sheet.h"
 
 namespace trajcast::bootstrap {
 namespace {

@@ -28,16 +28,9 @@
 #include "formats/tracks_csv.h"
 #include "toolchain/bootstrap/detector.h"
 #include "toolchain/bootstrap/failure_test.h"
+#include "toolchain/bootstrap/options.h"
 
 namespace trajcast::bootstrap {
-
-struct SelectionParams {
-  std::vector<std::string> classes = {"car", "bus", "truck"};
-  float conf = 0.4f;
-  cv::Size min_box = {20, 15};  // width, height in pixels
-  int max_vehicles = 3;
-  float nms_iou = 0.45f;        // across classes: one vehicle seen as "car" and "truck" is one
-};
 
 // Keeps detections of the listed classes with score >= conf and w >= min_box.width and
 // h >= min_box.height; suppresses overlaps across classes (IoU > nms_iou, higher score kept); then
@@ -47,38 +40,6 @@ std::vector<Detection> SelectVehicles(const std::vector<Detection>& dets, const 
 
 // Window start frames t_k = k (beta + 1) of the windows that fit completely in n_frames frames.
 std::vector<int64_t> WindowStarts(int64_t n_frames, int beta);
-
-// Defaults chosen on `trajcast synth` scenes (1280x720, 20 fps; README.md): full resolution, a
-// search radius of 8 px instead of OpenCV's 25, positives within 2 px instead of 3 and 30 instead
-// of 65 negatives per update: the mean centre error did not grow (it fell), the CPU time per
-// update fell to about a third.
-struct MilParams {
-  // Tracking frame = full frame scaled by track_scale (0 < s <= 1); 0: automatic, the scale that
-  // makes the tracking frame at most track_width pixels wide (1280x720 -> 0.5 with 640).
-  double track_scale = 1;
-  int track_width = 640;
-  // samplerSearchWinSize in tracking-frame pixels; 0: automatic, OpenCV's default 25 scaled with
-  // the frame (round(25 s)).
-  int search_radius = 8;
-  int init_radius = 2;       // samplerInitInRadius: positives within this radius (also on update)
-  int max_negatives = 30;    // samplerInitMaxNegNum: negatives drawn per init and update
-  int num_features = 250;    // featureSetNumFeatures (>= 250 in OpenCV 4.6, see CheckOptions)
-};
-
-struct BootstrapOptions {
-  std::string video;          // file or directory of frames
-  double fps = 0;             // resample to this rate; 0: keep the source rate
-  double dir_fps = 20;        // rate of a frame directory
-  int alpha = 25, beta = 50;
-  SelectionParams selection;
-  MilParams mil;
-  FailureTestParams failure;
-  int threads = 2;            // OpenCV threads (cv::setNumThreads) during the run
-  bool prefetch = true;       // decode the next frames in a thread of their own
-  std::string review_dir;     // empty: no review output
-  bool progress = true;       // progress bar on stderr (warnings are printed either way)
-  std::string sequence;       // the tracks CSV `sequence`; empty: the video's file stem
-};
 
 // Validates options that need no file; throws std::runtime_error naming the flag.
 void CheckOptions(const BootstrapOptions& o);

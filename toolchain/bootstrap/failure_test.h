@@ -21,15 +21,10 @@
 #include <string>
 #include <vector>
 
+#include "toolchain/bootstrap/options.h"
+
 namespace trajcast::bootstrap {
 
-struct FailureTestParams {
-  int frames = 5;           // F: first and last frames used
-  std::string space = "hsv";  // "hsv" or "bgr"
-  int bins = 16;            // per channel (16 beat 8 on the synthetic scenes, README.md)
-  double epsilon = 1e-4;    // added to every bin of a normalised histogram before renormalising
-  double margin = 0.0;      // failed if kl_positive > kl_negative + margin
-};
 
 // Validates the parameters; throws std::runtime_error naming the bad one.
 void CheckFailureTestParams(const FailureTestParams& p);

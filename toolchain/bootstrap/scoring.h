@@ -26,10 +26,6 @@
 
 namespace trajcast::bootstrap {
 
-struct ScoreParams {
-  double match_iou = 0.3;
-  double fail_frac = 0.5;
-};
 
 struct TrackScore {
   int64_t track_id = 0;

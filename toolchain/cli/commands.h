@@ -22,7 +22,7 @@ void SetupInspectCommand(CLI::App& app);    // inspect
 void SetupBootstrapCommand(CLI::App& app);  // bootstrap
 void SetupReviewCommand(CLI::App& app);     // review
 void SetupSynthCommand(CLI::App& app);      // synth
-void SetupSimulateCommand(CLI::App& app);   // simulate (firmware_sim)
+void SetupSimulateCommand(CLI::App& app);   // simulate (firmware_sim; built only with it)
 
 }  // namespace trajcast::cli
 

@@ -6,7 +6,7 @@
 #include <memory>
 
 #include "toolchain/cli/commands.h"
-#include "toolchain/train/export.h"
+#include "toolchain/export/export.h"
 
 namespace trajcast::cli {
 namespace {
@@ -17,7 +17,7 @@ struct ExportOptions {
 };
 
 void RunExport(const ExportOptions& o) {
-  const train::ExportResult r = train::ExportCheckpoint(o.checkpoint, o.out, o.tolerance);
+  const exporter::ExportResult r = exporter::ExportCheckpoint(o.checkpoint, o.out, o.tolerance);
   std::printf("wrote %s (%zu bytes)\nround trip: runtime vs Eigen forward on %zu test windows: max abs error "
               "%.3g px (limit %.3g px), arena %zu bytes for 1 vehicle: OK\n",
               o.out.c_str(), r.bytes.size(), r.round_trip.windows, r.round_trip.max_abs_error, o.tolerance,

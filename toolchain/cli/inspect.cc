@@ -7,7 +7,7 @@
 
 #include "formats/atomic_file.h"
 #include "toolchain/cli/commands.h"
-#include "toolchain/train/export.h"
+#include "toolchain/export/export.h"
 
 namespace trajcast::cli {
 
@@ -17,7 +17,7 @@ void SetupInspectCommand(CLI::App& app) {
   cmd->add_option("model", *path, "model file (.tcm)")->required()->check(CLI::ExistingFile);
   cmd->callback([path] {
     const std::vector<uint8_t> bytes = formats::ReadFileBytes(*path);
-    if (!train::InspectModel(bytes, std::cout)) throw std::runtime_error(*path + ": rejected by the runtime");
+    if (!exporter::InspectModel(bytes, std::cout)) throw std::runtime_error(*path + ": rejected by the runtime");
   });
 }
 

@@ -1,5 +1,5 @@
 // `trajcast review`: applies a person's keep/drop decisions to a tracks CSV and, given human
-// labels, scores the automatic tracking-failure test against them (toolchain/review/review.h).
+// labels, scores the automatic tracking-failure test against them (toolchain/review/apply_decisions.h).
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <memory>
@@ -9,7 +9,9 @@
 #include "formats/atomic_file.h"
 #include "formats/tracks_csv.h"
 #include "toolchain/cli/commands.h"
-#include "toolchain/review/review.h"
+#include "formats/decisions_csv.h"
+#include "toolchain/review/agreement.h"
+#include "toolchain/review/apply_decisions.h"
 
 namespace trajcast::cli {
 namespace {
@@ -28,7 +30,7 @@ std::string Value(const std::optional<double>& v) {
 
 void RunReview(const ReviewOptions& o) {
   const formats::TracksFile tracks = formats::ReadTracksCsv(o.tracks);
-  const review::DecisionsFile decisions = review::ReadDecisionsCsv(o.decisions);
+  const review::DecisionsFile decisions = formats::ReadDecisionsCsv(o.decisions);
   const review::UndecidedRule rule = o.undecided == "drop" ? review::UndecidedRule::kDrop : review::UndecidedRule::kKeep;
   const review::ApplyResult applied = review::ApplyDecisions(tracks, decisions, rule, o.decisions, o.tracks);
   std::optional<review::Agreement> agreement;

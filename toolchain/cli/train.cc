@@ -11,6 +11,7 @@
 #include <iostream>
 #include <memory>
 #include <sstream>
+#include <stdexcept>
 
 #include "toolchain/cli/commands.h"
 #include "toolchain/train/run.h"
@@ -113,12 +114,10 @@ void SetupTrainCommand(CLI::App& app) {
     } else {
       throw CLI::ValidationError("--normalize", "unknown normalisation '" + o->normalize + "' (relative, none)");
     }
-    if (o->activation == "linear") {
-      s.cnn.cnn.activation = nn::Activation::kLinear;
-    } else if (o->activation == "relu") {
-      s.cnn.cnn.activation = nn::Activation::kRelu;
-    } else {
-      throw CLI::ValidationError("--activation", "unknown activation '" + o->activation + "' (linear, relu)");
+    try {
+      s.cnn.cnn.activation = formats::ParseActivation(o->activation);
+    } catch (const std::runtime_error& e) {
+      throw CLI::ValidationError("--activation", e.what());
     }
     s.stride = o->stride == 0 ? s.beta : o->stride;
     s.cnn.cnn.filters = o->filters;

@@ -1,7 +1,4 @@
 # trajcast_nn: the paper's 1-D CNN on Eigen (forward, backward, Adam, checkpoints, export layout).
-find_package(Eigen3 3.3 REQUIRED NO_MODULE)
-find_package(Threads REQUIRED)
-
 add_library(trajcast_nn STATIC cnn.cc)
 add_library(trajcast::nn ALIAS trajcast_nn)
 target_include_directories(trajcast_nn PUBLIC ${PROJECT_SOURCE_DIR})

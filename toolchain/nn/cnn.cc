@@ -716,9 +716,7 @@ formats::NetworkSpec Cnn::ToNetworkSpec(uint32_t first_step) const {
   spec.output_steps = config_.output_steps;
   spec.layers = formats::CnnLayerShapes(config_.filters, config_.kernel, config_.dense,
                                         config_.output_steps,
-                                        config_.activation == Activation::kRelu
-                                            ? formats::Activation::kRelu
-                                            : formats::Activation::kLinear);
+                                        config_.activation);
   size_t li = 0;
   for (formats::LayerSpec& s : spec.layers) {
     if (s.kind == formats::LayerKind::kGlobalMaxPool1D) continue;

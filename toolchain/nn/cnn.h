@@ -40,7 +40,7 @@
 
 namespace trajcast::nn {
 
-enum class Activation { kLinear, kRelu };
+using Activation = formats::Activation;  // the schema's, formats/model_file.h
 
 struct CnnConfig {
   std::vector<uint32_t> filters{24, 32, 64, 128, 256, 512, 1024};

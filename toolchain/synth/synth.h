@@ -27,9 +27,13 @@
 #include <string>
 #include <vector>
 
-#include <opencv2/core.hpp>
-
 #include "formats/tracks_csv.h"
+
+// Only Scene::Render takes an OpenCV type; a declaration keeps OpenCV out of this header (and so
+// out of the CLI), the definition is in render.cc.
+namespace cv {
+class Mat;
+}
 
 namespace trajcast::synth {
 

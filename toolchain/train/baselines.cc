@@ -7,6 +7,9 @@
 #include <cmath>
 #include <numeric>
 #include <stdexcept>
+#include <vector>
+
+#include "trajcast/extrapolate.h"
 
 namespace trajcast::train {
 namespace {
@@ -62,12 +65,11 @@ Matrix PredictConstantVelocity(const Matrix& past, uint32_t horizon) {
   CheckPast(past, 2, "constant_velocity");
   const Index c = past.cols();
   Matrix out(past.rows(), 2 * static_cast<Index>(horizon));
+  std::vector<double> row(2 * static_cast<size_t>(horizon));
   for (Index r = 0; r < past.rows(); ++r) {
-    for (int a = 0; a < 2; ++a) {
-      const double last = past(r, c - 2 + a);
-      const double v = last - past(r, c - 4 + a);
-      for (uint32_t k = 0; k < horizon; ++k) out(r, 2 * k + a) = static_cast<float>(last + (k + 1.0) * v);
-    }
+    ExtrapolateConstantVelocity<double>(past(r, c - 2), past(r, c - 1), past(r, c - 4), past(r, c - 3), 1, horizon,
+                                        row.data());
+    for (size_t j = 0; j < row.size(); ++j) out(r, static_cast<Index>(j)) = static_cast<float>(row[j]);
   }
   return out;
 }

@@ -38,35 +38,10 @@ Json ConfigToJson(const nn::CnnConfig& c) {
           {"dense", c.dense},
           {"input_steps", c.input_steps},
           {"output_steps", c.output_steps},
-          {"activation", c.activation == nn::Activation::kRelu ? "relu" : "linear"}};
+          {"activation", formats::ActivationName(c.activation)}};
 }
 
 }  // namespace
-
-const char* StrategyName(CnnStrategy s) {
-  switch (s) {
-    case CnnStrategy::kJoint: return "joint";
-    case CnnStrategy::kIndependent: return "independent";
-    case CnnStrategy::kIterative: return "iterative";
-  }
-  return "?";
-}
-
-CnnStrategy ParseStrategy(const std::string& name) {
-  if (name == "joint") return CnnStrategy::kJoint;
-  if (name == "independent") return CnnStrategy::kIndependent;
-  if (name == "iterative") return CnnStrategy::kIterative;
-  throw std::runtime_error("unknown strategy '" + name + "' (joint, independent, iterative)");
-}
-
-trajcast::Strategy ToRuntimeStrategy(CnnStrategy s) {
-  switch (s) {
-    case CnnStrategy::kJoint: return trajcast::Strategy::kJoint;
-    case CnnStrategy::kIndependent: return trajcast::Strategy::kIndependent;
-    case CnnStrategy::kIterative: return trajcast::Strategy::kIterative;
-  }
-  return trajcast::Strategy::kJoint;
-}
 
 Json NormalizationToJson(const formats::NormalizationSpec& n) {
   return {{"relative_to_last", n.relative_to_last}, {"input_mean", n.input_mean}, {"input_std", n.input_std},
@@ -124,7 +99,7 @@ formats::ModelSpec CnnForecaster::ToModelSpec() const {
   formats::ModelSpec spec;
   spec.alpha = alpha;
   spec.beta = beta;
-  spec.strategy = ToRuntimeStrategy(strategy);
+  spec.strategy = strategy;
   for (size_t i = 0; i < nets.size(); ++i) spec.networks.push_back(nets[i].ToNetworkSpec(first_step[i]));
   spec.normalization = normalization;
   return spec;

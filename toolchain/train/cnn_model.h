@@ -28,10 +28,10 @@
 
 namespace trajcast::train {
 
-enum class CnnStrategy { kJoint, kIndependent, kIterative };
-const char* StrategyName(CnnStrategy s);  // "joint", "independent", "iterative"
-CnnStrategy ParseStrategy(const std::string& name);  // throws naming the valid choices
-trajcast::Strategy ToRuntimeStrategy(CnnStrategy s);
+// The runtime's strategy enum (the schema's, see formats/model_file.h), and its names.
+using CnnStrategy = trajcast::Strategy;
+using formats::ParseStrategy;  // throws naming the valid choices
+using formats::StrategyName;   // "joint", "independent", "iterative"
 
 // A trained forecaster: its networks and how to run them.
 struct CnnForecaster {

@@ -16,14 +16,15 @@
 
 #include "formats/atomic_file.h"
 #include "formats/tracks_csv.h"
-#include "toolchain/plot/plot.h"
+#include "host/plot/plot.h"
 #include "toolchain/train/baselines.h"
-#include "toolchain/train/sha256.h"
-#include "toolchain/version.h"
+#include "host/sha256.h"
+#include "host/version.h"
 
 namespace trajcast::train {
 namespace {
 
+using host::Sha256Hex;
 using Json = nlohmann::json;
 namespace fs = std::filesystem;
 
@@ -394,7 +395,7 @@ Json SettingsToJson(const TrainSettings& s) {
           {"kernel", s.cnn.cnn.kernel},
           {"filters", s.cnn.cnn.filters},
           {"dense", s.cnn.cnn.dense},
-          {"activation", s.cnn.cnn.activation == nn::Activation::kRelu ? "relu" : "linear"},
+          {"activation", formats::ActivationName(s.cnn.cnn.activation)},
           {"iterative_offsets", s.cnn.iterative_offsets},
           {"threads", s.cnn.threads}};
 }

@@ -1,0 +1,1 @@
+#include "trajcast/extrapolate.h"  // compiled alone: the header is self-contained

@@ -1,0 +1,103 @@
+#include "toolchain/bootstrap/command.h"
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <set>
+#include <stdexcept>
+
+#include "formats/atomic_file.h"
+#include "formats/tracks_csv.h"
+#include "toolchain/bootstrap/bootstrap.h"
+#include "toolchain/bootstrap/detector.h"
+#include "toolchain/bootstrap/scoring.h"
+
+namespace trajcast::bootstrap {
+namespace {
+
+void RequireWritableParent(const std::string& path, const std::string& flag) {
+  namespace fs = std::filesystem;
+  fs::path parent = fs::path(path).parent_path();
+  if (parent.empty()) parent = ".";
+  std::error_code ec;
+  if (!fs::is_directory(parent, ec)) {
+    throw std::runtime_error(flag + " '" + path + "': directory '" + parent.string() + "' does not exist");
+  }
+  if (access(parent.c_str(), W_OK) != 0) {
+    throw std::runtime_error(flag + " '" + path + "': directory '" + parent.string() + "' is not writable");
+  }
+  if (fs::is_directory(path, ec)) throw std::runtime_error(flag + " '" + path + "' is a directory");
+}
+
+}  // namespace
+
+void RunBootstrapCommand(BootstrapCommand o) {
+  auto& r = o.run;
+  CheckOptions(r);
+  // Everything that can be checked without reading a frame comes first: the output paths, the
+  // video's existence, the truth files, then the detector (which loads and probes its model).
+  RequireWritableParent(o.out, "--out");
+  if (!std::filesystem::exists(r.video)) throw std::runtime_error("video '" + r.video + "' does not exist");
+  if (!r.review_dir.empty()) formats::EnsureDirectory(r.review_dir);
+  formats::TracksFile truth;
+  std::set<int64_t> opposite;
+  if (!o.truth.empty()) {
+    truth = formats::ReadTracksCsv(o.truth);
+    if (o.scene.empty()) {
+      const auto beside = std::filesystem::path(o.truth).parent_path() / "scene.json";
+      if (std::filesystem::exists(beside)) o.scene = beside.string();
+    }
+    if (!o.scene.empty()) opposite = ReadOppositeTrackIds(o.scene);
+    if (o.scores.empty()) o.scores = std::filesystem::path(o.out).replace_extension(".scores.json").string();
+    RequireWritableParent(o.scores, "--scores");
+  }
+  const std::unique_ptr<Detector> detector =
+      MakeDetector(ParseDetectorSpec(o.detector), std::min(0.2f, r.selection.conf));
+
+  const BootstrapResult res = RunBootstrap(r, *detector);
+  const formats::TracksFile file = ToTracksFile(res);
+  formats::WriteTracksCsv(o.out, file);
+
+  int full = 0, flagged = 0;
+  for (const auto& t : res.tracks) {
+    full += static_cast<int>(t.boxes.size()) >= r.beta ? 1 : 0;
+    flagged += t.verdict.failed ? 1 : 0;
+  }
+  const double fps = res.seconds_total > 0 ? static_cast<double>(res.frames) / res.seconds_total : 0;
+  std::printf("%s: %lld frames at %.3g fps (%dx%d), %d windows (%d without vehicles), %zu tracks, "
+              "%d with >= %d steps, %d flagged as failures -> %s\n",
+              res.sequence.c_str(), static_cast<long long>(res.frames), res.fps, res.frame_size.width,
+              res.frame_size.height, res.windows, res.windows_without_vehicles, res.tracks.size(), full, r.beta,
+              flagged, o.out.c_str());
+  std::printf("tracking: MIL on the frame scaled by %.3g, search radius %d px, %d features\n", res.mil.track_scale,
+              res.mil.search_radius, res.mil.num_features);
+  std::printf("throughput: %.1f fps end to end (%.2fx real time at 20 fps); seconds: decode wait %.2f, detect %.2f, "
+              "track %.2f, failure test %.2f, review %.2f, total %.2f\n",
+              fps, fps / 20.0, res.seconds_decode, res.seconds_detect, res.seconds_track, res.seconds_failure_test,
+              res.seconds_review, res.seconds_total);
+  if (!o.truth.empty()) {
+    const Scores s = ScoreAgainstTruth(res, truth, opposite, o.score);
+    nlohmann::json j = ScoresToJson(s, o.score);
+    j["sequence"] = res.sequence;
+    j["truth"] = o.truth;
+    j["scene"] = o.scene;
+    j["settings"] = {{"track_scale", res.mil.track_scale}, {"mil_search", res.mil.search_radius},
+                     {"mil_features", res.mil.num_features}, {"mil_pos_radius", res.mil.init_radius},
+                     {"mil_negatives", res.mil.max_negatives}, {"hist_space", r.failure.space},
+                     {"hist_bins", r.failure.bins}, {"kl_frames", r.failure.frames},
+                     {"kl_margin", r.failure.margin}};
+    j["fps"] = fps;
+    formats::WriteFileAtomically(o.scores, j.dump(2) + "\n");
+    std::printf("truth: %d of %zu tracks matched, mean centre error %.2f px over %lld observations (median track "
+                "%.2f px); failure test: tp %d fp %d fn %d tn %d, precision %s, recall %s -> %s\n",
+                s.matched, s.tracks.size(), s.mean_centre_error_px, static_cast<long long>(s.observations),
+                s.median_track_error_px, s.tp, s.fp, s.fn, s.tn,
+                s.precision_defined ? std::to_string(s.precision).c_str() : "n/a",
+                s.recall_defined ? std::to_string(s.recall).c_str() : "n/a", o.scores.c_str());
+  }
+}
+
+
+}  // namespace trajcast::bootstrap

@@ -1,0 +1,37 @@
+// trajcast: the offline toolchain. Bootstraps trajectories from video, trains and evaluates
+// forecasters, exports them for the runtime, and replays tracks through the runtime.
+#include <CLI/CLI.hpp>
+#include <cstdio>
+#include <exception>
+
+#include "toolchain/cli/commands.h"
+#include "host/version.h"
+
+int main(int argc, char** argv) {
+  CLI::App app{"trajcast: vehicle trajectory forecasting from a dashcam (offline toolchain)"};
+  app.set_version_flag("--version", std::string("trajcast ") + trajcast::kToolVersion);
+  app.require_subcommand(1);
+  // BEGIN subcommands (keep one line per command; each part adds its own)
+  trajcast::cli::SetupImportCommand(app);
+  trajcast::cli::SetupTrainCommand(app);
+  trajcast::cli::SetupEvalCommand(app);
+  trajcast::cli::SetupExportCommand(app);
+  trajcast::cli::SetupInspectCommand(app);
+  trajcast::cli::SetupSynthCommand(app);
+  trajcast::cli::SetupReviewCommand(app);
+  trajcast::cli::SetupBootstrapCommand(app);
+#if TRAJCAST_HAVE_SIMULATE
+  trajcast::cli::SetupSimulateCommand(app);  // only where firmware_sim is built
+#endif
+  // END subcommands
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : trajcast::cli::kExitUsage;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "trajcast: error: %s\n", e.what());
+    return trajcast::cli::kExitFailure;
+  }
+  return 0;
+}

@@ -1,0 +1,189 @@
+#include "toolchain/export/export.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <iomanip>
+#include <memory>
+#include <ostream>
+#include <sstream>
+#include <stdexcept>
+
+#include "formats/atomic_file.h"
+#include "formats/model_file.h"
+#include "toolchain/train/run.h"
+#include "host/version.h"
+#include "trajcast/forecaster.h"
+#include "trajcast/status.h"
+
+namespace trajcast::exporter {
+namespace {
+
+using train::CnnCheckpoint;
+using train::CnnForecaster;
+using train::LoadCheckpoint;
+using train::Matrix;
+using train::UtcNow;
+
+using Json = nlohmann::json;
+
+// 16-byte aligned heap copy (model bytes and arena must be aligned for the runtime).
+class AlignedBuffer {
+ public:
+  explicit AlignedBuffer(size_t bytes) : raw_(new uint8_t[bytes + kArenaAlignment]), size_(bytes) {
+    const auto p = reinterpret_cast<uintptr_t>(raw_.get());
+    data_ = raw_.get() + (kArenaAlignment - p % kArenaAlignment) % kArenaAlignment;
+  }
+  uint8_t* data() { return data_; }
+  size_t size() const { return size_; }
+
+ private:
+  std::unique_ptr<uint8_t[]> raw_;
+  uint8_t* data_;
+  size_t size_;
+};
+
+void Check(Status s, const char* what) {
+  if (s != Status::kOk) throw std::runtime_error(std::string("runtime ") + what + ": " + StatusName(s));
+}
+
+}  // namespace
+
+RoundTrip CheckWithRuntime(const std::vector<uint8_t>& model, const CnnForecaster& forecaster, const Matrix& past) {
+  AlignedBuffer m(model.size());
+  std::memcpy(m.data(), model.data(), model.size());
+  size_t arena_bytes = 0;
+  Check(Forecaster::RequiredArenaBytes(m.data(), m.size(), 1, &arena_bytes), "RequiredArenaBytes");
+  AlignedBuffer arena(arena_bytes);
+  Forecaster fc;
+  Check(fc.Init(m.data(), m.size(), arena.data(), arena.size(), 1), "Init");
+  const uint32_t alpha = forecaster.alpha, horizon = forecaster.horizon();
+  if (fc.info().alpha != alpha || fc.info().horizon != horizon) {
+    throw std::runtime_error("runtime reads alpha/horizon " + std::to_string(fc.info().alpha) + "/" +
+                             std::to_string(fc.info().horizon) + ", the checkpoint has " + std::to_string(alpha) +
+                             "/" + std::to_string(horizon));
+  }
+  const Matrix expected = forecaster.Predict(past);
+  RoundTrip rt;
+  rt.arena_bytes = arena_bytes;
+  std::vector<float> out(2 * static_cast<size_t>(horizon));
+  for (Eigen::Index r = 0; r < past.rows(); ++r) {
+    const uint32_t id = 7;
+    for (uint32_t t = 0; t < alpha; ++t) {
+      Check(fc.Observe(id, t, past(r, 2 * t), past(r, 2 * t + 1)), "Observe");
+    }
+    Check(fc.Forecast(id, out.data(), out.size()), "Forecast");
+    for (size_t k = 0; k < out.size(); ++k) {
+      const double e = std::fabs(static_cast<double>(out[k]) - expected(r, static_cast<Eigen::Index>(k)));
+      if (!(e <= rt.max_abs_error)) rt.max_abs_error = std::isnan(e) ? INFINITY : e;
+    }
+    Check(fc.Remove(id), "Remove");
+    ++rt.windows;
+  }
+  return rt;
+}
+
+ExportResult ExportCheckpoint(const std::string& checkpoint, const std::string& out, double tolerance) {
+  const CnnCheckpoint ck = LoadCheckpoint(checkpoint);
+  formats::ModelSpec spec = ck.best.ToModelSpec();
+  const Json& h = ck.header;
+  spec.provenance.tool_version = kToolVersion;
+  spec.provenance.created_utc = UtcNow();
+  spec.provenance.training_data_sha256 = h.value("tracks_sha256", std::string());
+  spec.provenance.method = std::string("cnn_") + formats::StrategyName(ck.best.strategy);
+  spec.provenance.settings_json = h.value("settings", Json::object()).dump();
+  if (h.contains("test_metrics")) {
+    const Json& m = h.at("test_metrics");
+    for (const char* k : {"mse", "ade", "fde", "median_displacement", "p90_displacement"}) {
+      if (m.contains(k)) spec.provenance.metrics.emplace_back(std::string("test_") + k, m.at(k).get<double>());
+    }
+    if (m.contains("windows")) spec.provenance.metrics.emplace_back("test_windows", m.at("windows").get<double>());
+    std::sort(spec.provenance.metrics.begin(), spec.provenance.metrics.end());
+  }
+  ExportResult r;
+  r.bytes = formats::BuildModelFile(spec);
+  if (!h.contains("test_past")) throw std::runtime_error(checkpoint + ": holds no test windows to check the export on");
+  const Json& tp = h.at("test_past");
+  const std::vector<float> data = tp.at("data");
+  const Eigen::Index rows = tp.at("rows"), cols = tp.at("cols");
+  if (static_cast<Eigen::Index>(data.size()) != rows * cols || cols != 2 * static_cast<Eigen::Index>(ck.best.alpha)) {
+    throw std::runtime_error(checkpoint + ": test windows have the wrong shape");
+  }
+  const Matrix past = Eigen::Map<const Matrix>(data.data(), rows, cols);
+  r.round_trip = CheckWithRuntime(r.bytes, ck.best, past);
+  if (!(r.round_trip.max_abs_error <= tolerance)) {
+    std::ostringstream msg;
+    msg << "export round trip failed: runtime and Eigen forecasts differ by up to " << r.round_trip.max_abs_error
+        << " px on " << r.round_trip.windows << " test windows (limit " << tolerance << " px); " << out
+        << " not written";
+    throw std::runtime_error(msg.str());
+  }
+  formats::WriteFileAtomically(out, r.bytes);
+  return r;
+}
+
+bool InspectModel(const std::vector<uint8_t>& bytes, std::ostream& out) {
+  const formats::ModelSpec spec = formats::ParseModelFile(bytes);
+  out << "schema " << spec.schema_major << "." << spec.schema_minor << ", " << bytes.size() << " bytes\n";
+  out << "strategy " << formats::StrategyName(spec.strategy) << ", alpha " << spec.alpha << ", beta " << spec.beta
+      << " (horizon " << (spec.beta - spec.alpha) << ")\n";
+  const auto& n = spec.normalization;
+  out << "normalisation: " << (n.relative_to_last ? "relative to the last position" : "absolute pixels")
+      << ", input mean (" << n.input_mean[0] << ", " << n.input_mean[1] << ") std (" << n.input_std[0] << ", "
+      << n.input_std[1] << "), output mean (" << n.output_mean[0] << ", " << n.output_mean[1] << ") std ("
+      << n.output_std[0] << ", " << n.output_std[1] << ")\n";
+  size_t total = 0;
+  for (size_t i = 0; i < spec.networks.size(); ++i) {
+    const auto& net = spec.networks[i];
+    size_t params = 0;
+    for (const auto& l : net.layers) params += l.weights.size() + l.bias.size();
+    total += params;
+    out << "network " << i << ": steps [" << net.first_step << ", " << net.first_step + net.output_steps << "), "
+        << net.layers.size() << " layers, " << params << " parameters\n";
+    for (const auto& l : net.layers) {
+      out << "  ";
+      switch (l.kind) {
+        case formats::LayerKind::kConv1D:
+          out << "Conv1D " << l.in << " -> " << l.out << ", kernel " << l.kernel_size;
+          break;
+        case formats::LayerKind::kDense:
+          out << "Dense " << l.in << " -> " << l.out;
+          break;
+        case formats::LayerKind::kGlobalMaxPool1D:
+          out << "GlobalMaxPool1D";
+          break;
+      }
+      if (l.kind != formats::LayerKind::kGlobalMaxPool1D) {
+        out << ", " << formats::ActivationName(l.activation);
+      }
+      out << "\n";
+    }
+  }
+  out << "parameters: " << total << "; scratch arena (stored): " << spec.scratch_arena_bytes << " bytes\n";
+  const auto& p = spec.provenance;
+  out << "provenance: tool " << p.tool_version << ", created " << p.created_utc << ", method " << p.method
+      << "\n  training data sha256 " << p.training_data_sha256 << "\n";
+  for (const auto& [k, v] : p.metrics) out << "  " << k << " = " << v << "\n";
+  if (!p.settings_json.empty()) out << "  settings " << p.settings_json << "\n";
+
+  AlignedBuffer m(bytes.size());
+  std::memcpy(m.data(), bytes.data(), bytes.size());
+  size_t arena = 0;
+  Status s = Forecaster::RequiredArenaBytes(m.data(), m.size(), 1, &arena);
+  if (s != Status::kOk) {
+    out << "verify: REJECTED by the runtime: " << StatusName(s) << "\n";
+    return false;
+  }
+  AlignedBuffer a(arena);
+  Forecaster fc;
+  s = fc.Init(m.data(), m.size(), a.data(), a.size(), 1);
+  if (s != Status::kOk) {
+    out << "verify: REJECTED by the runtime at Init: " << StatusName(s) << "\n";
+    return false;
+  }
+  out << "verify: OK (runtime Init with 1 vehicle: arena " << arena << " bytes, " << fc.arena_used_bytes()
+      << " used)\n";
+  return true;
+}
+
+}  // namespace trajcast::exporter

@@ -1,0 +1,44 @@
+// Checkpoint -> model file (.tcm), the runtime round trip, and `inspect`.
+#ifndef TRAJCAST_TOOLCHAIN_EXPORT_EXPORT_H_
+#define TRAJCAST_TOOLCHAIN_EXPORT_EXPORT_H_
+
+#include <cstdint>
+#include <iosfwd>
+#include <string>
+#include <vector>
+
+#include "toolchain/train/cnn_model.h"
+
+namespace trajcast::exporter {
+
+struct RoundTrip {
+  size_t windows = 0;
+  double max_abs_error = 0;  // px, runtime forecast vs Eigen forward, over every step and coordinate
+  size_t arena_bytes = 0;    // RequiredArenaBytes for one vehicle
+};
+
+// Loads `model` with trajcast::Forecaster (one vehicle), feeds each row of past [n][2*alpha] as
+// alpha observations and compares its forecast with forecaster.Predict. Throws
+// std::runtime_error with the runtime's status name when the runtime rejects the file or a call.
+RoundTrip CheckWithRuntime(const std::vector<uint8_t>& model, const train::CnnForecaster& forecaster,
+                           const train::Matrix& past);
+
+struct ExportResult {
+  std::vector<uint8_t> bytes;
+  RoundTrip round_trip;
+};
+
+// Builds the model file from a checkpoint (best networks, normalisation, strategy, provenance
+// from its header: data hash, settings, test metrics), checks it against the runtime on the test
+// windows stored in the checkpoint, and writes it atomically only when the maximum error is within
+// `tolerance` px (else throws, and nothing is written).
+ExportResult ExportCheckpoint(const std::string& checkpoint, const std::string& out, double tolerance = 1e-3);
+
+// `trajcast inspect`: prints what the file holds, then verifies it with the runtime (Init with
+// one vehicle). Returns false (after printing why) when the runtime rejects it; throws when the
+// bytes are not a structurally valid model file.
+bool InspectModel(const std::vector<uint8_t>& bytes, std::ostream& out);
+
+}  // namespace trajcast::exporter
+
+#endif  // TRAJCAST_TOOLCHAIN_EXPORT_EXPORT_H_
