@@ -26,6 +26,7 @@ add_subdirectory(runtime)
 if(TRAJCAST_BUILD_TOOLCHAIN OR TRAJCAST_BUILD_FIRMWARE_SIM OR TRAJCAST_BUILD_TESTS)
   add_subdirectory(formats)
   add_subdirectory(toolchain/plot)  # PNG charts: std + libpng, shared by the toolchain and firmware_sim
+  add_subdirectory(toolchain/export)  # exact folding: std + formats, shared by the toolchain, tests, bench
 endif()
 if(TRAJCAST_BUILD_TOOLCHAIN)
   add_subdirectory(toolchain)

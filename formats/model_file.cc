@@ -2,6 +2,7 @@
 
 #include <stdexcept>
 
+#include "trajcast/planning.h"
 #include "trajcast/status.h"
 #include "trajcast_model_generated.h"
 
@@ -38,6 +39,21 @@ std::vector<uint8_t> Serialize(const ModelSpec& spec, uint64_t scratch_bytes) {
           layers.push_back(s::CreateLayer(b, s::LayerOp::GlobalMaxPool1D, op.Union()));
           break;
         }
+        case LayerKind::kFoldedConvPool: {
+          auto steps = b.CreateVector(l.kernel_of_step);
+          fb::Offset<fb::Vector<float>> w32;
+          fb::Offset<fb::Vector<uint16_t>> w16;
+          if (l.weight_type == WeightType::kFloat16) {
+            w16 = b.CreateVector(l.weights_f16);
+          } else {
+            w32 = b.CreateVector(l.weights);
+          }
+          auto bias = b.CreateVector(l.bias);
+          auto op = s::CreateFoldedConvPool(b, l.steps, l.in, l.out, l.window, l.window_left, steps,
+                                            static_cast<s::WeightType>(l.weight_type), w32, w16, bias);
+          layers.push_back(s::CreateLayer(b, s::LayerOp::FoldedConvPool, op.Union()));
+          break;
+        }
       }
     }
     networks.push_back(s::CreateNetwork(b, n.first_step, n.output_steps, b.CreateVector(layers)));
@@ -45,7 +61,8 @@ std::vector<uint8_t> Serialize(const ModelSpec& spec, uint64_t scratch_bytes) {
   const NormalizationSpec& ns = spec.normalization;
   auto norm = s::CreateNormalization(
       b, ns.relative_to_last, b.CreateVector(ns.input_mean.data(), 2), b.CreateVector(ns.input_std.data(), 2),
-      b.CreateVector(ns.output_mean.data(), 2), b.CreateVector(ns.output_std.data(), 2));
+      b.CreateVector(ns.output_mean.data(), 2), b.CreateVector(ns.output_std.data(), 2),
+      static_cast<s::ResidualBase>(ns.residual_base), ns.velocity_span);
   const ProvenanceSpec& ps = spec.provenance;
   std::vector<fb::Offset<s::Metric>> metrics;
   for (const auto& [name, value] : ps.metrics) metrics.push_back(s::CreateMetric(b, b.CreateString(name), value));
@@ -72,7 +89,7 @@ std::vector<uint8_t> BuildModelFile(const ModelSpec& spec, std::optional<uint64_
   if (force_scratch_bytes) return Serialize(spec, *force_scratch_bytes);
   std::vector<uint8_t> draft = Serialize(spec, 0);
   uint64_t scratch = 0;
-  const Status st = Forecaster::PlanScratchBytes(draft.data(), draft.size(), &scratch);
+  const Status st = planning::PlanScratchBytes(draft.data(), draft.size(), &scratch);
   if (st != Status::kOk) {
     throw std::runtime_error(std::string("the runtime rejects this model: ") + StatusName(st));
   }
@@ -119,6 +136,18 @@ ModelSpec ParseModelFile(const std::vector<uint8_t>& bytes) {
             ls.bias = Floats(d->bias());
           } else if (l->op_as_GlobalMaxPool1D()) {
             ls.kind = LayerKind::kGlobalMaxPool1D;
+          } else if (const auto* f = l->op_as_FoldedConvPool()) {
+            ls.kind = LayerKind::kFoldedConvPool;
+            ls.steps = f->steps();
+            ls.in = f->in_channels();
+            ls.out = f->out_channels();
+            ls.window = f->window();
+            ls.window_left = f->window_left();
+            if (f->kernel_of_step()) ls.kernel_of_step.assign(f->kernel_of_step()->begin(), f->kernel_of_step()->end());
+            ls.weight_type = static_cast<WeightType>(f->weight_type());
+            ls.weights = Floats(f->kernels());
+            if (f->kernels_f16()) ls.weights_f16.assign(f->kernels_f16()->begin(), f->kernels_f16()->end());
+            ls.bias = Floats(f->bias());
           } else {
             throw std::runtime_error("model file holds a layer type this tool does not know");
           }
@@ -137,6 +166,8 @@ ModelSpec ParseModelFile(const std::vector<uint8_t>& bytes) {
     copy2(n->input_std(), spec.normalization.input_std);
     copy2(n->output_mean(), spec.normalization.output_mean);
     copy2(n->output_std(), spec.normalization.output_std);
+    spec.normalization.residual_base = static_cast<ResidualBase>(n->residual_base());
+    spec.normalization.velocity_span = n->velocity_span();
   }
   if (const s::Provenance* p = m->provenance()) {
     spec.provenance.tool_version = Str(p->tool_version());

@@ -14,8 +14,10 @@
 
 namespace trajcast::formats {
 
-enum class LayerKind { kConv1D, kDense, kGlobalMaxPool1D };
+enum class LayerKind { kConv1D, kDense, kGlobalMaxPool1D, kFoldedConvPool };
 enum class Activation { kLinear = 0, kRelu = 1 };
+enum class WeightType { kFloat32 = 0, kFloat16 = 1 };
+enum class ResidualBase { kNone = 0, kConstantVelocity = 1 };
 
 struct LayerSpec {
   LayerKind kind = LayerKind::kDense;
@@ -23,8 +25,14 @@ struct LayerSpec {
   uint32_t out = 0;          // Conv1D: out_channels; Dense: out_features
   uint32_t kernel_size = 0;  // Conv1D only
   Activation activation = Activation::kLinear;
-  std::vector<float> weights;  // Conv1D [out][kernel][in]; Dense [out][in]
-  std::vector<float> bias;     // [out]
+  std::vector<float> weights;  // Conv1D [out][kernel][in]; Dense [out][in];
+                               // FoldedConvPool (Float32) [num_kernels][window][in][out]
+  std::vector<float> bias;     // [out]; FoldedConvPool [num_kernels][out]
+  // FoldedConvPool only (schema 1.1; see schemas/trajcast_model.fbs):
+  uint32_t steps = 0, window = 0, window_left = 0;
+  std::vector<uint32_t> kernel_of_step;  // [steps]
+  WeightType weight_type = WeightType::kFloat32;
+  std::vector<uint16_t> weights_f16;     // Float16: same layout as weights, binary16 bits
 };
 
 struct NetworkSpec {
@@ -37,6 +45,10 @@ struct NormalizationSpec {
   bool relative_to_last = false;
   std::array<float, 2> input_mean{0, 0}, input_std{1, 1};
   std::array<float, 2> output_mean{0, 0}, output_std{1, 1};
+  // Schema 1.1: the output is a residual on the constant-velocity extrapolation (formula in the
+  // schema); velocity_span in [1, alpha - 1].
+  ResidualBase residual_base = ResidualBase::kNone;
+  uint32_t velocity_span = 1;
 };
 
 struct ProvenanceSpec {

@@ -1,4 +1,5 @@
 // The C API: a thin veneer over trajcast::Forecaster, constructed inside the caller's storage.
+#include <cstddef>
 #include <new>
 
 #include "trajcast/forecaster.h"
@@ -14,6 +15,14 @@ static_assert(alignof(Forecaster) <= alignof(uint64_t), "tc_forecaster storage i
 static_assert(TC_MAX_HORIZON == trajcast::kMaxHorizon && TC_MAX_ALPHA == trajcast::kMaxAlpha, "limits");
 static_assert(static_cast<int>(Status::kNonFiniteOutput) == TC_NON_FINITE_OUTPUT, "status values");
 static_assert(static_cast<int>(Status::kArenaTooSmall) == TC_ARENA_TOO_SMALL, "status values");
+static_assert(static_cast<int>(Status::kKernelUnavailable) == TC_KERNEL_UNAVAILABLE, "status values");
+static_assert(static_cast<int>(trajcast::KernelPath::kNeon) == TC_KERNELS_NEON, "kernel path values");
+// tc_forecast_all hands the caller's entries to ForecastAll: the two structs must coincide.
+static_assert(sizeof(tc_forecast_entry) == sizeof(trajcast::ForecastEntry), "entry layout");
+static_assert(sizeof(tc_status) == sizeof(Status), "entry layout");
+static_assert(offsetof(tc_forecast_entry, status) == offsetof(trajcast::ForecastEntry, status), "entry layout");
+static_assert(offsetof(tc_forecast_entry, output_offset) == offsetof(trajcast::ForecastEntry, output_offset),
+              "entry layout");
 
 // Zeroed storage reads as an uninitialised forecaster (all pointers null), so it is safe too.
 Forecaster* Get(tc_forecaster* fc) { return std::launder(reinterpret_cast<Forecaster*>(fc->storage_.bytes_)); }
@@ -40,6 +49,18 @@ tc_status tc_init(tc_forecaster* fc, const uint8_t* model, size_t model_size, ui
   return C(f->Init(model, model_size, arena, arena_size, max_vehicles));
 }
 
+tc_status tc_init_with_kernels(tc_forecaster* fc, const uint8_t* model, size_t model_size, uint8_t* arena,
+                               size_t arena_size, uint32_t max_vehicles, tc_kernels kernels) {
+  if (fc == nullptr) return TC_INVALID_ARGUMENT;
+  if (kernels < TC_KERNELS_AUTO || kernels > TC_KERNELS_NEON) return TC_INVALID_ARGUMENT;
+  Forecaster* f = new (fc->storage_.bytes_) Forecaster();
+  return C(f->Init(model, model_size, arena, arena_size, max_vehicles, static_cast<trajcast::KernelPath>(kernels)));
+}
+
+const char* tc_kernel_path(const tc_forecaster* fc) {
+  return fc == nullptr ? "none" : Get(fc)->kernel_path_name();
+}
+
 tc_status tc_model_info_get(const tc_forecaster* fc, tc_model_info* info) {
   if (fc == nullptr || info == nullptr) return TC_INVALID_ARGUMENT;
   const Forecaster* f = Get(fc);
@@ -51,6 +72,8 @@ tc_status tc_model_info_get(const tc_forecaster* fc, tc_model_info* info) {
   info->strategy = static_cast<tc_strategy>(m.strategy);
   info->num_networks = m.num_networks;
   info->scratch_arena_bytes = m.scratch_arena_bytes;
+  info->folded = m.folded ? 1u : 0u;
+  info->batch_capacity = m.batch_capacity;
   return TC_OK;
 }
 
@@ -87,23 +110,7 @@ tc_status tc_forecast_all(tc_forecaster* fc, tc_forecast_entry* entries, size_t 
   if (fc == nullptr || count == nullptr) return TC_INVALID_ARGUMENT;
   Forecaster* f = Get(fc);
   if (!f->initialized()) return TC_NOT_INITIALIZED;
-  const size_t ready = f->ready_count();
-  const size_t block = 2 * static_cast<size_t>(f->info().horizon);
-  *count = 0;
-  if (ready > 0 && (entries == nullptr || out == nullptr)) return TC_INVALID_ARGUMENT;
-  if (ready > max_entries || ready * block > out_floats) return TC_OUTPUT_TOO_SMALL;
-  uint32_t cursor = 0;
-  size_t n = 0;
-  uint32_t id = 0;
-  Status forecast_status = Status::kOk;
-  while (n < ready && f->ForecastNextReady(&cursor, &id, out + n * block, block, &forecast_status) == Status::kOk) {
-    entries[n].vehicle_id = id;
-    entries[n].status = C(forecast_status);
-    entries[n].output_offset = static_cast<uint32_t>(n * block);
-    ++n;
-  }
-  *count = n;
-  return TC_OK;
+  return C(f->ForecastAll(reinterpret_cast<trajcast::ForecastEntry*>(entries), max_entries, out, out_floats, count));
 }
 
 tc_status tc_last_work(const tc_forecaster* fc, tc_work* work) {

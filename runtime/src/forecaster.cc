@@ -3,6 +3,7 @@
 #include <cmath>
 #include <new>
 
+#include "kernels/select.h"
 #include "plan.h"
 
 namespace trajcast {
@@ -14,11 +15,12 @@ using internal::OpKind;
 using internal::Plan;
 using internal::VehicleSlot;
 
-// Runs one network on input A ([alpha][2], normalised); returns the buffer holding its output
-// ([output_steps][2], normalised). Work is added to `work`.
-const float* RunNetwork(const Plan& plan, const NetworkPlan& net, float* a, float* b, Work* work) {
-  const internal::KernelSet& k = *plan.kernels;
-  uint32_t steps = plan.info.alpha;
+// Runs one network on `batch` vehicles: vehicle b's input ([alpha][2], normalised) at
+// a + b * stride; returns the buffer holding the outputs ([output_steps][2], normalised, same
+// stride). Work comes from the plan: the network's multiply-adds and one call per layer.
+const float* RunNetwork(const Plan& plan, const NetworkPlan& net, uint32_t batch, float* a, float* b,
+                        size_t stride, Work* work) {
+  const uint32_t steps = plan.info.alpha;
   float* cur = a;
   float* next = b;
   for (uint32_t i = 0; i < net.num_layers; ++i) {
@@ -26,24 +28,31 @@ const float* RunNetwork(const Plan& plan, const NetworkPlan& net, float* a, floa
     switch (l.kind) {
       case OpKind::kConv1D: {
         const internal::Conv1DParams p{steps, l.in, l.out, l.kernel_size, l.activation, l.weights, l.bias};
-        work->multiply_adds += k.conv1d(p, cur, next);
+        for (uint32_t v = 0; v < batch; ++v) l.conv1d(p, cur + v * stride, next + v * stride);
         break;
       }
       case OpKind::kDense: {
         const internal::DenseParams p{l.in, l.out, l.activation, l.weights, l.bias};
-        work->multiply_adds += k.dense(p, cur, next);
+        l.dense(p, batch, cur, stride, next, stride);
         break;
       }
       case OpKind::kGlobalMaxPool1D:
-        work->multiply_adds += k.global_max_pool(steps, l.in, cur, next);
+        for (uint32_t v = 0; v < batch; ++v) l.global_max_pool(steps, l.in, cur + v * stride, next + v * stride);
         break;
+      case OpKind::kFoldedConvPool: {
+        const internal::FoldedParams p{steps,    l.in,           l.out,     l.window, l.window_left,
+                                       l.kernel_of_step, l.weights, l.weights_f16, l.bias};
+        l.folded(p, batch, cur, stride, next, stride);
+        break;
+      }
     }
-    ++work->kernel_calls;
     float* t = cur;
     cur = next;
     next = t;
   }
-  ++work->network_calls;
+  work->multiply_adds += net.multiply_adds * batch;
+  work->kernel_calls += net.num_layers * batch;
+  work->network_calls += batch;
   return cur;
 }
 
@@ -59,23 +68,45 @@ void Normalise(const Plan& plan, const float* window, float* dst, float ref[2]) 
   }
 }
 
-void Denormalise(const Plan& plan, const float* net_out, uint32_t steps, const float ref[2], float* out) {
-  for (uint32_t s = 0; s < steps; ++s) {
+// Output rows j of a network whose first row is horizon step first_step; the base is ref, or the
+// constant-velocity extrapolation of the window (schema 1.1 residual_base).
+void Denormalise(const Plan& plan, const float* net_out, uint32_t steps, uint32_t first_step, const float ref[2],
+                 const float* window, float* out) {
+  float base[2] = {ref[0], ref[1]};
+  float velocity[2] = {0.0f, 0.0f};
+  if (plan.residual == internal::Residual::kConstantVelocity) {
+    const uint32_t last = plan.info.alpha - 1, span = plan.velocity_span;
     for (uint32_t c = 0; c < 2; ++c) {
-      out[2 * s + c] = net_out[2 * s + c] * plan.output_std[c] + plan.output_mean[c] + ref[c];
+      base[c] = window[2 * last + c];
+      velocity[c] = (window[2 * last + c] - window[2 * (last - span) + c]) / static_cast<float>(span);
+    }
+  }
+  for (uint32_t s = 0; s < steps; ++s) {
+    const float ahead = static_cast<float>(first_step + s + 1);
+    for (uint32_t c = 0; c < 2; ++c) {
+      out[2 * s + c] = net_out[2 * s + c] * plan.output_std[c] + plan.output_mean[c] + base[c] + ahead * velocity[c];
     }
   }
 }
 
 }  // namespace
 
-Status Forecaster::PlanScratchBytes(const uint8_t* model, size_t model_size, uint64_t* bytes) {
-  if (bytes == nullptr) return Status::kInvalidArgument;
-  internal::ModelSizes sizes{};
-  TRAJCAST_RETURN_IF_ERROR(internal::CheckModel(model, model_size, &sizes));
-  *bytes = sizes.scratch_bytes;
-  return Status::kOk;
+bool Forecaster::KernelPathAvailable(KernelPath path) {
+  return path == KernelPath::kAuto || internal::KernelSetFor(path) != nullptr;
 }
+
+const char* Forecaster::KernelPathName(KernelPath path) {
+  switch (path) {
+    case KernelPath::kAuto: return "auto";
+    case KernelPath::kScalar: return "scalar";
+    case KernelPath::kAvx2: return "avx2";
+    case KernelPath::kAvx512: return "avx512";
+    case KernelPath::kNeon: return "neon";
+  }
+  return "?";
+}
+
+const char* Forecaster::kernel_path_name() const { return plan_ == nullptr ? "none" : plan_->kernels->name; }
 
 Status Forecaster::RequiredArenaBytes(const uint8_t* model, size_t model_size, uint32_t max_vehicles,
                                       size_t* bytes) {
@@ -89,7 +120,7 @@ Status Forecaster::RequiredArenaBytes(const uint8_t* model, size_t model_size, u
 }
 
 Status Forecaster::Init(const uint8_t* model, size_t model_size, uint8_t* arena, size_t arena_size,
-                        uint32_t max_vehicles) {
+                        uint32_t max_vehicles, KernelPath kernels) {
   plan_ = nullptr;  // uninitialised until every check has passed
   slots_ = nullptr;
   history_ = nullptr;
@@ -98,6 +129,10 @@ Status Forecaster::Init(const uint8_t* model, size_t model_size, uint8_t* arena,
   arena_used_ = 0;
   info_ = ModelInfo{};
   work_ = Work{};
+  kernel_path_ = KernelPath::kAuto;
+  const KernelPath path = kernels == KernelPath::kAuto ? internal::ResolveAuto() : kernels;
+  const internal::KernelSet* set = internal::KernelSetFor(path);
+  if (set == nullptr) return Status::kKernelUnavailable;
   size_t needed = 0;
   TRAJCAST_RETURN_IF_ERROR(RequiredArenaBytes(model, model_size, max_vehicles, &needed));
   if (arena == nullptr) return Status::kInvalidArgument;
@@ -121,6 +156,7 @@ Status Forecaster::Init(const uint8_t* model, size_t model_size, uint8_t* arena,
   float* scratch = reinterpret_cast<float*>(p);
 
   internal::BuildPlan(model, sizes, plan, networks, layers);
+  internal::BindKernels(*set, plan, layers);
   for (uint32_t i = 0; i < max_vehicles; ++i) slots[i] = VehicleSlot{};
   for (size_t i = 0; i < layout.history / sizeof(float); ++i) history[i] = 0.0f;
   for (size_t i = 0; i < layout.scratch / sizeof(float); ++i) scratch[i] = 0.0f;
@@ -131,6 +167,7 @@ Status Forecaster::Init(const uint8_t* model, size_t model_size, uint8_t* arena,
   max_vehicles_ = max_vehicles;
   arena_used_ = layout.total;
   info_ = plan->info;
+  kernel_path_ = path;
   plan_ = plan;
   return Status::kOk;
 }
@@ -210,48 +247,61 @@ bool Forecaster::IsReady(uint32_t vehicle_id) const {
   return slot != nullptr && slot->count >= info_.alpha;
 }
 
-Status Forecaster::ForecastSlot(const VehicleSlot& slot, float* out) {
+void Forecaster::ForecastSlots(const VehicleSlot* const* slots, uint32_t n, float* const* out, Status* statuses) {
   const Plan& plan = *plan_;
   const uint32_t alpha = info_.alpha;
-  const size_t act_stride = internal::AlignUp(plan.activation_floats * sizeof(float)) / sizeof(float);
-  float* a = scratch_;
-  float* b = scratch_ + act_stride;
-  float* window = scratch_ + 2 * act_stride;  // [alpha][2] pixels, oldest first
+  const size_t act = internal::ActivationStride(plan.activation_floats);
+  const size_t win = internal::WindowStride(alpha);
+  float* a = scratch_;                          // [batch][act]
+  float* b = scratch_ + plan.batch * act;       // [batch][act]
+  float* windows = scratch_ + 2 * plan.batch * act;  // [batch][win]: [alpha][2] pixels, oldest first
 
-  // Unroll the ring: when full, the oldest observation sits at head.
-  const float* ring = history_ + static_cast<size_t>(&slot - slots_) * alpha * 2;
-  for (uint32_t t = 0; t < alpha; ++t) {
-    const uint32_t r = slot.head + t < alpha ? slot.head + t : slot.head + t - alpha;
-    window[2 * t] = ring[2 * r];
-    window[2 * t + 1] = ring[2 * r + 1];
+  // Unroll the rings: when full, the oldest observation sits at head.
+  for (uint32_t v = 0; v < n; ++v) {
+    const VehicleSlot& slot = *slots[v];
+    const float* ring = history_ + static_cast<size_t>(&slot - slots_) * alpha * 2;
+    float* window = windows + v * win;
+    for (uint32_t t = 0; t < alpha; ++t) {
+      const uint32_t r = slot.head + t < alpha ? slot.head + t : slot.head + t - alpha;
+      window[2 * t] = ring[2 * r];
+      window[2 * t + 1] = ring[2 * r + 1];
+    }
   }
 
-  float ref[2];
+  float ref[internal::kFoldedBatch][2];
   if (info_.strategy == Strategy::kIterative) {
     for (uint32_t step = 0; step < info_.horizon; ++step) {
-      Normalise(plan, window, a, ref);
-      const float* y = RunNetwork(plan, plan.networks[0], a, b, &work_);
-      float* p = out + 2 * step;
-      Denormalise(plan, y, 1, ref, p);
-      for (uint32_t t = 0; t + 1 < alpha; ++t) {  // drop the oldest, append the prediction
-        window[2 * t] = window[2 * t + 2];
-        window[2 * t + 1] = window[2 * t + 3];
+      for (uint32_t v = 0; v < n; ++v) Normalise(plan, windows + v * win, a + v * act, ref[v]);
+      const float* y = RunNetwork(plan, plan.networks[0], n, a, b, act, &work_);
+      for (uint32_t v = 0; v < n; ++v) {
+        float* window = windows + v * win;
+        float* p = out[v] + 2 * step;
+        Denormalise(plan, y + v * act, 1, 0, ref[v], window, p);
+        for (uint32_t t = 0; t + 1 < alpha; ++t) {  // drop the oldest, append the prediction
+          window[2 * t] = window[2 * t + 2];
+          window[2 * t + 1] = window[2 * t + 3];
+        }
+        window[2 * (alpha - 1)] = p[0];
+        window[2 * (alpha - 1) + 1] = p[1];
       }
-      window[2 * (alpha - 1)] = p[0];
-      window[2 * (alpha - 1) + 1] = p[1];
     }
   } else {
-    for (uint32_t n = 0; n < info_.num_networks; ++n) {
-      const NetworkPlan& net = plan.networks[n];
-      Normalise(plan, window, a, ref);
-      const float* y = RunNetwork(plan, net, a, b, &work_);
-      Denormalise(plan, y, net.output_steps, ref, out + 2 * net.first_step);
+    for (uint32_t k = 0; k < info_.num_networks; ++k) {
+      const NetworkPlan& net = plan.networks[k];
+      for (uint32_t v = 0; v < n; ++v) Normalise(plan, windows + v * win, a + v * act, ref[v]);
+      const float* y = RunNetwork(plan, net, n, a, b, act, &work_);
+      for (uint32_t v = 0; v < n; ++v) {
+        Denormalise(plan, y + v * act, net.output_steps, net.first_step, ref[v], windows + v * win,
+                    out[v] + 2 * net.first_step);
+      }
     }
   }
-  for (uint32_t i = 0; i < 2 * info_.horizon; ++i) {
-    if (!std::isfinite(out[i])) return Status::kNonFiniteOutput;
+  for (uint32_t v = 0; v < n; ++v) {
+    statuses[v] = Status::kOk;
+    for (uint32_t i = 0; i < 2 * info_.horizon; ++i) {
+      if (!std::isfinite(out[v][i])) statuses[v] = Status::kNonFiniteOutput;
+    }
   }
-  return Status::kOk;
 }
 
 Status Forecaster::Forecast(uint32_t vehicle_id, float* out, size_t out_floats) {
@@ -262,7 +312,9 @@ Status Forecaster::Forecast(uint32_t vehicle_id, float* out, size_t out_floats) 
   if (slot == nullptr) return Status::kUnknownVehicle;
   if (slot->count < info_.alpha) return Status::kTooFewObservations;
   work_ = Work{};
-  return ForecastSlot(*slot, out);
+  Status status = Status::kOk;
+  ForecastSlots(&slot, 1, &out, &status);
+  return status;
 }
 
 Status Forecaster::ForecastAll(ForecastEntry* entries, size_t max_entries, float* out, size_t out_floats,
@@ -275,14 +327,32 @@ Status Forecaster::ForecastAll(ForecastEntry* entries, size_t max_entries, float
   if (ready > 0 && (entries == nullptr || out == nullptr)) return Status::kInvalidArgument;
   if (ready > max_entries || ready * block > out_floats) return Status::kOutputTooSmall;
   work_ = Work{};
-  size_t n = 0;
+  // Ready vehicles in slot order, up to batch_capacity per network call: the weights are read
+  // once per group instead of once per vehicle.
+  const VehicleSlot* group[internal::kFoldedBatch];
+  float* group_out[internal::kFoldedBatch];
+  Status group_status[internal::kFoldedBatch];
+  size_t n = 0, first = 0;
+  uint32_t g = 0;
   for (uint32_t i = 0; i < max_vehicles_; ++i) {
     const VehicleSlot& s = slots_[i];
     if (!s.used || s.count < info_.alpha) continue;
     entries[n].vehicle_id = s.id;
     entries[n].output_offset = static_cast<uint32_t>(n * block);
-    entries[n].status = ForecastSlot(s, out + n * block);
+    group[g] = &s;
+    group_out[g] = out + n * block;
+    ++g;
     ++n;
+    if (g == plan_->batch) {
+      ForecastSlots(group, g, group_out, group_status);
+      for (uint32_t k = 0; k < g; ++k) entries[first + k].status = group_status[k];
+      first = n;
+      g = 0;
+    }
+  }
+  if (g > 0) {
+    ForecastSlots(group, g, group_out, group_status);
+    for (uint32_t k = 0; k < g; ++k) entries[first + k].status = group_status[k];
   }
   *count = n;
   return Status::kOk;
@@ -301,7 +371,8 @@ Status Forecaster::ForecastNextReady(uint32_t* cursor, uint32_t* vehicle_id, flo
     if (!s.used || s.count < info_.alpha) continue;
     *cursor = i + 1;
     *vehicle_id = s.id;
-    *forecast_status = ForecastSlot(s, out);
+    const VehicleSlot* one = &s;
+    ForecastSlots(&one, 1, &out, forecast_status);
     return Status::kOk;
   }
   *cursor = max_vehicles_;

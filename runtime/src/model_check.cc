@@ -4,7 +4,7 @@
 // normalisation, stored scratch size.
 #include <cmath>
 
-#include "kernels/reference/reference.h"
+#include "ops.h"
 #include "plan.h"
 #include "trajcast_model_generated.h"
 
@@ -39,13 +39,52 @@ Status CheckWeights(const FloatVector* weights, const FloatVector* bias, uint64_
   return Status::kOk;
 }
 
+bool AllFiniteHalf(const ::flatbuffers::Vector<uint16_t>* v) {
+  const uint16_t* p = v->data();
+  for (uint32_t i = 0, n = v->size(); i < n; ++i) {
+    if ((p[i] & 0x7c00u) == 0x7c00u) return false;  // exponent all ones: infinity or NaN
+  }
+  return true;
+}
+
+// FoldedConvPool (schema 1.1): shapes, index ranges, weight counts and finiteness.
+Status CheckFolded(const s::FoldedConvPool* f, uint32_t alpha) {
+  if (f->steps() != alpha || f->in_channels() != 2) return Status::kModelBadShape;
+  if (f->out_channels() == 0 || f->window() == 0 || f->window_left() >= f->window()) return Status::kModelBadShape;
+  if (f->out_channels() > kMaxChannels || f->window() > kMaxWindow) return Status::kModelTooLarge;
+  const auto* ks = f->kernel_of_step();
+  const auto* bias = f->bias();
+  if (ks == nullptr || bias == nullptr || ks->size() != alpha) return Status::kModelBadShape;
+  if (bias->size() == 0 || bias->size() % f->out_channels() != 0) return Status::kModelBadShape;
+  const uint32_t num_kernels = bias->size() / f->out_channels();
+  if (num_kernels > alpha) return Status::kModelBadShape;  // at most one kernel per position
+  for (uint32_t k : *ks) {
+    if (k >= num_kernels) return Status::kModelBadShape;
+  }
+  const uint64_t count = uint64_t{num_kernels} * f->window() * f->in_channels() * f->out_channels();
+  if (!AllFinite(bias)) return Status::kModelNonFinite;
+  switch (f->weight_type()) {
+    case s::WeightType::Float32:
+      if (f->kernels() == nullptr || f->kernels_f16() != nullptr) return Status::kModelBadShape;
+      if (f->kernels()->size() != count) return Status::kModelBadShape;
+      return AllFinite(f->kernels()) ? Status::kOk : Status::kModelNonFinite;
+    case s::WeightType::Float16:
+      if (f->kernels_f16() == nullptr || f->kernels() != nullptr) return Status::kModelBadShape;
+      if (f->kernels_f16()->size() != count) return Status::kModelBadShape;
+      return AllFiniteHalf(f->kernels_f16()) ? Status::kOk : Status::kModelNonFinite;
+    default:
+      return Status::kModelUnsupported;
+  }
+}
+
 Status CheckActivation(s::Activation a) {
   return (a == s::Activation::Linear || a == s::Activation::Relu) ? Status::kOk : Status::kModelUnsupported;
 }
 
-// Walks one network: Conv1D* -> GlobalMaxPool1D -> Dense*, input [alpha][2], output
-// [output_steps][2]. Tracks the largest activation for the scratch plan.
-Status CheckNetwork(const s::Network* net, uint32_t alpha, size_t* activation_floats, uint32_t* num_layers) {
+// Walks one network: Conv1D* -> GlobalMaxPool1D -> Dense* or FoldedConvPool -> Dense*, input
+// [alpha][2], output [output_steps][2]. Each op's prepare step gives its output size.
+Status CheckNetwork(const s::Network* net, uint32_t alpha, size_t* activation_floats, uint32_t* num_layers,
+                    bool* has_conv) {
   const auto* layers = net->layers();
   if (layers == nullptr || layers->size() == 0) return Status::kModelBadShape;
   if (layers->size() > kMaxLayersPerNetwork) return Status::kModelTooLarge;
@@ -63,7 +102,19 @@ Status CheckNetwork(const s::Network* net, uint32_t alpha, size_t* activation_fl
         const uint64_t count = static_cast<uint64_t>(c->out_channels()) * c->kernel_size() * c->in_channels();
         TRAJCAST_RETURN_IF_ERROR(CheckWeights(c->weights(), c->bias(), count, c->out_channels()));
         width = c->out_channels();
-        const size_t floats = static_cast<size_t>(alpha) * width;
+        const size_t floats = PrepareConv1D(alpha, c->in_channels(), width, c->kernel_size()).output_floats;
+        if (floats > largest) largest = floats;
+        *has_conv = true;
+        break;
+      }
+      case s::LayerOp::FoldedConvPool: {
+        const s::FoldedConvPool* f = layer->op_as_FoldedConvPool();
+        if (pooled || width != 2) return Status::kModelBadShape;  // only as the first op
+        TRAJCAST_RETURN_IF_ERROR(CheckFolded(f, alpha));
+        pooled = true;
+        width = f->out_channels();
+        const size_t floats =
+            PrepareFolded(alpha, f->in_channels(), width, f->window(), f->window_left()).output_floats;
         if (floats > largest) largest = floats;
         break;
       }
@@ -80,7 +131,8 @@ Status CheckNetwork(const s::Network* net, uint32_t alpha, size_t* activation_fl
         const uint64_t count = static_cast<uint64_t>(d->out_features()) * d->in_features();
         TRAJCAST_RETURN_IF_ERROR(CheckWeights(d->weights(), d->bias(), count, d->out_features()));
         width = d->out_features();
-        if (width > largest) largest = width;
+        const size_t floats = PrepareDense(d->in_features(), width).output_floats;
+        if (floats > largest) largest = floats;
         break;
       }
       default:
@@ -154,32 +206,30 @@ Status CheckModel(const uint8_t* model, size_t model_size, ModelSizes* sizes) {
   ModelSizes out{};
   out.num_networks = nets->size();
   out.alpha = alpha;
+  bool has_conv = false;
   for (const s::Network* net : *nets) {
-    TRAJCAST_RETURN_IF_ERROR(CheckNetwork(net, alpha, &out.activation_floats, &out.num_layers));
+    TRAJCAST_RETURN_IF_ERROR(CheckNetwork(net, alpha, &out.activation_floats, &out.num_layers, &has_conv));
   }
+  out.all_folded = !has_conv;
   if (const s::Normalization* norm = m->normalization()) {
     TRAJCAST_RETURN_IF_ERROR(CheckPair(norm->input_mean(), false));
     TRAJCAST_RETURN_IF_ERROR(CheckPair(norm->input_std(), true));
     TRAJCAST_RETURN_IF_ERROR(CheckPair(norm->output_mean(), false));
     TRAJCAST_RETURN_IF_ERROR(CheckPair(norm->output_std(), true));
+    switch (norm->residual_base()) {
+      case s::ResidualBase::None:
+        break;
+      case s::ResidualBase::ConstantVelocity:
+        if (norm->velocity_span() == 0 || norm->velocity_span() > alpha - 1) return Status::kModelBadShape;
+        break;
+      default:
+        return Status::kModelUnsupported;
+    }
   }
-  out.scratch_bytes = 2 * AlignUp(out.activation_floats * sizeof(float)) +
-                      AlignUp(static_cast<size_t>(alpha) * 2 * sizeof(float));
+  PlanScratch(&out);
   out.stored_scratch = m->scratch_arena_bytes();
   *sizes = out;
   return Status::kOk;
-}
-
-ArenaLayout LayoutFor(const ModelSizes& sizes, uint32_t max_vehicles) {
-  ArenaLayout a{};
-  a.plan = AlignUp(sizeof(Plan));
-  a.networks = AlignUp(sizeof(NetworkPlan) * sizes.num_networks);
-  a.layers = AlignUp(sizeof(LayerPlan) * sizes.num_layers);
-  a.slots = AlignUp(sizeof(VehicleSlot) * max_vehicles);
-  a.history = AlignUp(sizeof(float) * 2 * static_cast<size_t>(sizes.alpha) * max_vehicles);
-  a.scratch = static_cast<size_t>(sizes.scratch_bytes);
-  a.total = a.plan + a.networks + a.layers + a.slots + a.history + a.scratch;
-  return a;
 }
 
 void BuildPlan(const uint8_t* model, const ModelSizes& sizes, Plan* plan, NetworkPlan* networks,
@@ -191,6 +241,8 @@ void BuildPlan(const uint8_t* model, const ModelSizes& sizes, Plan* plan, Networ
   plan->info.strategy = static_cast<Strategy>(m->strategy());
   plan->info.num_networks = sizes.num_networks;
   plan->info.scratch_arena_bytes = sizes.scratch_bytes;
+  plan->info.folded = sizes.all_folded;
+  plan->info.batch_capacity = sizes.batch;
 
   const s::Normalization* norm = m->normalization();
   plan->relative_to_last = norm != nullptr && norm->relative_to_last();
@@ -202,11 +254,15 @@ void BuildPlan(const uint8_t* model, const ModelSizes& sizes, Plan* plan, Networ
   pair(norm ? norm->input_std() : nullptr, 1.0f, plan->input_std);
   pair(norm ? norm->output_mean() : nullptr, 0.0f, plan->output_mean);
   pair(norm ? norm->output_std() : nullptr, 1.0f, plan->output_std);
+  plan->residual = norm != nullptr && norm->residual_base() == s::ResidualBase::ConstantVelocity
+                       ? Residual::kConstantVelocity
+                       : Residual::kNone;
+  plan->velocity_span = norm != nullptr ? norm->velocity_span() : 1;
 
   uint32_t layer_index = 0;
   for (uint32_t n = 0; n < sizes.num_networks; ++n) {
     const s::Network* net = m->networks()->Get(n);
-    networks[n] = NetworkPlan{net->first_step(), net->output_steps(), layer_index, net->layers()->size()};
+    networks[n] = NetworkPlan{net->first_step(), net->output_steps(), layer_index, net->layers()->size(), 0};
     uint32_t width = 2;
     for (const s::Layer* layer : *net->layers()) {
       LayerPlan& lp = layers[layer_index++];
@@ -219,25 +275,41 @@ void BuildPlan(const uint8_t* model, const ModelSizes& sizes, Plan* plan, Networ
         lp.kernel_size = c->kernel_size();
         lp.weights = c->weights()->data();
         lp.bias = c->bias()->data();
+        lp.multiply_adds = PrepareConv1D(m->alpha(), lp.in, lp.out, lp.kernel_size).multiply_adds;
       } else if (const auto* d = layer->op_as_Dense()) {
         lp.kind = OpKind::kDense;
         lp.in = d->in_features();
         lp.out = d->out_features();
         lp.weights = d->weights()->data();
         lp.bias = d->bias()->data();
+        lp.multiply_adds = PrepareDense(lp.in, lp.out).multiply_adds;
+      } else if (const auto* f = layer->op_as_FoldedConvPool()) {
+        lp.kind = OpKind::kFoldedConvPool;
+        lp.in = f->in_channels();
+        lp.out = f->out_channels();
+        lp.window = f->window();
+        lp.window_left = f->window_left();
+        lp.kernel_of_step = f->kernel_of_step()->data();
+        lp.weights = f->kernels() ? f->kernels()->data() : nullptr;
+        lp.weights_f16 = f->kernels_f16() ? f->kernels_f16()->data() : nullptr;
+        lp.bias = f->bias()->data();
+        lp.multiply_adds = PrepareFolded(m->alpha(), lp.in, lp.out, lp.window, lp.window_left).multiply_adds;
       } else {
         lp.kind = OpKind::kGlobalMaxPool1D;
         lp.in = width;
         lp.out = width;
+        lp.multiply_adds = PrepareGlobalMaxPool(m->alpha(), width).multiply_adds;
       }
+      networks[n].multiply_adds += lp.multiply_adds;
       width = lp.out;
     }
   }
   plan->networks = networks;
   plan->layers = layers;
   plan->num_layers = sizes.num_layers;
-  plan->kernels = &reference::Kernels();
+  plan->kernels = nullptr;  // BindKernels
   plan->activation_floats = sizes.activation_floats;
+  plan->batch = sizes.batch;
 }
 
 }  // namespace trajcast::internal

@@ -27,6 +27,7 @@ const char* StatusName(Status status) {
     case Status::kOutOfOrderFrame: return "out-of-order frame";
     case Status::kOutputTooSmall: return "output too small";
     case Status::kNonFiniteOutput: return "non-finite output";
+    case Status::kKernelUnavailable: return "kernel path unavailable";
   }
   return "unknown status";
 }

@@ -4,7 +4,7 @@ target_include_directories(trajcast_test_support PUBLIC ${PROJECT_SOURCE_DIR})
 trajcast_add_test_suite(runtime_tests
   SOURCES kernels_test.cc model_check_test.cc forecaster_test.cc no_alloc_test.cc c_api_test.cc
           c_api_smoke.c
-  LIBS trajcast_runtime trajcast_formats trajcast_test_support
+  LIBS trajcast_runtime trajcast_runtime_planning trajcast_formats trajcast_fold trajcast_test_support
   LABELS runtime)
 # Kernel tests reach the reference kernels, which are internal.
 target_include_directories(runtime_tests PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src)

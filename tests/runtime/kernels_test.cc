@@ -1,10 +1,17 @@
-// Reference kernels against a straightforward double-precision implementation.
+// Every compiled kernel path (scalar, AVX2, AVX-512, NEON: whichever this build carries and
+// this CPU runs) against a straightforward double-precision implementation; the work each op
+// reports comes from its prepare step (ops.h), checked against a count of the valid taps.
 #include <doctest/doctest.h>
 
+#include <cmath>
+#include <cstring>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "kernels/reference/reference.h"
+#include "kernels/select.h"
+#include "ops.h"
 #include "tests/support/model_fixtures.h"
 
 namespace {
@@ -26,7 +33,17 @@ std::vector<float> RandomVector(size_t n, uint32_t seed) {
 // Tolerance: float accumulation of n products of values in [-1, 1] against double.
 constexpr double kTol = 1e-5;
 
-void CheckConv(uint32_t steps, uint32_t cin, uint32_t cout, uint32_t kernel, Activation act) {
+// The kernel sets this build and CPU can run; the scalar one always.
+std::vector<const in::KernelSet*> Sets() {
+  std::vector<const in::KernelSet*> sets;
+  for (auto p : {trajcast::KernelPath::kScalar, trajcast::KernelPath::kAvx2, trajcast::KernelPath::kAvx512,
+                 trajcast::KernelPath::kNeon}) {
+    if (const in::KernelSet* k = in::KernelSetFor(p)) sets.push_back(k);
+  }
+  return sets;
+}
+
+void CheckConv(const in::KernelSet& set, uint32_t steps, uint32_t cin, uint32_t cout, uint32_t kernel, Activation act) {
   LayerSpec l;
   l.kind = LayerKind::kConv1D;
   l.in = cin;
@@ -42,7 +59,8 @@ void CheckConv(uint32_t steps, uint32_t cin, uint32_t cout, uint32_t kernel, Act
   const in::Conv1DParams p{steps, cin, cout, kernel,
                            act == Activation::kRelu ? in::Activation::kRelu : in::Activation::kLinear,
                            l.weights.data(), l.bias.data()};
-  const uint64_t macs = ref::Conv1D(p, x.data(), y.data());
+  set.conv1d(p, x.data(), y.data());
+  const uint64_t macs = in::PrepareConv1D(steps, cin, cout, kernel).multiply_adds;
   double worst = 0;
   for (size_t i = 0; i < y.size(); ++i) worst = std::max(worst, std::abs(double(y[i]) - expect[i]));
   CHECK(worst <= kTol * kernel * cin);
@@ -57,27 +75,50 @@ void CheckConv(uint32_t steps, uint32_t cin, uint32_t cout, uint32_t kernel, Act
 }  // namespace
 
 TEST_SUITE("runtime.kernels") {
-  TEST_CASE("conv1d with same padding matches the double reference for kernel sizes 1, 3, 5, 7") {
-    for (uint32_t k : {1u, 3u, 5u, 7u}) {
-      CAPTURE(k);
-      CheckConv(25, 2, 24, k, Activation::kLinear);
-      CheckConv(25, 24, 32, k, Activation::kRelu);
-    }
+  TEST_CASE("this build runs the scalar path and, on x86-64 with AVX2, the SIMD paths too") {
+    const auto sets = Sets();
+    REQUIRE(!sets.empty());
+    CHECK(std::string(sets[0]->name) == "scalar");
+    for (const in::KernelSet* k : sets) MESSAGE("kernel path tested: " << k->name);
+#if defined(__x86_64__) && defined(__AVX2__)
+    CHECK(sets.size() >= 2u);
+#endif
   }
 
-  TEST_CASE("conv1d handles even kernels with the extra tap on the right, as PyTorch 'same'") {
-    for (uint32_t k : {2u, 4u, 6u}) {
-      CAPTURE(k);
-      CheckConv(9, 3, 5, k, Activation::kLinear);
-    }
-  }
-
-  TEST_CASE("conv1d handles sequences shorter than the kernel") {
-    for (uint32_t steps : {1u, 2u, 3u}) {
-      for (uint32_t k : {5u, 7u}) {
-        CAPTURE(steps);
+  TEST_CASE("conv1d with same padding matches the double reference for kernel sizes 1, 3, 5, 7 on every path") {
+    for (const in::KernelSet* set : Sets()) {
+      CAPTURE(set->name);
+      for (uint32_t k : {1u, 3u, 5u, 7u}) {
         CAPTURE(k);
-        CheckConv(steps, 2, 4, k, Activation::kRelu);
+        CheckConv(*set, 25, 2, 24, k, Activation::kLinear);
+        CheckConv(*set, 25, 24, 32, k, Activation::kRelu);
+        CheckConv(*set, 25, 67, 37, k, Activation::kLinear);  // vector tails, odd row counts
+        CheckConv(*set, 11, 128, 9, k, Activation::kRelu);
+      }
+    }
+  }
+
+  TEST_CASE("conv1d handles even kernels with the extra tap on the right, as PyTorch 'same', on every path") {
+    for (const in::KernelSet* set : Sets()) {
+      CAPTURE(set->name);
+      for (uint32_t k : {2u, 4u, 6u}) {
+        CAPTURE(k);
+        CheckConv(*set, 9, 3, 5, k, Activation::kLinear);
+        CheckConv(*set, 13, 40, 8, k, Activation::kLinear);
+      }
+    }
+  }
+
+  TEST_CASE("conv1d handles sequences shorter than the kernel on every path") {
+    for (const in::KernelSet* set : Sets()) {
+      CAPTURE(set->name);
+      for (uint32_t steps : {1u, 2u, 3u}) {
+        for (uint32_t k : {5u, 7u}) {
+          CAPTURE(steps);
+          CAPTURE(k);
+          CheckConv(*set, steps, 2, 4, k, Activation::kRelu);
+          CheckConv(*set, steps, 33, 5, k, Activation::kLinear);
+        }
       }
     }
   }
@@ -88,12 +129,15 @@ TEST_SUITE("runtime.kernels") {
     const float w[] = {1, 10, 100}, b[] = {0.5f}, x[] = {1, 2, 3};
     float y[3];
     ref::Conv1D(in::Conv1DParams{3, 1, 1, 3, in::Activation::kLinear, w, b}, x, y);
+    CHECK(in::PrepareConv1D(3, 1, 1, 3).multiply_adds == 7u);  // 2 + 3 + 2 taps
     CHECK(y[0] == doctest::Approx(210.5));
     CHECK(y[1] == doctest::Approx(321.5));
     CHECK(y[2] == doctest::Approx(32.5));
   }
 
-  TEST_CASE("dense matches the double reference, with and without ReLU") {
+  TEST_CASE("dense matches the double reference, with and without ReLU, batched, on every path") {
+    for (const in::KernelSet* set : Sets()) {
+    CAPTURE(set->name);
     for (Activation act : {Activation::kLinear, Activation::kRelu}) {
       LayerSpec l;
       l.kind = LayerKind::kDense;
@@ -102,22 +146,32 @@ TEST_SUITE("runtime.kernels") {
       l.activation = act;
       l.weights = RandomVector(size_t{l.in} * l.out, 3);
       l.bias = RandomVector(l.out, 4);
-      const std::vector<float> x = RandomVector(l.in, 5);
-      const auto expect = trajcast::testing::RefDense(l, std::vector<double>(x.begin(), x.end()));
-      std::vector<float> y(l.out);
-      const uint64_t macs = ref::Dense(
-          in::DenseParams{l.in, l.out, act == Activation::kRelu ? in::Activation::kRelu : in::Activation::kLinear,
-                          l.weights.data(), l.bias.data()},
-          x.data(), y.data());
+      // 7 vehicles (a block of 4 and 3 single ones), input stride wider than the input.
+      const uint32_t batch = 7;
+      const size_t stride = l.in + 16;
+      const std::vector<float> x = RandomVector(batch * stride, 5);
+      std::vector<float> y(batch * size_t{l.out + 3}, -999.0f);
+      const in::DenseParams p{l.in, l.out, act == Activation::kRelu ? in::Activation::kRelu : in::Activation::kLinear,
+                              l.weights.data(), l.bias.data()};
+      set->dense(p, batch, x.data(), stride, y.data(), l.out + 3);
       double worst = 0;
       int zeros = 0;
-      for (size_t i = 0; i < y.size(); ++i) {
-        worst = std::max(worst, std::abs(double(y[i]) - expect[i]));
-        zeros += y[i] == 0.0f;
+      for (uint32_t b = 0; b < batch; ++b) {
+        const auto expect = trajcast::testing::RefDense(
+            l, std::vector<double>(x.begin() + long(b * stride), x.begin() + long(b * stride + l.in)));
+        std::vector<float> single(l.out);
+        set->dense(p, 1, x.data() + b * stride, stride, single.data(), l.out);
+        for (size_t i = 0; i < l.out; ++i) {
+          const float got = y[b * (l.out + 3) + i];
+          worst = std::max(worst, std::abs(double(got) - expect[i]));
+          zeros += got == 0.0f;
+          CHECK(got == single[i]);  // a vehicle's result does not depend on the batch
+        }
       }
       CHECK(worst <= kTol * l.in);
-      CHECK(macs == uint64_t{l.in} * l.out);
+      CHECK(in::PrepareDense(l.in, l.out).multiply_adds == uint64_t{l.in} * l.out);
       if (act == Activation::kRelu) CHECK(zeros > 0);
+    }
     }
   }
 
@@ -125,13 +179,95 @@ TEST_SUITE("runtime.kernels") {
     const float x[] = {1, -5, 3,   //
                        4, -6, 3,   //
                        2, -1, 3};  // [3 steps][3 channels]
-    float y[3];
-    ref::GlobalMaxPool(3, 3, x, y);
-    CHECK(y[0] == 4);
-    CHECK(y[1] == -1);
-    CHECK(y[2] == 3);
-    float single[3];
-    ref::GlobalMaxPool(1, 3, x, single);
-    CHECK(single[1] == -5);
+    for (const in::KernelSet* set : Sets()) {
+      CAPTURE(set->name);
+      float y[3];
+      set->global_max_pool(3, 3, x, y);
+      CHECK(y[0] == 4);
+      CHECK(y[1] == -1);
+      CHECK(y[2] == 3);
+      float single[3];
+      set->global_max_pool(1, 3, x, single);
+      CHECK(single[1] == -5);
+      // Wide enough for whole vectors plus a tail.
+      const std::vector<float> big = RandomVector(25 * 37, 9);
+      std::vector<float> m(37);
+      set->global_max_pool(25, 37, big.data(), m.data());
+      for (size_t c = 0; c < 37; ++c) {
+        float e = big[c];
+        for (size_t t = 1; t < 25; ++t) e = std::max(e, big[t * 37 + c]);
+        CHECK(m[c] == e);
+      }
+    }
+  }
+
+  TEST_CASE("the folded op matches its double formula for fp32 and fp16 weights on every path") {
+    // steps 11, window 5 (2 left), 3 distinct kernels, 2 input channels, 83 output channels
+    // (4-vector blocks, single vectors and a scalar tail).
+    const uint32_t steps = 11, window = 5, left = 2, cin = 2, cout = 83, nk = 3;
+    const std::vector<float> w = RandomVector(size_t{nk} * window * cin * cout, 21);
+    const std::vector<float> bias = RandomVector(size_t{nk} * cout, 22);
+    std::vector<uint16_t> w16(w.size());
+    std::vector<float> w16f(w.size());
+    for (size_t i = 0; i < w.size(); ++i) {
+      // binary16 of w[i], truncated toward zero (any half will do: the check uses its exact value)
+      uint32_t bits;
+      std::memcpy(&bits, &w[i], 4);
+      const uint32_t exp = (bits >> 23) & 0xffu;
+      w16[i] = exp < 113 ? uint16_t((bits >> 16) & 0x8000u)
+                         : uint16_t(((bits >> 16) & 0x8000u) | ((exp - 112u) << 10) | ((bits >> 13) & 0x3ffu));
+      w16f[i] = in::HalfToFloat(w16[i]);
+    }
+    std::vector<uint32_t> kos(steps, 1);
+    kos[0] = 0;
+    kos[1] = 2;
+    kos[steps - 1] = 2;
+    const uint32_t batch = 3;
+    const size_t stride = steps * cin + 4;
+    const std::vector<float> x = RandomVector(batch * stride, 23);
+    for (const in::KernelSet* set : Sets()) {
+      CAPTURE(set->name);
+      for (bool half : {false, true}) {
+        CAPTURE(half);
+        const std::vector<float>& wf = half ? w16f : w;
+        const in::FoldedParams p{steps, cin, cout, window, left, kos.data(), half ? nullptr : w.data(),
+                                 half ? w16.data() : nullptr, bias.data()};
+        std::vector<float> y(batch * size_t{cout}, -999.0f);
+        (half ? set->folded_f16 : set->folded_f32)(p, batch, x.data(), stride, y.data(), cout);
+        double worst = 0;
+        for (uint32_t b = 0; b < batch; ++b) {
+          for (uint32_t c = 0; c < cout; ++c) {
+            double m = -1e300;
+            for (int64_t t = 0; t < steps; ++t) {
+              const uint32_t k = kos[size_t(t)];
+              double acc = bias[k * cout + c];
+              for (int64_t d = 0; d < window; ++d) {
+                const int64_t u = t - left + d;
+                if (u < 0 || u >= steps) continue;
+                for (uint32_t i = 0; i < cin; ++i) {
+                  acc += double(wf[((k * window + size_t(d)) * cin + i) * cout + c]) * x[b * stride + size_t(u) * cin + i];
+                }
+              }
+              m = std::max(m, acc);
+            }
+            worst = std::max(worst, std::abs(m - y[b * cout + c]));
+          }
+        }
+        CHECK(worst < 1e-5);
+      }
+    }
+    CHECK(in::PrepareFolded(steps, cin, cout, window, left).multiply_adds ==
+          in::ValidTaps(steps, window, left) * cin * cout);
+    CHECK(in::ValidTaps(11, 5, 2) == 11u * 5 - 6);  // 3 taps missing at each end
+  }
+
+  TEST_CASE("binary16 bits convert to the float they denote") {
+    CHECK(in::HalfToFloat(0x3c00) == 1.0f);
+    CHECK(in::HalfToFloat(0xc000) == -2.0f);
+    CHECK(in::HalfToFloat(0x7bff) == 65504.0f);
+    CHECK(in::HalfToFloat(0x0001) == std::ldexp(1.0f, -24));  // smallest subnormal
+    CHECK(in::HalfToFloat(0x0200) == std::ldexp(1.0f, -15));
+    CHECK(in::HalfToFloat(0x8000) == 0.0f);
+    CHECK(std::isinf(in::HalfToFloat(0x7c00)));
   }
 }

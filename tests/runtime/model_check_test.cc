@@ -8,6 +8,7 @@
 
 #include "tests/support/model_fixtures.h"
 #include "trajcast/forecaster.h"
+#include "trajcast/planning.h"
 
 namespace {
 
@@ -151,7 +152,7 @@ TEST_SUITE("runtime.model_check") {
     uint64_t planned = 0;
     const auto draft = Forced(spec);
     AlignedBytes d(draft);
-    REQUIRE(Forecaster::PlanScratchBytes(d.data(), d.size, &planned) == Status::kOk);
+    REQUIRE(trajcast::planning::PlanScratchBytes(d.data(), d.size, &planned) == Status::kOk);
     CHECK(InitWith(BuildModelFile(spec, planned + 16)) == Status::kModelArenaMismatch);
     CHECK(InitWith(BuildModelFile(spec, planned)) == Status::kOk);
   }
@@ -197,7 +198,7 @@ TEST_SUITE("runtime.model_check") {
 
   TEST_CASE("every status has a distinct name") {
     std::vector<std::string> names;
-    for (int i = 0; i <= static_cast<int>(Status::kNonFiniteOutput); ++i) {
+    for (int i = 0; i <= static_cast<int>(Status::kKernelUnavailable); ++i) {
       const std::string n = trajcast::StatusName(static_cast<Status>(i));
       CHECK(n != "unknown status");
       CHECK(std::find(names.begin(), names.end(), n) == names.end());

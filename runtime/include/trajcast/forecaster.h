@@ -30,9 +30,14 @@ namespace trajcast {
 
 enum class Strategy : uint8_t { kJoint = 0, kIndependent = 1, kIterative = 2 };
 
-// Version of the model schema this runtime reads (schemas/trajcast_model.fbs).
+// Which kernels run the layers (same values as tc_kernels). kAuto: the fastest path this build
+// carries and this CPU runs, or the one fixed at build time (CMake TRAJCAST_RUNTIME_KERNELS).
+enum class KernelPath : uint8_t { kAuto = 0, kScalar = 1, kAvx2 = 2, kAvx512 = 3, kNeon = 4 };
+
+// Version of the model schema this runtime reads (schemas/trajcast_model.fbs). Minor 1 added the
+// folded network form (FoldedConvPool) and the constant-velocity residual base.
 inline constexpr uint16_t kSchemaMajor = 1;
-inline constexpr uint16_t kSchemaMinor = 0;
+inline constexpr uint16_t kSchemaMinor = 1;
 
 // Limits checked at Init; they bound every loop.
 inline constexpr uint32_t kMaxAlpha = 256;
@@ -52,10 +57,14 @@ struct ModelInfo {
   Strategy strategy = Strategy::kJoint;
   uint32_t num_networks = 0;
   uint64_t scratch_arena_bytes = 0;  // per-model part of the arena
+  bool folded = false;               // every network is in the folded form (schema 1.1)
+  uint32_t batch_capacity = 1;       // vehicles ForecastAll runs together per network call
 };
 
-// Work done by the last Forecast (all vehicles for ForecastAll). It is a function of the model
-// alone, never of the values, which is what makes latency deterministic.
+// Work done by the last Forecast (all vehicles for ForecastAll), taken from the plan Init made
+// (per vehicle: each layer's multiply-adds and one kernel call per layer, times the vehicles).
+// It is a function of the model alone, never of the values, which is what makes latency
+// deterministic.
 struct Work {
   uint64_t multiply_adds = 0;
   uint32_t kernel_calls = 0;
@@ -83,16 +92,21 @@ class Forecaster {
   static Status RequiredArenaBytes(const uint8_t* model, size_t model_size, uint32_t max_vehicles,
                                    size_t* bytes);
 
-  // The scratch bytes the runtime plans for this model: what the exporter stores in the file's
-  // scratch_arena_bytes. Verifies everything but that field.
-  static Status PlanScratchBytes(const uint8_t* model, size_t model_size, uint64_t* bytes);
-
   // Verifies the model and carves the arena. May be called again to re-initialise; on failure
-  // the forecaster is left uninitialised.
+  // the forecaster is left uninitialised. `kernels` other than kAuto forces a path
+  // (kKernelUnavailable when this build or CPU cannot run it).
   Status Init(const uint8_t* model, size_t model_size, uint8_t* arena, size_t arena_size,
-              uint32_t max_vehicles);
+              uint32_t max_vehicles, KernelPath kernels = KernelPath::kAuto);
+
+  // Whether this build carries `path` and this CPU can run it (kAuto: always true).
+  static bool KernelPathAvailable(KernelPath path);
+  // "scalar", "avx2", "avx512", "neon"; "auto" for kAuto.
+  static const char* KernelPathName(KernelPath path);
 
   bool initialized() const { return plan_ != nullptr; }
+  // The path Init chose (never kAuto once initialised), and its name ("none" before Init).
+  KernelPath kernel_path() const { return kernel_path_; }
+  const char* kernel_path_name() const;
   const ModelInfo& info() const { return info_; }
   // Bytes of the arena actually used (== RequiredArenaBytes for the same model and capacity).
   size_t arena_used_bytes() const { return arena_used_; }
@@ -122,7 +136,9 @@ class Forecaster {
   const Work& last_work() const { return work_; }
 
  private:
-  Status ForecastSlot(const internal::VehicleSlot& slot, float* out);
+  // Forecasts n <= batch_capacity slots together; out[i] is slot i's [horizon][2] block.
+  void ForecastSlots(const internal::VehicleSlot* const* slots, uint32_t n, float* const* out,
+                     Status* statuses);
   internal::VehicleSlot* FindSlot(uint32_t vehicle_id) const;
 
   const internal::Plan* plan_ = nullptr;  // lives in the arena
@@ -131,6 +147,7 @@ class Forecaster {
   float* scratch_ = nullptr;                // scratch_arena_bytes, in the arena
   uint32_t max_vehicles_ = 0;
   size_t arena_used_ = 0;
+  KernelPath kernel_path_ = KernelPath::kAuto;
   ModelInfo info_;
   Work work_;
 };

@@ -30,6 +30,7 @@ enum class Status : int32_t {
   kOutOfOrderFrame = 20,
   kOutputTooSmall = 21,
   kNonFiniteOutput = 22,
+  kKernelUnavailable = 23,  // the requested kernel path is not compiled in or the CPU lacks it
 };
 
 // A stable, human-readable name ("model corrupt"); never null.

@@ -55,8 +55,19 @@ typedef enum tc_status {
   TC_NON_FINITE_INPUT = 19,     /* NaN or infinite observation; it was not stored */
   TC_OUT_OF_ORDER_FRAME = 20,   /* frame not after the vehicle's last frame; not stored */
   TC_OUTPUT_TOO_SMALL = 21,     /* output buffer cannot hold the forecast */
-  TC_NON_FINITE_OUTPUT = 22     /* the forecast overflowed (inputs far outside any training range) */
+  TC_NON_FINITE_OUTPUT = 22,    /* the forecast overflowed (inputs far outside any training range) */
+  TC_KERNEL_UNAVAILABLE = 23    /* requested kernel path not compiled in, or this CPU lacks it */
 } tc_status;
+
+/* Kernel paths (same values as trajcast::KernelPath). TC_KERNELS_AUTO picks the fastest one this
+ * build carries and this CPU runs (or the one fixed at build time, TRAJCAST_RUNTIME_KERNELS). */
+typedef enum tc_kernels {
+  TC_KERNELS_AUTO = 0,
+  TC_KERNELS_SCALAR = 1,
+  TC_KERNELS_AVX2 = 2,
+  TC_KERNELS_AVX512 = 3,
+  TC_KERNELS_NEON = 4
+} tc_kernels;
 
 typedef enum tc_strategy {
   TC_STRATEGY_JOINT = 0,
@@ -84,6 +95,8 @@ typedef struct tc_model_info {
   tc_strategy strategy;
   uint32_t num_networks;
   uint64_t scratch_arena_bytes;
+  uint32_t folded;          /* 1 when every network is in the folded form (schema 1.1) */
+  uint32_t batch_capacity;  /* vehicles run together per network call by tc_forecast_all */
 } tc_model_info;
 
 /* Work done by the last forecast; it depends on the model only, never on the values. */
@@ -110,6 +123,14 @@ tc_status tc_required_arena_bytes(const uint8_t* model, size_t model_size, uint3
  * stays uninitialised and every other call returns TC_NOT_INITIALIZED. */
 tc_status tc_init(tc_forecaster* fc, const uint8_t* model, size_t model_size, uint8_t* arena,
                   size_t arena_size, uint32_t max_vehicles);
+
+/* tc_init with an explicit kernel path (tests, benchmarks); TC_KERNEL_UNAVAILABLE when this build
+ * or CPU cannot run it. */
+tc_status tc_init_with_kernels(tc_forecaster* fc, const uint8_t* model, size_t model_size, uint8_t* arena,
+                               size_t arena_size, uint32_t max_vehicles, tc_kernels kernels);
+
+/* Name of the kernel path Init chose ("scalar", "avx2", "avx512", "neon"); "none" before Init. */
+const char* tc_kernel_path(const tc_forecaster* fc);
 
 tc_status tc_model_info_get(const tc_forecaster* fc, tc_model_info* info);
 

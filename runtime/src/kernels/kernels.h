@@ -1,12 +1,16 @@
-// Kernel interface: one function pointer per op, bound once at Init (model_check.cc). The scalar
-// reference set lives in kernels/reference/; faster sets (SIMD, folded) go beside it and must
-// match the reference within the tolerance the tests state.
+// Kernel interface: one function pointer per op, bound per layer at Init (planner.cc) from the
+// kernel set of the chosen path. Sets: kernels/reference/ (scalar, always built), kernels/simd/
+// (AVX2+FMA, AVX-512, NEON, one source instantiated per instruction set). Every set must match
+// the float64 reference within the tolerance the tests state.
 //
-// Every kernel returns the multiply-adds it executed, counted from its loop trips, so the work
-// counter reflects what ran. Loop bounds depend on shapes only, never on values.
+// Kernels compute; they do not count. The work counter comes from the plan (each op's prepare
+// step, ops.h). Loop bounds depend on shapes only, never on values. Inputs and outputs never
+// overlap. Batched kernels take `batch` vehicles, vehicle b's data at in + b * in_stride floats.
+// Weights are read in place from the model bytes, in the layout the schema stores.
 #ifndef TRAJCAST_RUNTIME_KERNELS_KERNELS_H_
 #define TRAJCAST_RUNTIME_KERNELS_KERNELS_H_
 
+#include <cstddef>
 #include <cstdint>
 
 namespace trajcast::internal {
@@ -31,19 +35,68 @@ struct DenseParams {
   const float* bias;     // [out]
 };
 
-// input [T][Cin] -> output [T][Cout]; input and output must not overlap.
-using Conv1DFn = uint64_t (*)(const Conv1DParams& p, const float* input, float* output);
-// input [in] -> output [out]; no overlap.
-using DenseFn = uint64_t (*)(const DenseParams& p, const float* input, float* output);
+// The folded Conv1D* -> GlobalMaxPool1D chain (schema FoldedConvPool):
+//   y[t][c] = bias[k][c] + sum_{d, i} W[k][d][i][c] * x[t - window_left + d][i], k = kernel_of_step[t]
+//   out[c] = max_t y[t][c]; taps outside [0, steps) are skipped.
+struct FoldedParams {
+  uint32_t steps;          // T
+  uint32_t in_channels;    // Cin
+  uint32_t out_channels;   // C
+  uint32_t window;         // R
+  uint32_t window_left;    // < R
+  const uint32_t* kernel_of_step;  // [T]
+  const float* kernels;            // [num_kernels][R][Cin][C] (Float32 files), else null
+  const uint16_t* kernels_f16;     // the same in binary16 (Float16 files), else null
+  const float* bias;               // [num_kernels][C]
+};
+
+// input [T][Cin] -> output [T][Cout].
+using Conv1DFn = void (*)(const Conv1DParams& p, const float* input, float* output);
+// input [batch][in] (stride in_stride) -> output [batch][out] (stride out_stride).
+using DenseFn = void (*)(const DenseParams& p, uint32_t batch, const float* input, size_t in_stride,
+                         float* output, size_t out_stride);
 // input [T][C] -> output [C], the maximum over time (first maximum on ties). T >= 1.
-using GlobalMaxPoolFn = uint64_t (*)(uint32_t steps, uint32_t channels, const float* input, float* output);
+using GlobalMaxPoolFn = void (*)(uint32_t steps, uint32_t channels, const float* input, float* output);
+// input [batch][T][Cin] (stride in_stride) -> output [batch][C] (stride out_stride).
+using FoldedFn = void (*)(const FoldedParams& p, uint32_t batch, const float* input, size_t in_stride,
+                          float* output, size_t out_stride);
 
 struct KernelSet {
   const char* name;
   Conv1DFn conv1d;
   DenseFn dense;
   GlobalMaxPoolFn global_max_pool;
+  FoldedFn folded_f32;
+  FoldedFn folded_f16;
+  uint32_t vector_floats;  // floats per SIMD register (1 for scalar): layers narrower go scalar
 };
+
+// IEEE 754 binary16 bits -> float (exact; every half is a float).
+inline float HalfToFloat(uint16_t h) {
+  const uint32_t sign = static_cast<uint32_t>(h & 0x8000u) << 16;
+  const uint32_t exp = (h >> 10) & 0x1fu;
+  uint32_t man = h & 0x3ffu;
+  uint32_t bits;
+  if (exp == 0) {
+    if (man == 0) {
+      bits = sign;
+    } else {  // subnormal: normalise
+      uint32_t shift = 0;
+      while ((man & 0x400u) == 0) {
+        man <<= 1;
+        ++shift;
+      }
+      bits = sign | ((113u - shift) << 23) | ((man & 0x3ffu) << 13);
+    }
+  } else if (exp == 31) {
+    bits = sign | 0x7f800000u | (man << 13);
+  } else {
+    bits = sign | ((exp + 112u) << 23) | (man << 13);
+  }
+  float f;
+  __builtin_memcpy(&f, &bits, sizeof f);
+  return f;
+}
 
 }  // namespace trajcast::internal
 

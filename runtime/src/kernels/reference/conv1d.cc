@@ -2,10 +2,9 @@
 
 namespace trajcast::internal::reference {
 
-uint64_t Conv1D(const Conv1DParams& p, const float* input, float* output) {
+void Conv1D(const Conv1DParams& p, const float* input, float* output) {
   const int64_t steps = p.steps;
   const int64_t pad_left = (static_cast<int64_t>(p.kernel_size) - 1) / 2;
-  uint64_t macs = 0;
   for (int64_t t = 0; t < steps; ++t) {
     // Taps that fall on the zero padding contribute nothing, so they are skipped, not multiplied.
     const int64_t k_begin = pad_left - t > 0 ? pad_left - t : 0;
@@ -21,11 +20,7 @@ uint64_t Conv1D(const Conv1DParams& p, const float* input, float* output) {
       }
       out[o] = Activate(p.activation, acc);
     }
-    if (k_end > k_begin) {
-      macs += static_cast<uint64_t>(k_end - k_begin) * p.in_channels * p.out_channels;
-    }
   }
-  return macs;
 }
 
 }  // namespace trajcast::internal::reference

@@ -2,7 +2,7 @@
 
 namespace trajcast::internal::reference {
 
-uint64_t GlobalMaxPool(uint32_t steps, uint32_t channels, const float* input, float* output) {
+void GlobalMaxPool(uint32_t steps, uint32_t channels, const float* input, float* output) {
   for (uint32_t c = 0; c < channels; ++c) output[c] = input[c];
   for (uint32_t t = 1; t < steps; ++t) {
     const float* x = input + static_cast<uint64_t>(t) * channels;
@@ -10,7 +10,6 @@ uint64_t GlobalMaxPool(uint32_t steps, uint32_t channels, const float* input, fl
       if (x[c] > output[c]) output[c] = x[c];  // strict: the first maximum wins on ties
     }
   }
-  return 0;  // comparisons, not multiply-adds
 }
 
 }  // namespace trajcast::internal::reference

@@ -4,7 +4,7 @@ namespace trajcast::internal::reference {
 
 const KernelSet& Kernels() {
   // Constant-initialised: no guard variable, no dynamic initialisation.
-  static constexpr KernelSet kSet{"reference", &Conv1D, &Dense, &GlobalMaxPool};
+  static constexpr KernelSet kSet{"scalar", &Conv1D, &Dense, &GlobalMaxPool, &FoldedF32, &FoldedF16, 1};
   return kSet;
 }
 

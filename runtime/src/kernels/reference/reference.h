@@ -6,9 +6,14 @@
 
 namespace trajcast::internal::reference {
 
-uint64_t Conv1D(const Conv1DParams& p, const float* input, float* output);
-uint64_t Dense(const DenseParams& p, const float* input, float* output);
-uint64_t GlobalMaxPool(uint32_t steps, uint32_t channels, const float* input, float* output);
+void Conv1D(const Conv1DParams& p, const float* input, float* output);
+void Dense(const DenseParams& p, uint32_t batch, const float* input, size_t in_stride, float* output,
+           size_t out_stride);
+void GlobalMaxPool(uint32_t steps, uint32_t channels, const float* input, float* output);
+void FoldedF32(const FoldedParams& p, uint32_t batch, const float* input, size_t in_stride, float* output,
+               size_t out_stride);
+void FoldedF16(const FoldedParams& p, uint32_t batch, const float* input, size_t in_stride, float* output,
+               size_t out_stride);
 
 inline float Activate(Activation a, float v) { return (a == Activation::kRelu && v < 0.0f) ? 0.0f : v; }
 

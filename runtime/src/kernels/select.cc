@@ -1,0 +1,74 @@
+// Which kernel set runs: compiled-in sets (CMake TRAJCAST_RUNTIME_KERNELS) and, on x86-64 builds
+// with TRAJCAST_KERNELS_CPU_QUERY, what the CPU reports. __builtin_cpu_supports reads libgcc's
+// __cpu_model (filled by libgcc's constructor; __builtin_cpu_init makes sure): no libc call.
+#include "kernels/select.h"
+
+#include "kernels/reference/reference.h"
+#include "kernels/simd/simd.h"
+
+#ifndef TRAJCAST_KERNELS_CPU_QUERY
+#define TRAJCAST_KERNELS_CPU_QUERY 0
+#endif
+#ifndef TRAJCAST_KERNELS_DEFAULT
+#define TRAJCAST_KERNELS_DEFAULT 0  // 0: the best available; else a fixed KernelPath value
+#endif
+
+namespace trajcast::internal {
+namespace {
+
+bool CpuRuns(KernelPath path) {
+#if TRAJCAST_KERNELS_CPU_QUERY && (defined(__x86_64__) || defined(__i386__))
+  __builtin_cpu_init();
+  switch (path) {
+    case KernelPath::kAvx2:
+      return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") && __builtin_cpu_supports("f16c");
+    case KernelPath::kAvx512:
+      return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("fma") && __builtin_cpu_supports("f16c");
+    default:
+      return true;
+  }
+#else
+  (void)path;
+  return true;  // fixed at build time for the ECU target: the integrator vouches for the CPU
+#endif
+}
+
+}  // namespace
+
+const KernelSet* KernelSetFor(KernelPath path) {
+  switch (path) {
+    case KernelPath::kScalar:
+      return &reference::Kernels();
+    case KernelPath::kAvx2:
+#if TRAJCAST_HAVE_AVX2
+      return CpuRuns(path) ? &avx2::Kernels() : nullptr;
+#else
+      return nullptr;
+#endif
+    case KernelPath::kAvx512:
+#if TRAJCAST_HAVE_AVX512
+      return CpuRuns(path) ? &avx512::Kernels() : nullptr;
+#else
+      return nullptr;
+#endif
+    case KernelPath::kNeon:
+#if TRAJCAST_HAVE_NEON
+      return &neon::Kernels();
+#else
+      return nullptr;
+#endif
+    case KernelPath::kAuto:
+      return KernelSetFor(ResolveAuto());
+  }
+  return nullptr;
+}
+
+KernelPath ResolveAuto() {
+  if (TRAJCAST_KERNELS_DEFAULT != 0) return static_cast<KernelPath>(TRAJCAST_KERNELS_DEFAULT);
+  if (KernelSetFor(KernelPath::kAvx512) != nullptr) return KernelPath::kAvx512;
+  if (KernelSetFor(KernelPath::kAvx2) != nullptr) return KernelPath::kAvx2;
+  if (KernelSetFor(KernelPath::kNeon) != nullptr) return KernelPath::kNeon;
+  return KernelPath::kScalar;
+}
+
+}  // namespace trajcast::internal

@@ -1,0 +1,40 @@
+// AVX2 + FMA + F16C kernels (8 floats per vector); see avx512.cc for how the target is set.
+#include "kernels/simd/simd.h"
+
+#if TRAJCAST_HAVE_AVX2
+#include <immintrin.h>
+
+#pragma GCC push_options
+#pragma GCC target("avx2,fma,f16c")
+
+namespace trajcast::internal::avx2 {
+namespace {
+
+using V = __m256;
+constexpr uint32_t kW = 8;
+inline V Zero() { return _mm256_setzero_ps(); }
+inline V Load(const float* p) { return _mm256_loadu_ps(p); }
+inline V LoadHalf(const uint16_t* p) { return _mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p))); }
+inline V Set1(float x) { return _mm256_set1_ps(x); }
+inline V Fma(V a, V b, V c) { return _mm256_fmadd_ps(a, b, c); }
+inline V Max(V a, V b) { return _mm256_max_ps(a, b); }
+inline void Store(float* p, V v) { _mm256_storeu_ps(p, v); }
+inline float HSum(V v) {
+  const __m128 s = _mm_add_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps(v, 1));
+  const __m128 h = _mm_add_ps(s, _mm_movehl_ps(s, s));
+  return _mm_cvtss_f32(_mm_add_ss(h, _mm_shuffle_ps(h, h, 1)));
+}
+
+#include "kernels/simd/simd_impl.inc"
+
+}  // namespace
+
+const KernelSet& Kernels() {
+  static constexpr KernelSet kSet{"avx2", &Conv1D, &Dense, &GlobalMaxPool, &FoldedF32, &FoldedF16, kW};
+  return kSet;
+}
+
+}  // namespace trajcast::internal::avx2
+
+#pragma GCC pop_options
+#endif  // TRAJCAST_HAVE_AVX2

@@ -1,0 +1,215 @@
+#include "toolchain/export/fold.h"
+
+#include <cmath>
+#include <cstring>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace trajcast::exporter {
+namespace {
+
+using formats::Activation;
+using formats::LayerKind;
+using formats::LayerSpec;
+using formats::NetworkSpec;
+
+// The affine map of every position of one layer's output, over the final input window:
+// a[((t * C + c) * R + d) * 2 + j] is the weight of input x[t - left + d][j], b[t * C + c] the offset.
+struct AffineSeq {
+  uint32_t channels = 0;
+  std::vector<double> a, b;
+};
+
+struct Folded {
+  LayerSpec conv;  // FoldedConvPool
+  size_t first_dense = 0;
+};
+
+Folded FoldConvs(const NetworkSpec& net, uint32_t steps, const FoldOptions& o) {
+  size_t n_conv = 0;
+  int64_t left = 0, right = 0;
+  for (const LayerSpec& l : net.layers) {
+    if (l.kind != LayerKind::kConv1D) break;
+    ++n_conv;
+    left += (int64_t{l.kernel_size} - 1) / 2;
+    right += int64_t{l.kernel_size} - 1 - (int64_t{l.kernel_size} - 1) / 2;
+  }
+  const int64_t T = steps, R = left + right + 1;
+  AffineSeq cur;
+  cur.channels = 2;
+  cur.a.assign(size_t(T) * 2 * size_t(R) * 2, 0.0);
+  cur.b.assign(size_t(T) * 2, 0.0);
+  for (int64_t t = 0; t < T; ++t)
+    for (int64_t j = 0; j < 2; ++j) cur.a[((size_t(t) * 2 + size_t(j)) * size_t(R) + size_t(left)) * 2 + size_t(j)] = 1.0;
+  // Nonzero window of the current layer's maps, in final-window coordinates: [lo, hi].
+  int64_t lo = left, hi = left;
+  for (size_t li = 0; li < n_conv; ++li) {
+    const LayerSpec& l = net.layers[li];
+    const int64_t K = l.kernel_size, pad = (K - 1) / 2;
+    const size_t cin = l.in, cout = l.out;
+    AffineSeq next;
+    next.channels = l.out;
+    next.a.assign(size_t(T) * cout * size_t(R) * 2, 0.0);
+    next.b.assign(size_t(T) * cout, 0.0);
+    for (int64_t t = 0; t < T; ++t) {
+      for (size_t oc = 0; oc < cout; ++oc) {
+        double bias = l.bias[oc];
+        double* dst = &next.a[(size_t(t) * cout + oc) * size_t(R) * 2];
+        for (int64_t k = 0; k < K; ++k) {
+          const int64_t s = t + k - pad;
+          if (s < 0 || s >= T) continue;  // zero padding: that activation is 0, not its affine value
+          const int64_t shift = k - pad;
+          for (size_t i = 0; i < cin; ++i) {
+            const double w = l.weights[(oc * size_t(K) + size_t(k)) * cin + i];
+            bias += w * cur.b[size_t(s) * cin + i];
+            const double* src = &cur.a[(size_t(s) * cin + i) * size_t(R) * 2];
+            for (int64_t d = lo; d <= hi; ++d) {
+              dst[size_t(d + shift) * 2] += w * src[size_t(d) * 2];  // source offset d is d + shift from t
+              dst[size_t(d + shift) * 2 + 1] += w * src[size_t(d) * 2 + 1];
+            }
+          }
+        }
+        next.b[size_t(t) * cout + oc] = bias;
+      }
+    }
+    lo -= pad;
+    hi += K - 1 - pad;
+    cur = std::move(next);
+  }
+  // One kernel per distinct map; interior positions are computed by identical arithmetic, so
+  // they compare equal bit for bit and share one kernel.
+  const size_t C = cur.channels, per_a = C * size_t(R) * 2;
+  std::vector<int64_t> rep;  // representative position of each kernel
+  Folded f;
+  LayerSpec& fc = f.conv;
+  fc.kind = LayerKind::kFoldedConvPool;
+  fc.steps = steps;
+  fc.in = 2;
+  fc.out = cur.channels;
+  fc.window = uint32_t(R);
+  fc.window_left = uint32_t(left);
+  fc.weight_type = o.weights;
+  for (int64_t t = 0; t < T; ++t) {
+    uint32_t k = 0;
+    for (; k < rep.size(); ++k) {
+      const int64_t r = rep[k];
+      if (std::memcmp(&cur.a[size_t(r) * per_a], &cur.a[size_t(t) * per_a], per_a * sizeof(double)) == 0 &&
+          std::memcmp(&cur.b[size_t(r) * C], &cur.b[size_t(t) * C], C * sizeof(double)) == 0) {
+        break;
+      }
+    }
+    if (k == rep.size()) rep.push_back(t);
+    fc.kernel_of_step.push_back(k);
+  }
+  // [num_kernels][R][2][C], channel innermost (the order the kernels read).
+  std::vector<double> w(rep.size() * size_t(R) * 2 * C);
+  for (size_t k = 0; k < rep.size(); ++k)
+    for (int64_t d = 0; d < R; ++d)
+      for (size_t j = 0; j < 2; ++j)
+        for (size_t c = 0; c < C; ++c)
+          w[((k * size_t(R) + size_t(d)) * 2 + j) * C + c] = cur.a[((size_t(rep[k]) * C + c) * size_t(R) + size_t(d)) * 2 + j];
+  for (size_t k = 0; k < rep.size(); ++k)
+    for (size_t c = 0; c < C; ++c) fc.bias.push_back(float(cur.b[size_t(rep[k]) * C + c]));
+  if (o.weights == formats::WeightType::kFloat16) {
+    fc.weights_f16.reserve(w.size());
+    for (double v : w) {
+      const uint16_t h = FloatToHalf(float(v));
+      if ((h & 0x7c00u) == 0x7c00u) throw std::runtime_error("a folded weight overflows float16; export with fp32 weights");
+      fc.weights_f16.push_back(h);
+    }
+  } else {
+    fc.weights.assign(w.begin(), w.end());
+  }
+  f.first_dense = n_conv + 1;  // after the pool
+  return f;
+}
+
+}  // namespace
+
+bool CanFold(const NetworkSpec& net) {
+  size_t i = 0;
+  while (i < net.layers.size() && net.layers[i].kind == LayerKind::kConv1D) {
+    if (net.layers[i].activation != Activation::kLinear) return false;
+    ++i;
+  }
+  if (i == 0 || i >= net.layers.size() || net.layers[i].kind != LayerKind::kGlobalMaxPool1D) return false;
+  for (++i; i < net.layers.size(); ++i) {
+    if (net.layers[i].kind != LayerKind::kDense) return false;
+  }
+  return true;
+}
+
+bool CanFold(const formats::ModelSpec& spec) {
+  if (spec.networks.empty()) return false;
+  for (const NetworkSpec& n : spec.networks) {
+    if (!CanFold(n)) return false;
+  }
+  return true;
+}
+
+formats::ModelSpec FoldModel(const formats::ModelSpec& spec, const FoldOptions& options) {
+  formats::ModelSpec out = spec;
+  out.schema_minor = kSchemaMinor;
+  for (NetworkSpec& net : out.networks) {
+    if (!CanFold(net)) continue;
+    Folded f = FoldConvs(net, spec.alpha, options);
+    std::vector<LayerSpec> layers{std::move(f.conv)};
+    bool linear = true;
+    for (size_t i = f.first_dense; i < net.layers.size(); ++i) linear = linear && net.layers[i].activation == Activation::kLinear;
+    if (!options.fold_dense || !linear || net.layers.size() - f.first_dense <= 1) {
+      for (size_t i = f.first_dense; i < net.layers.size(); ++i) layers.push_back(net.layers[i]);
+    } else {
+      // y = W_n (... (W_1 x + b_1) ...) + b_n = M x + c, in double.
+      const size_t C = layers[0].out;
+      std::vector<double> M(C * C, 0.0), c(C, 0.0);
+      for (size_t i = 0; i < C; ++i) M[i * C + i] = 1.0;
+      size_t rows = C;
+      for (size_t li = f.first_dense; li < net.layers.size(); ++li) {
+        const LayerSpec& d = net.layers[li];
+        std::vector<double> M2(size_t(d.out) * C, 0.0), c2(d.out);
+        for (size_t o = 0; o < d.out; ++o) {
+          double acc = d.bias[o];
+          for (size_t r = 0; r < rows; ++r) {
+            const double w = d.weights[o * d.in + r];
+            acc += w * c[r];
+            const double* src = &M[r * C];
+            double* dst = &M2[o * C];
+            for (size_t k = 0; k < C; ++k) dst[k] += w * src[k];
+          }
+          c2[o] = acc;
+        }
+        M = std::move(M2);
+        c = std::move(c2);
+        rows = d.out;
+      }
+      LayerSpec dense;
+      dense.kind = LayerKind::kDense;
+      dense.in = uint32_t(C);
+      dense.out = uint32_t(rows);
+      dense.weights.assign(M.begin(), M.end());
+      dense.bias.assign(c.begin(), c.end());
+      layers.push_back(std::move(dense));
+    }
+    net.layers = std::move(layers);
+  }
+  return out;
+}
+
+uint16_t FloatToHalf(float f) {
+  uint32_t x;
+  std::memcpy(&x, &f, sizeof x);
+  const uint16_t sign = uint16_t((x >> 16) & 0x8000u);
+  const uint32_t abs = x & 0x7fffffffu;
+  if (abs >= 0x7f800000u) return uint16_t(sign | 0x7c00u | (abs > 0x7f800000u ? 0x200u : 0u));
+  if (abs >= 0x477ff000u) return uint16_t(sign | 0x7c00u);  // rounds past 65504
+  if (abs < 0x38800000u) {                                  // below 2^-14: subnormal or zero
+    float a;
+    std::memcpy(&a, &abs, sizeof a);
+    return uint16_t(sign | uint16_t(std::nearbyint(double(a) * 16777216.0)));
+  }
+  const uint32_t rounded = abs + 0xfffu + ((abs >> 13) & 1u);
+  return uint16_t(sign | ((rounded - 0x38000000u) >> 13));
+}
+
+}  // namespace trajcast::exporter

@@ -1,0 +1,43 @@
+// Exact folding of the paper's linear CNN (the exporter's step between a trained model and the
+// file). With linear activations every output position t of the last conv layer is an affine map
+// of the input window [t - window_left, t - window_left + window) (the receptive field: 15 steps
+// for 7 layers of kernel 3). Positions whose window reaches past either end differ because of the
+// zero padding; interior positions share one kernel, stored once. After the global max pool the
+// linear dense chain is one matrix. Everything is computed in double precision and rounded once
+// (to float32, or binary16 with FoldOptions::weights).
+//
+// Plain C++ and formats::ModelSpec only (no Eigen, no OpenCV): host tools and the benchmark
+// harness use it as well as `trajcast export`.
+#ifndef TRAJCAST_TOOLCHAIN_EXPORT_FOLD_H_
+#define TRAJCAST_TOOLCHAIN_EXPORT_FOLD_H_
+
+#include <cstdint>
+
+#include "formats/model_file.h"
+
+namespace trajcast::exporter {
+
+struct FoldOptions {
+  // Storage of the folded conv kernels: Float32, or Float16 (reduced precision, half the bytes;
+  // error measured in tests/export/fold_test.cc and documented in the README).
+  formats::WeightType weights = formats::WeightType::kFloat32;
+  // Fold a Dense chain whose activations are all linear into one Dense (else it is kept).
+  bool fold_dense = true;
+};
+
+// Whether a network's conv chain folds exactly: Conv1D+ (all linear) -> GlobalMaxPool1D -> Dense*.
+bool CanFold(const formats::NetworkSpec& net);
+// Whether every network of the model folds.
+bool CanFold(const formats::ModelSpec& spec);
+
+// The model with every network that CanFold replaced by FoldedConvPool -> Dense (or the original
+// Dense chain when it has a ReLU or fold_dense is false); other networks are copied unchanged.
+// schema_minor becomes kSchemaMinor. Throws std::runtime_error when a Float16 weight overflows.
+formats::ModelSpec FoldModel(const formats::ModelSpec& spec, const FoldOptions& options = {});
+
+// IEEE 754 binary16 bits of f, rounded to nearest even (overflow gives infinity).
+uint16_t FloatToHalf(float f);
+
+}  // namespace trajcast::exporter
+
+#endif  // TRAJCAST_TOOLCHAIN_EXPORT_FOLD_H_
