@@ -2,7 +2,7 @@ add_library(trajcast_test_support STATIC ${PROJECT_SOURCE_DIR}/tests/support/all
 target_include_directories(trajcast_test_support PUBLIC ${PROJECT_SOURCE_DIR})
 
 trajcast_add_test_suite(runtime_tests
-  SOURCES kernels_test.cc model_check_test.cc forecaster_test.cc no_alloc_test.cc c_api_test.cc
+  SOURCES kernels_test.cc model_check_test.cc forecaster_test.cc no_alloc_test.cc c_api_test.cc folded_test.cc
           c_api_smoke.c
   LIBS trajcast_runtime trajcast_runtime_planning trajcast_formats trajcast_fold trajcast_test_support
   LABELS runtime)

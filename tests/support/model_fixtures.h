@@ -125,10 +125,39 @@ inline std::vector<double> RefDense(const formats::LayerSpec& l, const std::vect
   return y;
 }
 
+// The folded op straight from the schema's formula (weights as stored, fp16 decoded exactly).
+inline std::vector<double> RefFolded(const formats::LayerSpec& l, const std::vector<double>& x) {
+  auto weight = [&](size_t i) -> double {
+    if (l.weight_type == formats::WeightType::kFloat32) return l.weights[i];
+    const uint16_t h = l.weights_f16[i];
+    const int e = (h >> 10) & 0x1f, m = h & 0x3ff;
+    const double v = e == 0 ? std::ldexp(double(m), -24) : std::ldexp(1.0 + m / 1024.0, e - 15);
+    return (h & 0x8000) ? -v : v;
+  };
+  const long T = l.steps, R = l.window, left = l.window_left;
+  std::vector<double> y(l.out, -1e300);
+  for (long t = 0; t < T; ++t) {
+    const size_t k = l.kernel_of_step[size_t(t)];
+    for (size_t c = 0; c < l.out; ++c) {
+      double acc = l.bias[k * l.out + c];
+      for (long d = 0; d < R; ++d) {
+        const long u = t - left + d;
+        if (u < 0 || u >= T) continue;
+        for (size_t i = 0; i < l.in; ++i) acc += weight(((k * size_t(R) + size_t(d)) * l.in + i) * l.out + c) * x[size_t(u) * l.in + i];
+      }
+      y[c] = std::max(y[c], acc);
+    }
+  }
+  return y;
+}
+
 inline std::vector<double> RefNetwork(const formats::NetworkSpec& n, std::vector<double> x, size_t steps) {
   size_t channels = 2;
   for (const formats::LayerSpec& l : n.layers) {
-    if (l.kind == formats::LayerKind::kConv1D) {
+    if (l.kind == formats::LayerKind::kFoldedConvPool) {
+      x = RefFolded(l, x);
+      channels = l.out;
+    } else if (l.kind == formats::LayerKind::kConv1D) {
       x = RefConv1D(l, x, steps);
       channels = l.out;
     } else if (l.kind == formats::LayerKind::kGlobalMaxPool1D) {
@@ -148,7 +177,8 @@ inline std::vector<double> RefForecast(const formats::ModelSpec& spec, const std
   const auto& nz = spec.normalization;
   const size_t alpha = spec.alpha, horizon = spec.beta - spec.alpha;
   std::vector<double> out(2 * horizon);
-  auto run = [&](const formats::NetworkSpec& net, const std::vector<double>& window, double* dst) {
+  const bool cv = nz.residual_base == formats::ResidualBase::kConstantVelocity;
+  auto run = [&](const formats::NetworkSpec& net, const std::vector<double>& window, double* dst, size_t first) {
     const double rx = nz.relative_to_last ? window[2 * (alpha - 1)] : 0.0;
     const double ry = nz.relative_to_last ? window[2 * (alpha - 1) + 1] : 0.0;
     std::vector<double> in(2 * alpha);
@@ -157,21 +187,27 @@ inline std::vector<double> RefForecast(const formats::ModelSpec& spec, const std
       in[2 * t + 1] = (window[2 * t + 1] - ry - nz.input_mean[1]) / nz.input_std[1];
     }
     const std::vector<double> y = RefNetwork(net, in, alpha);
+    // Schema 1.1 residual base: the constant-velocity extrapolation of the window.
+    const size_t last = alpha - 1, span = nz.velocity_span;
+    const double bx = cv ? window[2 * last] : rx, by = cv ? window[2 * last + 1] : ry;
+    const double vx = cv ? (window[2 * last] - window[2 * (last - span)]) / double(span) : 0.0;
+    const double vy = cv ? (window[2 * last + 1] - window[2 * (last - span) + 1]) / double(span) : 0.0;
     for (size_t s = 0; s < net.output_steps; ++s) {
-      dst[2 * s] = y[2 * s] * nz.output_std[0] + nz.output_mean[0] + rx;
-      dst[2 * s + 1] = y[2 * s + 1] * nz.output_std[1] + nz.output_mean[1] + ry;
+      const double ahead = double(first + s + 1);
+      dst[2 * s] = y[2 * s] * nz.output_std[0] + nz.output_mean[0] + bx + ahead * vx;
+      dst[2 * s + 1] = y[2 * s + 1] * nz.output_std[1] + nz.output_mean[1] + by + ahead * vy;
     }
   };
   if (spec.strategy == Strategy::kIterative) {
     std::vector<double> window = past;
     for (size_t s = 0; s < horizon; ++s) {
-      run(spec.networks[0], window, &out[2 * s]);
+      run(spec.networks[0], window, &out[2 * s], 0);
       window.erase(window.begin(), window.begin() + 2);
       window.push_back(out[2 * s]);
       window.push_back(out[2 * s + 1]);
     }
   } else {
-    for (const auto& net : spec.networks) run(net, past, &out[2 * net.first_step]);
+    for (const auto& net : spec.networks) run(net, past, &out[2 * net.first_step], net.first_step);
   }
   return out;
 }

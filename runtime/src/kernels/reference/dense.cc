@@ -9,9 +9,17 @@ void Dense(const DenseParams& p, uint32_t batch, const float* input, size_t in_s
     float* y = output + b * out_stride;
     for (uint32_t o = 0; o < p.out_features; ++o) {
       const float* w = p.weights + static_cast<uint64_t>(o) * p.in_features;
-      float acc = p.bias[o];
-      for (uint32_t i = 0; i < p.in_features; ++i) acc += w[i] * x[i];
-      y[o] = Activate(p.activation, acc);
+      // Eight interleaved partial sums, as a vector unit would keep: the rounding error of a long
+      // dot product (the folded dense is 1024 long) grows with n / 8 instead of n, and a scalar
+      // core overlaps the eight independent chains.
+      float part[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+      uint32_t i = 0;
+      for (; i + 8 <= p.in_features; i += 8) {
+        for (uint32_t j = 0; j < 8; ++j) part[j] += w[i + j] * x[i + j];
+      }
+      for (uint32_t j = 0; i < p.in_features; ++i, ++j) part[j] += w[i] * x[i];
+      const float acc = ((part[0] + part[1]) + (part[2] + part[3])) + ((part[4] + part[5]) + (part[6] + part[7]));
+      y[o] = Activate(p.activation, p.bias[o] + acc);
     }
   }
 }

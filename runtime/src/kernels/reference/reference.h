@@ -1,4 +1,5 @@
-// Scalar reference kernels: the plainest correct loops, float accumulation in input order.
+// Scalar reference kernels: plain loops, float accumulation in input order (dense: eight
+// interleaved partial sums, see dense.cc).
 #ifndef TRAJCAST_RUNTIME_KERNELS_REFERENCE_REFERENCE_H_
 #define TRAJCAST_RUNTIME_KERNELS_REFERENCE_REFERENCE_H_
 

@@ -1,0 +1,394 @@
+// The folded network form (schema 1.1) end to end: exporter fold in double precision
+// (toolchain/export/fold.h) -> file -> runtime on every compiled kernel path, against the float64
+// reference of the unfolded network. Also: kernel path selection, batching in ForecastAll, the
+// constant-velocity residual base, and that files written before schema 1.1 still load.
+#include <doctest/doctest.h>
+
+#include <cmath>
+#include <random>
+#include <string>
+
+#include "tests/support/model_fixtures.h"
+#include "toolchain/export/fold.h"
+#include "trajcast/forecaster.h"
+#include "trajcast/trajcast.h"
+
+namespace {
+
+using trajcast::Forecaster;
+using trajcast::KernelPath;
+using trajcast::Status;
+using trajcast::Strategy;
+using trajcast::exporter::CanFold;
+using trajcast::exporter::FoldModel;
+using trajcast::exporter::FoldOptions;
+using trajcast::formats::BuildModelFile;
+using trajcast::formats::LayerKind;
+using trajcast::formats::ModelSpec;
+using trajcast::formats::WeightType;
+using trajcast::testing::AlignedBytes;
+using trajcast::testing::Arena;
+using trajcast::testing::RefForecast;
+using trajcast::testing::SmallModel;
+using trajcast::testing::SmallModelOptions;
+
+std::vector<KernelPath> Paths() {
+  std::vector<KernelPath> paths;
+  for (KernelPath p : {KernelPath::kScalar, KernelPath::kAvx2, KernelPath::kAvx512, KernelPath::kNeon}) {
+    if (Forecaster::KernelPathAvailable(p)) paths.push_back(p);
+  }
+  return paths;
+}
+
+struct Rig {
+  AlignedBytes model;
+  Arena arena;
+  Forecaster f;
+  size_t need = 0;
+  Rig(const ModelSpec& spec, uint32_t vehicles, KernelPath path = KernelPath::kAuto)
+      : model(BuildModelFile(spec)), arena(Need(model, vehicles)) {
+    need = Need(model, vehicles);
+    REQUIRE(f.Init(model.data(), model.size, arena.data(), arena.size, vehicles, path) == Status::kOk);
+  }
+  static size_t Need(const AlignedBytes& m, uint32_t vehicles) {
+    size_t n = 0;
+    REQUIRE(Forecaster::RequiredArenaBytes(m.data(), m.size, vehicles, &n) == Status::kOk);
+    return n;
+  }
+  std::vector<float> Run(const std::vector<double>& past, uint32_t id = 1) {
+    const uint32_t alpha = f.info().alpha;
+    f.Remove(id);
+    for (uint32_t t = 0; t < alpha; ++t) REQUIRE(f.Observe(id, t, float(past[2 * t]), float(past[2 * t + 1])) == Status::kOk);
+    std::vector<float> out(2 * f.info().horizon);
+    REQUIRE(f.Forecast(id, out.data(), out.size()) == Status::kOk);
+    return out;
+  }
+};
+
+std::vector<double> Past(uint32_t alpha, double x0, double y0, double vx = 3.0, double vy = -1.5) {
+  std::vector<double> p;
+  for (uint32_t t = 0; t < alpha; ++t) {
+    p.push_back(x0 + vx * t + 0.05 * t * t);
+    p.push_back(y0 + vy * t);
+  }
+  return p;
+}
+
+double MaxAbs(const std::vector<float>& got, const std::vector<double>& expect) {
+  double worst = 0;
+  for (size_t i = 0; i < expect.size(); ++i) worst = std::max(worst, std::abs(double(got[i]) - expect[i]));
+  return worst;
+}
+
+double MaxRel(const std::vector<float>& got, const std::vector<double>& expect) {
+  double worst = 0;
+  for (size_t i = 0; i < expect.size(); ++i)
+    worst = std::max(worst, std::abs(double(got[i]) - expect[i]) / std::max(1.0, std::abs(expect[i])));
+  return worst;
+}
+
+// The paper model with the normalisation an exporter writes.
+ModelSpec Paper() {
+  ModelSpec spec = trajcast::testing::PaperJointModel();
+  // Absolute inputs of a few units and a wide output scale: the network's own output, not the
+  // reference point, dominates the forecast, so the errors below are the network's.
+  spec.normalization.relative_to_last = false;
+  spec.normalization.input_mean = {640.0f, 360.0f};
+  spec.normalization.input_std = {100.0f, 50.0f};
+  spec.normalization.output_std = {300.0f, 100.0f};
+  return spec;
+}
+
+}  // namespace
+
+TEST_SUITE("runtime.folded") {
+  TEST_CASE("the paper model folds into 15 kernels (14 edge positions, one shared interior) and a single dense") {
+    const ModelSpec spec = Paper();
+    REQUIRE(CanFold(spec));
+    const ModelSpec folded = FoldModel(spec);
+    REQUIRE(folded.networks[0].layers.size() == 2u);
+    const auto& f = folded.networks[0].layers[0];
+    CHECK(f.kind == LayerKind::kFoldedConvPool);
+    CHECK(f.window == 15u);
+    CHECK(f.window_left == 7u);
+    CHECK(f.bias.size() / f.out == 15u);
+    for (uint32_t t = 7; t <= 17; ++t) CHECK(f.kernel_of_step[t] == f.kernel_of_step[7]);
+    CHECK(folded.networks[0].layers[1].kind == LayerKind::kDense);
+    CHECK(folded.networks[0].layers[1].in == 1024u);
+    CHECK(folded.networks[0].layers[1].out == 50u);
+    CHECK(folded.schema_minor == trajcast::kSchemaMinor);
+  }
+
+  TEST_CASE("the folded paper model is no less accurate than the fp32 layer path, on every kernel path") {
+    const ModelSpec spec = Paper();
+    const ModelSpec folded = FoldModel(spec);
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<double> pos(100, 1200), vel(-8, 8);
+    std::vector<std::vector<double>> pasts;
+    for (int i = 0; i < 6; ++i) pasts.push_back(Past(25, pos(rng), pos(rng), vel(rng), vel(rng)));
+    std::vector<std::vector<double>> refs;
+    for (const auto& p : pasts) refs.push_back(RefForecast(spec, p));
+
+    Rig layers(spec, 1, KernelPath::kScalar);
+    double layer_err = 0;
+    for (size_t i = 0; i < pasts.size(); ++i) layer_err = std::max(layer_err, MaxAbs(layers.Run(pasts[i]), refs[i]));
+    for (KernelPath path : Paths()) {
+      CAPTURE(Forecaster::KernelPathName(path));
+      Rig rig(folded, 1, path);
+      CHECK(rig.f.info().folded);
+      CHECK(std::string(rig.f.kernel_path_name()) == Forecaster::KernelPathName(path));
+      double err = 0;
+      for (size_t i = 0; i < pasts.size(); ++i) err = std::max(err, MaxAbs(rig.Run(pasts[i]), refs[i]));
+      Rig simd_layers(spec, 1, path);
+      double simd_layer_err = 0;
+      for (size_t i = 0; i < pasts.size(); ++i) simd_layer_err = std::max(simd_layer_err, MaxAbs(simd_layers.Run(pasts[i]), refs[i]));
+      MESSAGE(std::string(Forecaster::KernelPathName(path)) << ": max abs error vs float64 px: folded " << err << ", layer path "
+                                               << simd_layer_err << " (scalar layer path " << layer_err << ")");
+      CHECK(err <= layer_err);
+      CHECK(simd_layer_err <= std::max(10 * layer_err, 1e-3));
+      // Work: 25 positions x valid taps x 2 x 1024 for the fold plus the 1024 x 50 dense.
+      CHECK(rig.f.last_work().multiply_adds == (25u * 15 - 2 * 28) * 2 * 1024 + 1024u * 50);
+      CHECK(rig.f.last_work().kernel_calls == 2u);
+    }
+  }
+
+  TEST_CASE("fp16 folded weights stay within 1e-3 relative of the float64 reference, on every kernel path") {
+    const ModelSpec spec = Paper();
+    FoldOptions o;
+    o.weights = WeightType::kFloat16;
+    const ModelSpec half = FoldModel(spec, o);
+    CHECK(half.networks[0].layers[0].weights.empty());
+    CHECK(!half.networks[0].layers[0].weights_f16.empty());
+    const auto past = Past(25, 640, 360);
+    const auto ref = RefForecast(spec, past);
+    for (KernelPath path : Paths()) {
+      CAPTURE(Forecaster::KernelPathName(path));
+      Rig rig(half, 1, path);
+      const auto out = rig.Run(past);
+      double scale = 0;
+      for (double v : ref) scale = std::max(scale, std::abs(v));
+      MESSAGE(std::string(Forecaster::KernelPathName(path)) << " fp16: max abs error " << MaxAbs(out, ref)
+              << " px, relative to the largest output " << MaxAbs(out, ref) / scale << " (largest " << scale << " px)");
+      CHECK(MaxRel(out, ref) < 1e-3);
+      // The runtime computes exactly what the file holds: the fp16 file's own float64 reference.
+      CHECK(MaxRel(out, RefForecast(half, past)) < 1e-5);
+    }
+  }
+
+  TEST_CASE("every strategy folds and forecasts like the unfolded float64 reference, on every kernel path") {
+    for (Strategy s : {Strategy::kJoint, Strategy::kIndependent, Strategy::kIterative}) {
+      for (bool relative : {true, false}) {
+        SmallModelOptions o;
+        o.strategy = s;
+        o.relative = relative;
+        o.activation = trajcast::formats::Activation::kLinear;
+        o.filters = {20, 36};
+        o.dense = {24, 12};
+        const ModelSpec spec = SmallModel(o);
+        const ModelSpec folded = FoldModel(spec);
+        const auto past = Past(o.alpha, 600, 300);
+        const auto ref = RefForecast(spec, past);
+        for (KernelPath path : Paths()) {
+          CAPTURE(Forecaster::KernelPathName(path));
+          CAPTURE(int(s));
+          Rig rig(folded, 2, path);
+          CHECK(MaxRel(rig.Run(past), ref) < 1e-5);
+        }
+      }
+    }
+  }
+
+  TEST_CASE("a ReLU conv model does not fold and keeps the layer path") {
+    SmallModelOptions o;  // ReLU by default
+    const ModelSpec spec = SmallModel(o);
+    CHECK_FALSE(CanFold(spec));
+    const ModelSpec same = FoldModel(spec);
+    CHECK(same.networks[0].layers.size() == spec.networks[0].layers.size());
+    Rig rig(same, 1);
+    CHECK_FALSE(rig.f.info().folded);
+    CHECK(rig.f.info().batch_capacity == 1u);
+  }
+
+  TEST_CASE("a linear conv stack with a ReLU dense chain folds the convs and keeps the dense layers") {
+    SmallModelOptions o;
+    o.activation = trajcast::formats::Activation::kLinear;
+    ModelSpec spec = SmallModel(o);
+    for (auto& l : spec.networks[0].layers)
+      if (l.kind == LayerKind::kDense && &l != &spec.networks[0].layers.back()) l.activation = trajcast::formats::Activation::kRelu;
+    const ModelSpec folded = FoldModel(spec);
+    CHECK(folded.networks[0].layers.size() == 3u);  // folded, dense relu, head
+    const auto past = Past(o.alpha, 50, 70);
+    Rig rig(folded, 1);
+    CHECK(MaxRel(rig.Run(past), RefForecast(spec, past)) < 1e-5);
+  }
+
+  TEST_CASE("ForecastAll runs the ready vehicles of a folded model in batches, each exactly as Forecast does") {
+    const ModelSpec folded = FoldModel(Paper());
+    for (KernelPath path : Paths()) {
+      CAPTURE(Forecaster::KernelPathName(path));
+      const uint32_t vehicles = 21;  // a batch of 16 and one of 5
+      Rig rig(folded, vehicles, path);
+      CHECK(rig.f.info().batch_capacity == 16u);
+      CHECK(rig.f.arena_used_bytes() == rig.need);
+      for (uint32_t v = 0; v < vehicles; ++v) {
+        const auto past = Past(25, 100.0 + 40 * v, 500.0 - 10 * v, 1.0 + 0.3 * v, -2.0 + 0.2 * v);
+        for (uint32_t t = 0; t < 25; ++t) rig.f.Observe(v, t, float(past[2 * t]), float(past[2 * t + 1]));
+      }
+      std::vector<trajcast::ForecastEntry> entries(vehicles);
+      std::vector<float> out(vehicles * 50);
+      size_t count = 0;
+      REQUIRE(rig.f.ForecastAll(entries.data(), entries.size(), out.data(), out.size(), &count) == Status::kOk);
+      REQUIRE(count == vehicles);
+      const trajcast::Work all = rig.f.last_work();
+      for (size_t i = 0; i < count; ++i) {
+        CHECK(entries[i].status == Status::kOk);
+        std::vector<float> single(50);
+        REQUIRE(rig.f.Forecast(entries[i].vehicle_id, single.data(), 50) == Status::kOk);
+        for (size_t k = 0; k < 50; ++k) CHECK(out[entries[i].output_offset + k] == single[k]);
+      }
+      CHECK(all.multiply_adds == vehicles * rig.f.last_work().multiply_adds);
+      CHECK(all.network_calls == vehicles);
+      // The C API's batch call is the same batch.
+      tc_forecaster cfc{};
+      Arena arena(rig.need);
+      REQUIRE(tc_init_with_kernels(&cfc, rig.model.data(), rig.model.size, arena.data(), rig.need, vehicles,
+                                   static_cast<tc_kernels>(path)) == TC_OK);
+      CHECK(std::string(tc_kernel_path(&cfc)) == Forecaster::KernelPathName(path));
+      for (uint32_t v = 0; v < vehicles; ++v) {
+        const auto past = Past(25, 100.0 + 40 * v, 500.0 - 10 * v, 1.0 + 0.3 * v, -2.0 + 0.2 * v);
+        for (uint32_t t = 0; t < 25; ++t) tc_observe(&cfc, v, t, float(past[2 * t]), float(past[2 * t + 1]));
+      }
+      std::vector<tc_forecast_entry> centries(vehicles);
+      std::vector<float> cout(vehicles * 50);
+      size_t ccount = 0;
+      REQUIRE(tc_forecast_all(&cfc, centries.data(), vehicles, cout.data(), cout.size(), &ccount) == TC_OK);
+      CHECK(ccount == vehicles);
+      CHECK(cout == out);
+      tc_model_info info{};
+      REQUIRE(tc_model_info_get(&cfc, &info) == TC_OK);
+      CHECK(info.folded == 1u);
+      CHECK(info.batch_capacity == 16u);
+    }
+  }
+
+  TEST_CASE("Init picks a kernel path this CPU runs, and a path it cannot run is kKernelUnavailable") {
+    Rig rig(FoldModel(Paper()), 1);
+    CHECK(rig.f.kernel_path() != KernelPath::kAuto);
+    CHECK(Forecaster::KernelPathAvailable(rig.f.kernel_path()));
+    MESSAGE("kernel path chosen: " << std::string(rig.f.kernel_path_name()));
+    for (KernelPath p : {KernelPath::kScalar, KernelPath::kAvx2, KernelPath::kAvx512, KernelPath::kNeon}) {
+      Forecaster f;
+      const Status s = f.Init(rig.model.data(), rig.model.size, rig.arena.data(), rig.need, 1, p);
+      CHECK(s == (Forecaster::KernelPathAvailable(p) ? Status::kOk : Status::kKernelUnavailable));
+    }
+    CHECK(Forecaster::KernelPathAvailable(KernelPath::kScalar));
+#if defined(__x86_64__)
+    CHECK_FALSE(Forecaster::KernelPathAvailable(KernelPath::kNeon));
+#endif
+  }
+
+  TEST_CASE("a file written before schema 1.1 (layer form, minor 0) still loads and forecasts") {
+    ModelSpec spec = SmallModel(SmallModelOptions{});
+    spec.schema_minor = 0;
+    const auto past = Past(8, 10, 20);
+    Rig rig(spec, 1);
+    CHECK(MaxRel(rig.Run(past), RefForecast(spec, past)) < 1e-5);
+    // Same scratch plan as 1.0 had: two activation buffers and the window, once.
+    CHECK(rig.f.info().batch_capacity == 1u);
+    CHECK(rig.f.info().scratch_arena_bytes == (2 * 48 + 16) * 4);  // 8 x 6 floats twice, 8 x 2 floats
+  }
+
+  TEST_CASE("the constant-velocity residual base adds the extrapolation, for every strategy") {
+    for (Strategy s : {Strategy::kJoint, Strategy::kIndependent, Strategy::kIterative}) {
+      for (uint32_t span : {1u, 3u, 7u}) {
+        SmallModelOptions o;
+        o.strategy = s;
+        ModelSpec spec = SmallModel(o);
+        spec.normalization.residual_base = trajcast::formats::ResidualBase::kConstantVelocity;
+        spec.normalization.velocity_span = span;
+        const auto past = Past(o.alpha, 300, 200, 4.0, 2.0);
+        Rig rig(spec, 1);
+        CAPTURE(int(s));
+        CAPTURE(span);
+        CHECK(MaxRel(rig.Run(past), RefForecast(spec, past)) < 1e-5);
+        // Zero network output: exactly constant velocity plus the output mean.
+        for (auto& net : spec.networks)
+          for (auto& l : net.layers) {
+            std::fill(l.weights.begin(), l.weights.end(), 0.0f);
+            std::fill(l.bias.begin(), l.bias.end(), 0.0f);
+          }
+        spec.normalization.output_mean = {0.0f, 0.0f};
+        Rig zero(spec, 1);
+        const auto out = zero.Run(past);
+        const double vx = (past[14] - past[14 - 2 * span]) / span, vy = (past[15] - past[15 - 2 * span]) / span;
+        // The iterative rollout re-takes v from the rolled window at each step: only its first
+        // step is the window's own extrapolation.
+        for (uint32_t step = 0; step < (s == Strategy::kIterative ? 1u : 6u); ++step) {
+          CHECK(out[2 * step] == doctest::Approx(past[14] + (step + 1) * vx));
+          CHECK(out[2 * step + 1] == doctest::Approx(past[15] + (step + 1) * vy));
+        }
+      }
+    }
+  }
+
+  TEST_CASE("a velocity span outside 1 to alpha-1 is kModelBadShape") {
+    ModelSpec spec = SmallModel(SmallModelOptions{});
+    spec.normalization.residual_base = trajcast::formats::ResidualBase::kConstantVelocity;
+    for (uint32_t span : {0u, 8u}) {
+      spec.normalization.velocity_span = span;
+      AlignedBytes m(BuildModelFile(spec, 0));
+      size_t need = 0;
+      CHECK(Forecaster::RequiredArenaBytes(m.data(), m.size, 1, &need) == Status::kModelBadShape);
+    }
+  }
+
+  TEST_CASE("a folded op with bad indices, sizes, steps or non-finite weights is rejected at Init") {
+    SmallModelOptions o;
+    o.activation = trajcast::formats::Activation::kLinear;
+    const ModelSpec good = FoldModel(SmallModel(o));
+    auto status = [](const ModelSpec& spec) {
+      AlignedBytes m(BuildModelFile(spec, 0));
+      size_t need = 0;
+      return Forecaster::RequiredArenaBytes(m.data(), m.size, 1, &need);
+    };
+    CHECK(status(good) == Status::kModelArenaMismatch);  // forced scratch 0; everything else is fine
+    ModelSpec bad = good;
+    bad.networks[0].layers[0].kernel_of_step[3] = 99;
+    CHECK(status(bad) == Status::kModelBadShape);
+    bad = good;
+    bad.networks[0].layers[0].steps = 7;
+    CHECK(status(bad) == Status::kModelBadShape);
+    bad = good;
+    bad.networks[0].layers[0].weights.pop_back();
+    CHECK(status(bad) == Status::kModelBadShape);
+    bad = good;
+    bad.networks[0].layers[0].window_left = bad.networks[0].layers[0].window;
+    CHECK(status(bad) == Status::kModelBadShape);
+    bad = good;
+    bad.networks[0].layers[0].weights[5] = std::nanf("");
+    CHECK(status(bad) == Status::kModelNonFinite);
+    bad = good;
+    bad.networks[0].layers[0].bias[1] = INFINITY;
+    CHECK(status(bad) == Status::kModelNonFinite);
+    FoldOptions h;
+    h.weights = WeightType::kFloat16;
+    bad = FoldModel(SmallModel(o), h);
+    bad.networks[0].layers[0].weights_f16[2] = 0x7c00;  // +inf
+    CHECK(status(bad) == Status::kModelNonFinite);
+    bad = good;  // a folded op after the pool position
+    bad.networks[0].layers.push_back(bad.networks[0].layers[0]);
+    CHECK(status(bad) == Status::kModelBadShape);
+  }
+
+  TEST_CASE("float to binary16 rounds to nearest even and saturates to infinity") {
+    using trajcast::exporter::FloatToHalf;
+    CHECK(FloatToHalf(1.0f) == 0x3c00);
+    CHECK(FloatToHalf(-2.0f) == 0xc000);
+    CHECK(FloatToHalf(65504.0f) == 0x7bff);
+    CHECK(FloatToHalf(70000.0f) == 0x7c00);
+    CHECK(FloatToHalf(std::ldexp(1.0f, -24)) == 0x0001);
+    CHECK(FloatToHalf(1.0f + std::ldexp(1.0f, -11)) == 0x3c00);  // tie: to even
+    CHECK(FloatToHalf(1.0f + 3 * std::ldexp(1.0f, -11)) == 0x3c02);  // tie: to even (up)
+    CHECK(FloatToHalf(0.0f) == 0x0000);
+  }
+}
