@@ -1,6 +1,6 @@
 # Benchmarks: never part of the default build's tests. Each prints its figure as a ratio against
 # a peer measured in the same run. Peers are optional; a missing peer is reported, not faked.
-foreach(part runtime train bootstrap)
+foreach(part runtime speed train bootstrap)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
     add_subdirectory(${part})
   endif()

@@ -82,6 +82,8 @@ json ReportJson(const SimResult& r, const Feed& feed, const ReportInputs& in) {
                    {"evict_after", r.evict_after},
                    {"realtime", r.realtime},
                    {"degraded_mode", r.degraded_mode}};
+  j["kernel_path"] = r.kernel_path;
+  j["network_form"] = r.model.folded ? "folded" : "layers";
   j["arena"] = {{"bytes", r.arena_bytes}, {"required_bytes", r.arena_required_bytes},
                 {"used_bytes", r.arena_used_bytes}};
   j["heap"] = {{"allocations_after_init", r.heap_allocations_after_init},

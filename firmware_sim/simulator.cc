@@ -164,6 +164,7 @@ SimResult Simulate(const uint8_t* model, size_t model_size, const Feed& feed, co
   const AllocationCounts alloc_before = CurrentAllocations();
   r.model = fc.info();
   r.arena_used_bytes = fc.arena_used_bytes();
+  r.kernel_path = fc.kernel_path_name();
   const bool shapes_agree = r.model.alpha == alpha && r.model.horizon == horizon;
 
   // ---- warm-up: cost of one forecast (degraded-mode estimate) and the reference work ----

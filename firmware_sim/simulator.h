@@ -118,6 +118,7 @@ struct SimResult {
   double fps = 0, deadline_us = 0;
   bool realtime = false, degraded_mode = true;
   uint64_t arena_bytes = 0, arena_required_bytes = 0, arena_used_bytes = 0;
+  std::string kernel_path;  // the runtime's kernel path ("avx512", "scalar", ...)
 
   // volume
   uint32_t frames = 0;

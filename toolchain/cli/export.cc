@@ -14,10 +14,15 @@ namespace {
 struct ExportOptions {
   std::string checkpoint, out;
   double tolerance = 1e-3;
+  bool no_fold = false;
+  std::string weights = "fp32";
 };
 
 void RunExport(const ExportOptions& o) {
-  const train::ExportResult r = train::ExportCheckpoint(o.checkpoint, o.out, o.tolerance);
+  train::ExportForm form;
+  form.fold = !o.no_fold;
+  form.weights = o.weights == "fp16" ? formats::WeightType::kFloat16 : formats::WeightType::kFloat32;
+  const train::ExportResult r = train::ExportCheckpoint(o.checkpoint, o.out, o.tolerance, form);
   std::printf("wrote %s (%zu bytes)\nround trip: runtime vs Eigen forward on %zu test windows: max abs error "
               "%.3g px (limit %.3g px), arena %zu bytes for 1 vehicle: OK\n",
               o.out.c_str(), r.bytes.size(), r.round_trip.windows, r.round_trip.max_abs_error, o.tolerance,
@@ -33,9 +38,16 @@ void SetupExportCommand(CLI::App& app) {
   cmd->add_option("--checkpoint", opt->checkpoint, "DIR/cnn_<strategy>.ckpt from `trajcast train`")
       ->required()->check(CLI::ExistingFile);
   cmd->add_option("--out", opt->out, "model file to write (.tcm)")->required();
-  cmd->add_option("--tolerance", opt->tolerance, "largest allowed |runtime - Eigen| in px")
+  cmd->add_option("--tolerance", opt->tolerance, "largest allowed |runtime - Eigen| in px (fp16 weights: 0.1 unless given)")
       ->capture_default_str()->check(CLI::PositiveNumber);
-  cmd->callback([opt] { RunExport(*opt); });
+  cmd->add_flag("--no-fold", opt->no_fold,
+                "keep the layers; by default a linear model is written in the exact folded form (schema 1.1)");
+  cmd->add_option("--weights", opt->weights, "folded weights precision: fp32, or fp16 (half the bytes)")
+      ->capture_default_str()->check(CLI::IsMember({"fp32", "fp16"}));
+  cmd->callback([opt, cmd] {
+    if (opt->weights == "fp16" && cmd->count("--tolerance") == 0) opt->tolerance = 0.1;
+    RunExport(*opt);
+  });
 }
 
 }  // namespace trajcast::cli

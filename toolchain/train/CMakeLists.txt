@@ -4,7 +4,7 @@ add_library(trajcast_train STATIC
   windows.cc dataset.cc metrics.cc baselines.cc cnn_model.cc sha256.cc run.cc export.cc)
 add_library(trajcast::train ALIAS trajcast_train)
 target_include_directories(trajcast_train PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(trajcast_train PUBLIC trajcast_nn trajcast_formats trajcast_runtime Eigen3::Eigen
+target_link_libraries(trajcast_train PUBLIC trajcast_nn trajcast_formats trajcast_fold trajcast_runtime Eigen3::Eigen
                       nlohmann_json::nlohmann_json PRIVATE trajcast_plot)
 trajcast_set_warnings(trajcast_train)
 trajcast_host_target(trajcast_train)

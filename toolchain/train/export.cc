@@ -11,6 +11,7 @@
 
 #include "formats/atomic_file.h"
 #include "formats/model_file.h"
+#include "toolchain/export/fold.h"
 #include "toolchain/train/run.h"
 #include "toolchain/version.h"
 #include "trajcast/forecaster.h"
@@ -87,6 +88,11 @@ RoundTrip CheckWithRuntime(const std::vector<uint8_t>& model, const CnnForecaste
 }
 
 ExportResult ExportCheckpoint(const std::string& checkpoint, const std::string& out, double tolerance) {
+  return ExportCheckpoint(checkpoint, out, tolerance, ExportForm{});
+}
+
+ExportResult ExportCheckpoint(const std::string& checkpoint, const std::string& out, double tolerance,
+                              const ExportForm& form) {
   const CnnCheckpoint ck = LoadCheckpoint(checkpoint);
   formats::ModelSpec spec = ck.best.ToModelSpec();
   const Json& h = ck.header;
@@ -102,6 +108,13 @@ ExportResult ExportCheckpoint(const std::string& checkpoint, const std::string& 
     }
     if (m.contains("windows")) spec.provenance.metrics.emplace_back("test_windows", m.at("windows").get<double>());
     std::sort(spec.provenance.metrics.begin(), spec.provenance.metrics.end());
+  }
+  if (form.fold && exporter::CanFold(spec)) {
+    exporter::FoldOptions fo;
+    fo.weights = form.weights;
+    spec = exporter::FoldModel(spec, fo);
+  } else if (form.weights != formats::WeightType::kFloat32) {
+    throw std::runtime_error(checkpoint + ": reduced-precision weights need the folded form (a linear model, no --no-fold)");
   }
   ExportResult r;
   r.bytes = formats::BuildModelFile(spec);
@@ -135,11 +148,21 @@ bool InspectModel(const std::vector<uint8_t>& bytes, std::ostream& out) {
       << ", input mean (" << n.input_mean[0] << ", " << n.input_mean[1] << ") std (" << n.input_std[0] << ", "
       << n.input_std[1] << "), output mean (" << n.output_mean[0] << ", " << n.output_mean[1] << ") std ("
       << n.output_std[0] << ", " << n.output_std[1] << ")\n";
+  bool folded = !spec.networks.empty();
+  for (const auto& net : spec.networks) {
+    folded = folded && !net.layers.empty() && net.layers[0].kind == formats::LayerKind::kFoldedConvPool;
+  }
+  out << "form: " << (folded ? "folded (exact fold of the linear conv stack and dense chain, schema 1.1)"
+                             : "layers (layer by layer)")
+      << "\n";
+  if (n.residual_base == formats::ResidualBase::kConstantVelocity) {
+    out << "residual base: constant velocity over the last " << n.velocity_span << " step(s)\n";
+  }
   size_t total = 0;
   for (size_t i = 0; i < spec.networks.size(); ++i) {
     const auto& net = spec.networks[i];
     size_t params = 0;
-    for (const auto& l : net.layers) params += l.weights.size() + l.bias.size();
+    for (const auto& l : net.layers) params += l.weights.size() + l.weights_f16.size() + l.bias.size();
     total += params;
     out << "network " << i << ": steps [" << net.first_step << ", " << net.first_step + net.output_steps << "), "
         << net.layers.size() << " layers, " << params << " parameters\n";
@@ -155,8 +178,13 @@ bool InspectModel(const std::vector<uint8_t>& bytes, std::ostream& out) {
         case formats::LayerKind::kGlobalMaxPool1D:
           out << "GlobalMaxPool1D";
           break;
+        case formats::LayerKind::kFoldedConvPool:
+          out << "FoldedConvPool " << l.in << " -> " << l.out << ", " << l.steps << " positions, window " << l.window
+              << " (" << l.window_left << " left), " << (l.out ? l.bias.size() / l.out : 0) << " distinct kernels, "
+              << (l.weight_type == formats::WeightType::kFloat16 ? "fp16" : "fp32") << " weights";
+          break;
       }
-      if (l.kind != formats::LayerKind::kGlobalMaxPool1D) {
+      if (l.kind != formats::LayerKind::kGlobalMaxPool1D && l.kind != formats::LayerKind::kFoldedConvPool) {
         out << (l.activation == formats::Activation::kRelu ? ", relu" : ", linear");
       }
       out << "\n";
@@ -186,6 +214,8 @@ bool InspectModel(const std::vector<uint8_t>& bytes, std::ostream& out) {
   }
   out << "verify: OK (runtime Init with 1 vehicle: arena " << arena << " bytes, " << fc.arena_used_bytes()
       << " used)\n";
+  out << "runtime: kernel path " << fc.kernel_path_name() << ", " << (fc.info().folded ? "folded" : "layer-by-layer")
+      << " network, up to " << fc.info().batch_capacity << " vehicle(s) per network call\n";
   return true;
 }
 

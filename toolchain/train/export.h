@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "formats/model_file.h"
 #include "toolchain/train/cnn_model.h"
 
 namespace trajcast::train {
@@ -32,6 +33,16 @@ struct ExportResult {
 // windows stored in the checkpoint, and writes it atomically only when the maximum error is within
 // `tolerance` px (else throws, and nothing is written).
 ExportResult ExportCheckpoint(const std::string& checkpoint, const std::string& out, double tolerance = 1e-3);
+
+// The network form written (schema 1.1): by default the exact fold (toolchain/export/fold.h)
+// when every network allows it (all-linear conv stacks); fold = false keeps the layers. weights
+// = kFloat16 stores the folded kernels in binary16 (needs a foldable model).
+struct ExportForm {
+  bool fold = true;
+  formats::WeightType weights = formats::WeightType::kFloat32;
+};
+ExportResult ExportCheckpoint(const std::string& checkpoint, const std::string& out, double tolerance,
+                              const ExportForm& form);
 
 // `trajcast inspect`: prints what the file holds, then verifies it with the runtime (Init with
 // one vehicle). Returns false (after printing why) when the runtime rejects it; throws when the

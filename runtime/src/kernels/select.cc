@@ -16,7 +16,7 @@
 namespace trajcast::internal {
 namespace {
 
-bool CpuRuns(KernelPath path) {
+[[maybe_unused]] bool CpuRuns(KernelPath path) {
 #if TRAJCAST_KERNELS_CPU_QUERY && (defined(__x86_64__) || defined(__i386__))
   __builtin_cpu_init();
   switch (path) {

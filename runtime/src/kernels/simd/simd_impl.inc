@@ -65,6 +65,12 @@ inline void ConvRows(const Conv1DParams& p, uint32_t o, const float* input, floa
   for (int64_t t = 0; t < lo; ++t) ConvAt<OB, 1>(p, o, t, input, output);
   int64_t t = lo;
   for (; t + 4 <= hi; t += 4) ConvAt<OB, 4>(p, o, t, input, output);
+  // The rest of the interior as one block overlapping the last (recomputed positions get the
+  // same values: the writes are idempotent), when the interior holds a block at all.
+  if (t < hi && hi - lo >= 4) {
+    ConvAt<OB, 4>(p, o, hi - 4, input, output);
+    t = hi;
+  }
   for (; t < steps; ++t) ConvAt<OB, 1>(p, o, t, input, output);
 }
 
