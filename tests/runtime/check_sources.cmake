@@ -1,6 +1,6 @@
 # cmake -DDIR=runtime -P check_sources.cmake: the runtime's sources include nothing an ECU build
 # must not have, and call neither the heap nor throw (comments are ignored).
-file(GLOB_RECURSE files ${DIR}/*.h ${DIR}/*.cc ${DIR}/*.c)
+file(GLOB_RECURSE files ${DIR}/*.h ${DIR}/*.cc ${DIR}/*.c ${DIR}/*.inc)
 set(bad "")
 foreach(f IN LISTS files)
   file(STRINGS ${f} lines)
