@@ -2,9 +2,12 @@
 // weights): layer-by-layer vs folded fp32 vs folded fp16, one vehicle vs ForecastAll of 16, and
 // the ReLU model (layer path only), for every kernel path this build and CPU run. One thread,
 // warm cache, median and p99 of repeated calls. The peer comparison is bench/runtime's job.
+// Times are this thread's CPU time (CLOCK_THREAD_CPUTIME_ID), so that on a shared machine the
+// time other processes hold the core is not counted; cache sharing still is.
 //   speed_bench [reps]
 #include <algorithm>
-#include <chrono>
+#include <cmath>
+#include <ctime>
 #include <cstdio>
 #include <cstdlib>
 #include <random>
@@ -45,7 +48,7 @@ formats::ModelSpec Paper(formats::Activation act) {
 }
 
 struct Timing {
-  double median_us, p99_us;
+  double median_us, p99_us, min_us;
 };
 
 Timing Measure(const formats::ModelSpec& spec, KernelPath path, uint32_t vehicles, int reps) {
@@ -64,18 +67,20 @@ Timing Measure(const formats::ModelSpec& spec, KernelPath path, uint32_t vehicle
   std::vector<ForecastEntry> entries(vehicles);
   std::vector<double> us;
   for (int r = 0; r < reps + 3; ++r) {
-    const auto t0 = std::chrono::steady_clock::now();
+    timespec t0, t1;
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t0);
     if (vehicles == 1) {
       f.Forecast(0, out.data(), out.size());
     } else {
       size_t n = 0;
       f.ForecastAll(entries.data(), entries.size(), out.data(), out.size(), &n);
     }
-    const auto t1 = std::chrono::steady_clock::now();
-    if (r >= 3) us.push_back(std::chrono::duration<double, std::micro>(t1 - t0).count() / vehicles);
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &t1);
+    const double dt = double(t1.tv_sec - t0.tv_sec) * 1e6 + double(t1.tv_nsec - t0.tv_nsec) * 1e-3;
+    if (r >= 3) us.push_back(dt / vehicles);
   }
   std::sort(us.begin(), us.end());
-  return Timing{us[us.size() / 2], us[std::min(us.size() - 1, us.size() * 99 / 100)]};
+  return Timing{us[us.size() / 2], us[std::min(us.size() - 1, us.size() * 99 / 100)], us[0]};
 }
 
 }  // namespace
@@ -99,8 +104,9 @@ int main(int argc, char** argv) {
     std::printf("%-8s %8.1f / %7.1f %8.2f / %7.2f %8.2f / %7.2f %8.2f / %7.2f %8.1f / %7.1f\n",
                 Forecaster::KernelPathName(p), a.median_us, a.p99_us, b.median_us, b.p99_us, c.median_us, c.p99_us,
                 d.median_us, d.p99_us, e.median_us, e.p99_us);
-    std::printf("%-8s layers/folded %.1fx, layers/fp16 %.1fx, single/batched %.2fx\n", "", a.median_us / b.median_us,
-                a.median_us / c.median_us, b.median_us / d.median_us);
+    std::printf("%-8s minimum: %8.1f %8.2f %8.2f %8.2f %8.1f\n", "", a.min_us, b.min_us, c.min_us, d.min_us, e.min_us);
+    std::printf("%-8s medians: layers/folded %.1fx, layers/fp16 %.1fx, single/batched %.2fx\n", "",
+                a.median_us / b.median_us, a.median_us / c.median_us, b.median_us / d.median_us);
   }
   return 0;
 }

@@ -5,24 +5,38 @@
 //   kSetName (the set's name).
 // Every accumulator of a block is computed by the same instruction sequence whatever the block
 // size, so a vehicle's result does not depend on how many vehicles share the call.
+// The loops over a block's registers are unrolled on purpose (TRAJCAST_UNROLL): without it GCC
+// -O2 keeps the accumulator arrays in memory and every FMA goes through a load and a store.
+#if defined(__clang__)
+#define TRAJCAST_UNROLL _Pragma("unroll")
+#else
+#define TRAJCAST_UNROLL _Pragma("GCC unroll 16")
+#endif
 
 // sums[j * TB + t] = sum_i w[j * w_stride + i] * x[t * x_stride + i], i < n.
 template <int OB, int TB>
 inline void DotBlock(const float* w, size_t w_stride, const float* x, size_t x_stride, uint32_t n,
                      float* sums) {
   V acc[OB][TB];
+  TRAJCAST_UNROLL
   for (int j = 0; j < OB; ++j)
+    TRAJCAST_UNROLL
     for (int t = 0; t < TB; ++t) acc[j][t] = Zero();
   uint32_t i = 0;
   for (; i + kW <= n; i += kW) {
     V xv[TB];
+    TRAJCAST_UNROLL
     for (int t = 0; t < TB; ++t) xv[t] = Load(x + t * x_stride + i);
+    TRAJCAST_UNROLL
     for (int j = 0; j < OB; ++j) {
       const V wv = Load(w + j * w_stride + i);
+      TRAJCAST_UNROLL
       for (int t = 0; t < TB; ++t) acc[j][t] = Fma(wv, xv[t], acc[j][t]);
     }
   }
+  TRAJCAST_UNROLL
   for (int j = 0; j < OB; ++j) {
+    TRAJCAST_UNROLL
     for (int t = 0; t < TB; ++t) {
       float s = HSum(acc[j][t]);
       for (uint32_t r = i; r < n; ++r) s += w[j * w_stride + r] * x[t * x_stride + r];
@@ -47,9 +61,12 @@ inline void ConvAt(const Conv1DParams& p, uint32_t o, int64_t t0, const float* i
                      static_cast<size_t>(k_size) * cin, input + static_cast<size_t>(t0 + kb - pad) * cin, cin,
                      static_cast<uint32_t>(static_cast<size_t>(ke - kb) * cin), sums);
   } else {
+    TRAJCAST_UNROLL
     for (int q = 0; q < OB * TB; ++q) sums[q] = 0.0f;
   }
+  TRAJCAST_UNROLL
   for (int j = 0; j < OB; ++j)
+    TRAJCAST_UNROLL
     for (int t = 0; t < TB; ++t) {
       output[static_cast<size_t>(t0 + t) * p.out_channels + o + j] = Act(p.activation, sums[j * TB + t] + p.bias[o + j]);
     }
@@ -89,11 +106,13 @@ inline void DenseRows(const DenseParams& p, uint32_t o, uint32_t batch, const fl
   float sums[OB * 4];
   for (; b + 4 <= batch; b += 4) {
     DotBlock<OB, 4>(w, p.in_features, input + b * in_stride, in_stride, p.in_features, sums);
+    TRAJCAST_UNROLL
     for (int j = 0; j < OB; ++j)
       for (int t = 0; t < 4; ++t) output[(b + t) * out_stride + o + j] = Act(p.activation, sums[j * 4 + t] + p.bias[o + j]);
   }
   for (; b < batch; ++b) {
     DotBlock<OB, 1>(w, p.in_features, input + b * in_stride, in_stride, p.in_features, sums);
+    TRAJCAST_UNROLL
     for (int j = 0; j < OB; ++j) output[b * out_stride + o + j] = Act(p.activation, sums[j] + p.bias[o + j]);
   }
 }
@@ -129,31 +148,70 @@ inline float ScalarW(const uint16_t* p) { return HalfToFloat(*p); }
 
 // Channels [c0, c0 + NV * kW) of the folded op for every vehicle: the block's kernels (num_kernels
 // x R x Cin x NV*kW floats) are read once per vehicle and stay in L1/L2 across the batch.
-template <int NV, typename Wt>
+// CIN > 0: the input channel count known at compile time (2, what Init verifies), so the inner
+// loop is straight-line code; CIN = 0 reads it from p.
+template <int NV, int CIN, typename Wt>
 inline void FoldedBlock(const FoldedParams& p, const Wt* weights, uint32_t c0, uint32_t batch, const float* input,
                         size_t in_stride, float* output, size_t out_stride) {
   const int64_t steps = p.steps, window = p.window, left = p.window_left;
-  const size_t cin = p.in_channels, channels = p.out_channels;
+  const size_t cin = CIN > 0 ? size_t{CIN} : p.in_channels, channels = p.out_channels;
   for (uint32_t b = 0; b < batch; ++b) {
     const float* x = input + b * in_stride;
     V m[NV];
+    TRAJCAST_UNROLL
     for (int v = 0; v < NV; ++v) m[v] = Zero();
-    for (int64_t t = 0; t < steps; ++t) {
+    int64_t t = 0;
+    while (t < steps) {
       const size_t k = p.kernel_of_step[t];
-      V acc[NV];
-      for (int v = 0; v < NV; ++v) acc[v] = Load(p.bias + k * channels + c0 + v * kW);
       const int64_t d_begin = left - t > 0 ? left - t : 0;
       const int64_t d_end = steps - t + left < window ? steps - t + left : window;
-      for (int64_t d = d_begin; d < d_end; ++d) {
-        const float* xr = x + static_cast<size_t>(t - left + d) * cin;
-        const Wt* wr = weights + (k * static_cast<size_t>(window) + static_cast<size_t>(d)) * cin * channels + c0;
-        for (size_t i = 0; i < cin; ++i) {
-          const V xs = Set1(xr[i]);
-          for (int v = 0; v < NV; ++v) acc[v] = Fma(LoadW(wr + i * channels + v * kW), xs, acc[v]);
+      // Two neighbouring positions with the same kernel and the whole window inside (the
+      // interior) share every weight load and give the FMA units twice the independent chains.
+      // Each position's sum runs in the same order as alone, so the result is the same.
+      const bool pair = t + 1 < steps && p.kernel_of_step[t + 1] == k && d_begin == 0 && d_end == window &&
+                        steps - (t + 1) + left >= window;
+      V acc[NV], acc2[NV];
+      TRAJCAST_UNROLL
+      for (int v = 0; v < NV; ++v) {
+        acc[v] = Load(p.bias + k * channels + c0 + v * kW);
+        acc2[v] = acc[v];
+      }
+      if (pair) {
+        for (int64_t d = 0; d < window; ++d) {
+          const float* xr = x + static_cast<size_t>(t - left + d) * cin;
+          const Wt* wr = weights + (k * static_cast<size_t>(window) + static_cast<size_t>(d)) * cin * channels + c0;
+          for (size_t i = 0; i < cin; ++i) {
+            const V xs = Set1(xr[i]), xs2 = Set1(xr[i + cin]);
+            TRAJCAST_UNROLL
+            for (int v = 0; v < NV; ++v) {
+              const V wv = LoadW(wr + i * channels + v * kW);
+              acc[v] = Fma(wv, xs, acc[v]);
+              acc2[v] = Fma(wv, xs2, acc2[v]);
+            }
+          }
+        }
+      } else {
+        for (int64_t d = d_begin; d < d_end; ++d) {
+          const float* xr = x + static_cast<size_t>(t - left + d) * cin;
+          const Wt* wr = weights + (k * static_cast<size_t>(window) + static_cast<size_t>(d)) * cin * channels + c0;
+          for (size_t i = 0; i < cin; ++i) {
+            const V xs = Set1(xr[i]);
+            TRAJCAST_UNROLL
+            for (int v = 0; v < NV; ++v) acc[v] = Fma(LoadW(wr + i * channels + v * kW), xs, acc[v]);
+          }
         }
       }
+      TRAJCAST_UNROLL
       for (int v = 0; v < NV; ++v) m[v] = t == 0 ? acc[v] : Max(m[v], acc[v]);
+      if (pair) {
+        TRAJCAST_UNROLL
+        for (int v = 0; v < NV; ++v) m[v] = Max(m[v], acc2[v]);
+        t += 2;
+      } else {
+        t += 1;
+      }
     }
+    TRAJCAST_UNROLL
     for (int v = 0; v < NV; ++v) Store(output + b * out_stride + c0 + v * kW, m[v]);
   }
 }
@@ -186,10 +244,15 @@ template <typename Wt>
 void Folded(const FoldedParams& p, const Wt* weights, uint32_t batch, const float* input, size_t in_stride,
             float* output, size_t out_stride) {
   uint32_t c = 0;
-  for (; c + 4 * kW <= p.out_channels; c += 4 * kW) {
-    FoldedBlock<4>(p, weights, c, batch, input, in_stride, output, out_stride);
+  if (p.in_channels == 2) {
+    for (; c + 4 * kW <= p.out_channels; c += 4 * kW) {
+      FoldedBlock<4, 2>(p, weights, c, batch, input, in_stride, output, out_stride);
+    }
   }
-  for (; c + kW <= p.out_channels; c += kW) FoldedBlock<1>(p, weights, c, batch, input, in_stride, output, out_stride);
+  for (; c + 4 * kW <= p.out_channels; c += 4 * kW) {
+    FoldedBlock<4, 0>(p, weights, c, batch, input, in_stride, output, out_stride);
+  }
+  for (; c + kW <= p.out_channels; c += kW) FoldedBlock<1, 0>(p, weights, c, batch, input, in_stride, output, out_stride);
   for (; c < p.out_channels; ++c) FoldedTail(p, weights, c, batch, input, in_stride, output, out_stride);
 }
 
