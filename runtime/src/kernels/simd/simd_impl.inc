@@ -216,6 +216,50 @@ inline void FoldedBlock(const FoldedParams& p, const Wt* weights, uint32_t c0, u
   }
 }
 
+// Two vehicles at once, channels [c0, c0 + NV * kW): both read each weight vector once from the
+// same load (the batch's second use of the weights costs no load at all). Each vehicle's sums
+// run in the same order as alone, so results do not depend on the pairing.
+template <int NV, int CIN, typename Wt>
+inline void FoldedPairBlock(const FoldedParams& p, const Wt* weights, uint32_t c0, const float* x0, const float* x1,
+                            float* y0, float* y1) {
+  const int64_t steps = p.steps, window = p.window, left = p.window_left;
+  const size_t cin = CIN > 0 ? size_t{CIN} : p.in_channels, channels = p.out_channels;
+  V m0[NV], m1[NV];
+  TRAJCAST_UNROLL
+  for (int v = 0; v < NV; ++v) m0[v] = m1[v] = Zero();
+  for (int64_t t = 0; t < steps; ++t) {
+    const size_t k = p.kernel_of_step[t];
+    const int64_t d_begin = left - t > 0 ? left - t : 0;
+    const int64_t d_end = steps - t + left < window ? steps - t + left : window;
+    V a0[NV], a1[NV];
+    TRAJCAST_UNROLL
+    for (int v = 0; v < NV; ++v) a0[v] = a1[v] = Load(p.bias + k * channels + c0 + v * kW);
+    for (int64_t d = d_begin; d < d_end; ++d) {
+      const size_t row = static_cast<size_t>(t - left + d) * cin;
+      const Wt* wr = weights + (k * static_cast<size_t>(window) + static_cast<size_t>(d)) * cin * channels + c0;
+      for (size_t i = 0; i < cin; ++i) {
+        const V s0 = Set1(x0[row + i]), s1 = Set1(x1[row + i]);
+        TRAJCAST_UNROLL
+        for (int v = 0; v < NV; ++v) {
+          const V wv = LoadW(wr + i * channels + v * kW);
+          a0[v] = Fma(wv, s0, a0[v]);
+          a1[v] = Fma(wv, s1, a1[v]);
+        }
+      }
+    }
+    TRAJCAST_UNROLL
+    for (int v = 0; v < NV; ++v) {
+      m0[v] = t == 0 ? a0[v] : Max(m0[v], a0[v]);
+      m1[v] = t == 0 ? a1[v] : Max(m1[v], a1[v]);
+    }
+  }
+  TRAJCAST_UNROLL
+  for (int v = 0; v < NV; ++v) {
+    Store(y0 + c0 + v * kW, m0[v]);
+    Store(y1 + c0 + v * kW, m1[v]);
+  }
+}
+
 template <typename Wt>
 inline void FoldedTail(const FoldedParams& p, const Wt* weights, uint32_t c, uint32_t batch, const float* input,
                        size_t in_stride, float* output, size_t out_stride) {
@@ -246,7 +290,12 @@ void Folded(const FoldedParams& p, const Wt* weights, uint32_t batch, const floa
   uint32_t c = 0;
   if (p.in_channels == 2) {
     for (; c + 4 * kW <= p.out_channels; c += 4 * kW) {
-      FoldedBlock<4, 2>(p, weights, c, batch, input, in_stride, output, out_stride);
+      uint32_t b = 0;
+      for (; b + 2 <= batch; b += 2) {
+        FoldedPairBlock<4, 2>(p, weights, c, input + b * in_stride, input + (b + 1) * in_stride,
+                              output + b * out_stride, output + (b + 1) * out_stride);
+      }
+      if (b < batch) FoldedBlock<4, 2>(p, weights, c, 1, input + b * in_stride, in_stride, output + b * out_stride, out_stride);
     }
   }
   for (; c + 4 * kW <= p.out_channels; c += 4 * kW) {
