@@ -135,6 +135,23 @@ TEST_SUITE("train.run") {
       CHECK(tt::InspectModel(tf::ReadFileBytes(model), text));
       CHECK(text.str().find(std::string("strategy ") + s) != std::string::npos);
       CHECK(text.str().find("test_mse") != std::string::npos);
+      // A linear model is written folded by default; --no-fold keeps the layers; fp16 folds too.
+      CHECK(text.str().find("form: folded") != std::string::npos);
+      CHECK(text.str().find("kernel path ") != std::string::npos);
+      const std::string ckpt = (fs::path(out) / ("cnn_" + std::string(s) + ".ckpt")).string();
+      tt::ExportForm layers;
+      layers.fold = false;
+      const tt::ExportResult rl = tt::ExportCheckpoint(ckpt, model + ".layers", 1e-3, layers);
+      CHECK(rl.round_trip.max_abs_error < 1e-3);
+      std::ostringstream text_layers;
+      CHECK(tt::InspectModel(tf::ReadFileBytes(model + ".layers"), text_layers));
+      CHECK(text_layers.str().find("form: layers") != std::string::npos);
+      tt::ExportForm half;
+      half.weights = trajcast::formats::WeightType::kFloat16;
+      const tt::ExportResult rh = tt::ExportCheckpoint(ckpt, model + ".fp16", 0.1, half);
+      MESSAGE(std::string(s) << ": layer form " << rl.round_trip.max_abs_error << " px, fp16 fold "
+                             << rh.round_trip.max_abs_error << " px");
+      CHECK(rh.round_trip.max_abs_error < 0.1);
     }
     fs::remove_all(dir);
   }
