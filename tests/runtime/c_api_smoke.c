@@ -40,5 +40,8 @@ int trajcast_c_api_smoke(const uint8_t* model, size_t model_size, float* first_s
   if (entries[0].vehicle_id != 42 || entries[0].status != TC_OK || out[0] != first_step_xy[0]) return 15;
   if (strcmp(tc_status_name(TC_MODEL_CORRUPT), "model corrupt") != 0) return 16;
   if (tc_remove(&g_fc, 42) != TC_OK || tc_vehicle_count(&g_fc) != 0) return 17;
+  if (strlen(tc_kernel_path(&g_fc)) == 0 || info.batch_capacity == 0) return 18;
+  if (tc_init_with_kernels(&g_fc, model, model_size, g_arena, sizeof g_arena, 4, TC_KERNELS_SCALAR) != TC_OK) return 19;
+  if (strcmp(tc_kernel_path(&g_fc), "scalar") != 0) return 20;
   return 0;
 }

@@ -7,6 +7,7 @@
 
 #include "tests/support/alloc_counter.h"
 #include "tests/support/model_fixtures.h"
+#include "toolchain/export/fold.h"
 #include "trajcast/forecaster.h"
 #include "trajcast/trajcast.h"
 
@@ -27,12 +28,16 @@ TEST_SUITE("runtime.no_alloc") {
     }
   }
 
-  TEST_CASE("Init and thousands of Observe and Forecast calls allocate nothing") {
+  TEST_CASE("Init and thousands of Observe and Forecast calls allocate nothing, layer and folded forms") {
+    for (int folded = 0; folded < 2; ++folded)
     for (trajcast::Strategy s : {trajcast::Strategy::kJoint, trajcast::Strategy::kIndependent,
                                  trajcast::Strategy::kIterative}) {
       trajcast::testing::SmallModelOptions o;
       o.strategy = s;
-      const trajcast::testing::AlignedBytes model(trajcast::formats::BuildModelFile(trajcast::testing::SmallModel(o)));
+      if (folded) o.activation = trajcast::formats::Activation::kLinear;
+      const trajcast::formats::ModelSpec spec = folded ? trajcast::exporter::FoldModel(trajcast::testing::SmallModel(o))
+                                                       : trajcast::testing::SmallModel(o);
+      const trajcast::testing::AlignedBytes model(trajcast::formats::BuildModelFile(spec));
       size_t need = 0;
       REQUIRE(Forecaster::RequiredArenaBytes(model.data(), model.size, 8, &need) == Status::kOk);
       trajcast::testing::Arena arena(need);
