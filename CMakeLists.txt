@@ -30,11 +30,13 @@ include(TrajcastWarnings)
 
 add_subdirectory(schemas)
 add_subdirectory(runtime)
-# Bottom to top, as the layers depend on each other (docs/ARCHITECTURE.md): each folder only
-# uses targets of the folders added before it.
-if(TRAJCAST_BUILD_TOOLCHAIN OR TRAJCAST_BUILD_FIRMWARE_SIM OR TRAJCAST_BUILD_TESTS)
+# The layers bottom to top (docs/ARCHITECTURE.md).
+if(TRAJCAST_BUILD_TOOLCHAIN OR TRAJCAST_BUILD_FIRMWARE_SIM OR TRAJCAST_BUILD_TESTS OR TRAJCAST_BUILD_BENCH)
   add_subdirectory(formats)   # every file contract: tracks, KITTI labels, decisions, model file
   add_subdirectory(host)      # host-side library: PNG charts, SHA-256, the allocation counter
+  # The exporter's folding library is plain C++ on formats (tests and benchmarks fold models too);
+  # the exporter itself is built there only with the toolchain, which it sits on top of.
+  add_subdirectory(toolchain/export)
 endif()
 if(TRAJCAST_BUILD_FIRMWARE_SIM)
   add_subdirectory(firmware_sim)

@@ -14,14 +14,16 @@
 
 namespace trajcast::formats {
 
-enum class LayerKind { kConv1D, kDense, kGlobalMaxPool1D };
+enum class LayerKind { kConv1D, kDense, kGlobalMaxPool1D, kFoldedConvPool };
 
 // The schema (schemas/trajcast_model.fbs) is the one source of these values: Activation mirrors
 // schema::Activation and trajcast::Strategy (runtime/include/trajcast/forecaster.h) mirrors
-// schema::Strategy, each checked by static_asserts where the schema is compiled in
+// schema::Strategy (likewise WeightType and ResidualBase), each checked by static_asserts where the schema is compiled in
 // (model_file.cc here, model_check.cc in the runtime). Every other layer uses these two enums and
 // the names below; none declares its own.
 enum class Activation : uint8_t { kLinear = 0, kRelu = 1 };
+enum class WeightType : uint8_t { kFloat32 = 0, kFloat16 = 1 };
+enum class ResidualBase : uint8_t { kNone = 0, kConstantVelocity = 1 };
 
 const char* ActivationName(Activation a);  // "linear", "relu"
 const char* StrategyName(Strategy s);      // "joint", "independent", "iterative"
@@ -35,8 +37,14 @@ struct LayerSpec {
   uint32_t out = 0;          // Conv1D: out_channels; Dense: out_features
   uint32_t kernel_size = 0;  // Conv1D only
   Activation activation = Activation::kLinear;
-  std::vector<float> weights;  // Conv1D [out][kernel][in]; Dense [out][in]
-  std::vector<float> bias;     // [out]
+  std::vector<float> weights;  // Conv1D [out][kernel][in]; Dense [out][in];
+                               // FoldedConvPool (Float32) [num_kernels][window][in][out]
+  std::vector<float> bias;     // [out]; FoldedConvPool [num_kernels][out]
+  // FoldedConvPool only (schema 1.1; see schemas/trajcast_model.fbs):
+  uint32_t steps = 0, window = 0, window_left = 0;
+  std::vector<uint32_t> kernel_of_step;  // [steps]
+  WeightType weight_type = WeightType::kFloat32;
+  std::vector<uint16_t> weights_f16;     // Float16: same layout as weights, binary16 bits
 };
 
 struct NetworkSpec {
@@ -49,6 +57,10 @@ struct NormalizationSpec {
   bool relative_to_last = false;
   std::array<float, 2> input_mean{0, 0}, input_std{1, 1};
   std::array<float, 2> output_mean{0, 0}, output_std{1, 1};
+  // Schema 1.1: the output is a residual on the constant-velocity extrapolation (formula in the
+  // schema); velocity_span in [1, alpha - 1].
+  ResidualBase residual_base = ResidualBase::kNone;
+  uint32_t velocity_span = 1;
 };
 
 struct ProvenanceSpec {

@@ -8,7 +8,7 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio video d
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
 
-foreach(stage synth bootstrap review nn train export)
+foreach(stage synth bootstrap review nn train)  # export/ is added from the top (its fold library)
   add_subdirectory(${stage})
 endforeach()
 add_subdirectory(cli)

@@ -1,4 +1,4 @@
-// The embedded bitmap font (internal to trajcast_plot): printable ASCII 32..126, 5x9 glyphs drawn
+// The embedded bitmap font (internal to trajcast_host's charts): printable ASCII 32..126, 5x9 glyphs drawn
 // in a 6x10 cell (one blank column and row for spacing).
 #ifndef TRAJCAST_HOST_PLOT_FONT_H_
 #define TRAJCAST_HOST_PLOT_FONT_H_

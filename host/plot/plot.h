@@ -1,4 +1,4 @@
-// trajcast_plot: a small PNG chart writer for learning curves, trajectory plots, error-vs-horizon
+// trajcast_host's charts: a small PNG chart writer for learning curves, trajectory plots, error-vs-horizon
 // plots and latency histograms. Standard library + libpng only (the firmware simulator links it,
 // so no OpenCV, no Eigen). Rendering is deterministic: same input, same bytes.
 //

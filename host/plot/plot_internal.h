@@ -1,4 +1,4 @@
-// Internal to trajcast_plot: shared between ticks.cc and render.cc.
+// Internal to trajcast_host's charts: shared between ticks.cc and axes.cc.
 #ifndef TRAJCAST_HOST_PLOT_PLOT_INTERNAL_H_
 #define TRAJCAST_HOST_PLOT_PLOT_INTERNAL_H_
 
