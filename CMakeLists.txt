@@ -17,6 +17,7 @@ option(TRAJCAST_BUILD_TESTS "Build the test suite" ON)
 option(TRAJCAST_BUILD_BENCH "Build the benchmarks in bench/ (peers optional)" OFF)
 option(TRAJCAST_WERROR "Treat compiler warnings as errors" OFF)
 option(TRAJCAST_NATIVE "Compile host code (toolchain, benchmarks) with -march=native" ON)
+option(TRAJCAST_BUILD_FUZZ "Build the libFuzzer targets in fuzz/ (clang; scripts/fuzz)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(TrajcastWarnings)
@@ -39,6 +40,9 @@ if(TRAJCAST_BUILD_TESTS)
 endif()
 if(TRAJCAST_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(TRAJCAST_BUILD_FUZZ OR TRAJCAST_BUILD_TESTS)
+  add_subdirectory(fuzz)  # libFuzzer targets, or (tests on) the replays of fuzz/regressions/
 endif()
 
 # ---- install: the runtime as a CMake package (find_package(trajcast) -> trajcast::runtime) ----
