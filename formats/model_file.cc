@@ -81,6 +81,8 @@ std::vector<uint8_t> BuildModelFile(const ModelSpec& spec, std::optional<uint64_
 
 ModelSpec ParseModelFile(const std::vector<uint8_t>& bytes) {
   if (bytes.empty()) throw std::runtime_error("empty model file");
+  // The identifier sits after the 4-byte root offset: fewer than 8 bytes cannot hold one.
+  if (bytes.size() < 8) throw std::runtime_error("not a trajcast model file (" + std::to_string(bytes.size()) + " bytes)");
   if (!s::ModelBufferHasIdentifier(bytes.data())) {
     throw std::runtime_error("not a trajcast model file (identifier is not \"TCM1\")");
   }
