@@ -53,6 +53,8 @@ Status CheckNetwork(const s::Network* net, uint32_t alpha, size_t* activation_fl
   uint32_t width = 2;  // channels before the pool, features after
   size_t largest = static_cast<size_t>(alpha) * 2;
   for (const s::Layer* layer : *layers) {
+    // The verifier accepts a union type whose table is absent; the accessors then return null.
+    if (layer->op() == nullptr) return Status::kModelCorrupt;
     switch (layer->op_type()) {
       case s::LayerOp::Conv1D: {
         const s::Conv1D* c = layer->op_as_Conv1D();
