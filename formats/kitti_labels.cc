@@ -97,6 +97,10 @@ void ParseKittiLabels(const std::string& text, const std::string& sequence, cons
     o.cy = static_cast<float>((top + bottom) / 2);
     o.w = static_cast<float>(right - left);
     o.h = static_cast<float>(bottom - top);
+    // Finite doubles can still leave float's range (or overflow in the sums above).
+    if (!std::isfinite(o.cx) || !std::isfinite(o.cy) || !std::isfinite(o.w) || !std::isfinite(o.h)) {
+      Fail(name, line, "box coordinates out of range");
+    }
     track.observations.push_back(o);
   }
   for (size_t i = first_new; i < out->tracks.size(); ++i) {

@@ -60,6 +60,10 @@ float ParseFloat(std::string_view s, const std::string& name, size_t line, const
     Fail(name, line, std::string("column '") + column + "': '" + tmp + "' is not a number");
   }
   if (!std::isfinite(v)) Fail(name, line, std::string("column '") + column + "': '" + tmp + "' is not finite");
+  // Finite as a double is not enough: values are stored as float (1e300 would become inf).
+  if (!std::isfinite(static_cast<float>(v))) {
+    Fail(name, line, std::string("column '") + column + "': '" + tmp + "' is out of range");
+  }
   return static_cast<float>(v);
 }
 
@@ -184,9 +188,13 @@ std::string FormatTracksCsv(const TracksFile& file) {
   out += "\n";
   char buf[256];
   for (const Track& t : file.tracks) {
-    if (t.sequence.find(',') != std::string::npos || t.cls.find(',') != std::string::npos) {
+    // A comma or line break would split the row; a sequence starting with '#' (legal in a file
+    // whose first column is another) would turn the written row into a comment: lost on re-read.
+    if (t.sequence.find_first_of(",\r\n") != std::string::npos || t.cls.find_first_of(",\r\n") != std::string::npos ||
+        (!t.sequence.empty() && t.sequence.front() == '#')) {
       throw std::runtime_error("track " + t.sequence + "/" + std::to_string(t.track_id) +
-                               ": sequence and class must not contain commas");
+                               ": sequence and class must not contain commas or line breaks, and a sequence "
+                               "must not start with '#'");
     }
     for (const Observation& o : t.observations) {
       std::snprintf(buf, sizeof buf, "%lld,%lld,%.3f,%.3f,%.3f,%.3f", static_cast<long long>(t.track_id),

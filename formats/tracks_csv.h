@@ -40,12 +40,14 @@ struct TracksFile {
 };
 
 // Parses a tracks CSV. Throws std::runtime_error "PATH:LINE: problem" on any malformed input
-// (missing header column, unknown column, non-numeric or non-finite value, duplicate frame,
+// (missing header column, unknown column, non-numeric, non-finite or beyond-float value, duplicate frame,
 // inconsistent per-track fields). `name` is used in messages only.
 TracksFile ParseTracksCsv(const std::string& text, const std::string& name);
 TracksFile ReadTracksCsv(const std::string& path);
 
-// Serialises; the optional columns are written when the corresponding has_* flag is set.
+// Serialises; the optional columns are written when the corresponding has_* flag is set. Throws
+// std::runtime_error for text the reader would not give back: a comma or line break in sequence
+// or class, a sequence starting with '#' (the reader skips '#' lines as comments).
 std::string FormatTracksCsv(const TracksFile& file);
 void WriteTracksCsv(const std::string& path, const TracksFile& file);  // atomic
 
