@@ -18,6 +18,7 @@ option(TRAJCAST_BUILD_BENCH "Build the benchmarks in bench/ (peers optional)" OF
 option(TRAJCAST_WERROR "Treat compiler warnings as errors" OFF)
 option(TRAJCAST_NATIVE "Compile host code (toolchain, benchmarks) with -march=native" ON)
 option(TRAJCAST_BUILD_FUZZ "Build the libFuzzer targets in fuzz/ (clang; scripts/fuzz)" OFF)
+set(TRAJCAST_CROSS "" CACHE STRING "Other-CPU tests in cross/: host, aarch64 or cortex-m7 (scripts/cross-test)")
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(TrajcastWarnings)
@@ -43,6 +44,9 @@ if(TRAJCAST_BUILD_BENCH)
 endif()
 if(TRAJCAST_BUILD_FUZZ OR TRAJCAST_BUILD_TESTS)
   add_subdirectory(fuzz)  # libFuzzer targets, or (tests on) the replays of fuzz/regressions/
+endif()
+if(TRAJCAST_CROSS)
+  add_subdirectory(cross)  # golden forecasts and the runtime suite on aarch64 and Cortex-M7
 endif()
 
 # ---- install: the runtime as a CMake package (find_package(trajcast) -> trajcast::runtime) ----

@@ -1,0 +1,16 @@
+# Bare-metal Cortex-M7 (FPv5 with double precision, hard float, Thumb-2) with Debian's arm-none-eabi
+# GCC and newlib-nano. Builds the runtime library and the semihosting test image for qemu's
+# mps2-an500 board (scripts/cross-test cortex-m7).
+set(CMAKE_SYSTEM_NAME Generic)
+set(CMAKE_SYSTEM_PROCESSOR cortex-m7)
+set(CMAKE_C_COMPILER arm-none-eabi-gcc)
+set(CMAKE_CXX_COMPILER arm-none-eabi-g++)
+set(CMAKE_TRY_COMPILE_TARGET_TYPE STATIC_LIBRARY)  # no startup code until our own is linked
+set(CMAKE_FIND_ROOT_PATH_MODE_PROGRAM NEVER)
+set(CMAKE_FIND_ROOT_PATH_MODE_LIBRARY ONLY)
+set(CMAKE_FIND_ROOT_PATH_MODE_INCLUDE ONLY)
+set(trajcast_m7_flags "-mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard -mthumb -ffunction-sections -fdata-sections")
+include(${CMAKE_CURRENT_LIST_DIR}/host_headers.cmake)
+set(CMAKE_C_FLAGS_INIT "${CMAKE_C_FLAGS_INIT} ${trajcast_m7_flags}")
+set(CMAKE_CXX_FLAGS_INIT "${CMAKE_CXX_FLAGS_INIT} ${trajcast_m7_flags} -fno-exceptions -fno-rtti")
+set(CMAKE_EXE_LINKER_FLAGS_INIT "--specs=nano.specs -nostartfiles -Wl,--gc-sections")

@@ -1,0 +1,68 @@
+# Other CPUs (scripts/cross-test): TRAJCAST_CROSS selects what this configuration builds.
+#   host       the build machine: trajcast_make_golden (writes golden_data.cc), trajcast_tcm_report,
+#              and the golden test on x86-64
+#   aarch64    (cmake/toolchains/aarch64-linux-gnu.cmake) the runtime's doctest suite
+#              (tests/runtime) and the golden test, run by CTest under qemu-aarch64
+#   cortex-m7  (cmake/toolchains/cortex-m7.cmake) the runtime library and a bare-metal test image
+#              for qemu-system-arm -M mps2-an500 with semihosting
+# The cross configurations take the host's golden_data.cc as TRAJCAST_GOLDEN_DATA, so every CPU
+# is compared with the same float64 reference and the same x86-64 outputs.
+set(root ${PROJECT_SOURCE_DIR})
+set(TRAJCAST_GOLDEN_DATA "" CACHE FILEPATH "golden_data.cc written by the host configuration")
+
+if(TRAJCAST_CROSS STREQUAL "host")
+  if(NOT TARGET trajcast_formats)
+    add_subdirectory(${root}/formats ${PROJECT_BINARY_DIR}/formats)
+  endif()
+  foreach(tool make_golden tcm_report)
+    add_executable(trajcast_${tool} ${tool}.cc)
+    target_include_directories(trajcast_${tool} PRIVATE ${root})
+    target_link_libraries(trajcast_${tool} PRIVATE trajcast_formats trajcast_runtime)
+    trajcast_set_warnings(trajcast_${tool})
+  endforeach()
+  set(golden ${CMAKE_CURRENT_BINARY_DIR}/golden_data.cc)
+  add_custom_command(OUTPUT ${golden} COMMAND trajcast_make_golden ${golden} DEPENDS trajcast_make_golden
+                     COMMENT "golden forecasts: float64 reference and x86-64 float32 outputs")
+elseif(TRAJCAST_CROSS STREQUAL "aarch64" OR TRAJCAST_CROSS STREQUAL "cortex-m7")
+  if(NOT EXISTS "${TRAJCAST_GOLDEN_DATA}")
+    message(FATAL_ERROR "TRAJCAST_GOLDEN_DATA must name the host configuration's golden_data.cc")
+  endif()
+  set(golden ${TRAJCAST_GOLDEN_DATA})
+else()
+  message(FATAL_ERROR "TRAJCAST_CROSS must be host, aarch64 or cortex-m7")
+endif()
+
+if(NOT TRAJCAST_CROSS STREQUAL "cortex-m7")
+  enable_testing()
+  add_executable(cross_golden_tests ${root}/tests/support/doctest_main.cc golden_test.cc golden_check.cc ${golden})
+  target_include_directories(cross_golden_tests PRIVATE ${root})
+  target_link_libraries(cross_golden_tests PRIVATE trajcast_runtime)
+  add_test(NAME cross.golden.${TRAJCAST_CROSS} COMMAND cross_golden_tests)
+endif()
+
+if(TRAJCAST_CROSS STREQUAL "aarch64")
+  if(NOT TARGET trajcast_formats)
+    add_subdirectory(${root}/formats ${PROJECT_BINARY_DIR}/formats)
+  endif()
+  # The runtime's own doctest suite, unchanged, for this CPU.
+  set(t ${root}/tests/runtime)
+  add_executable(runtime_tests_aarch64 ${root}/tests/support/doctest_main.cc ${root}/tests/support/alloc_counter.cc
+                 ${t}/kernels_test.cc ${t}/model_check_test.cc ${t}/forecaster_test.cc ${t}/no_alloc_test.cc
+                 ${t}/c_api_test.cc ${t}/c_api_smoke.c)
+  target_include_directories(runtime_tests_aarch64 PRIVATE ${root} ${root}/runtime/src)
+  target_link_libraries(runtime_tests_aarch64 PRIVATE trajcast_runtime trajcast_formats)
+  target_compile_definitions(runtime_tests_aarch64 PRIVATE TRAJCAST_SOURCE_DIR="${root}"
+                             TRAJCAST_BINARY_DIR="${PROJECT_BINARY_DIR}" TRAJCAST_SHARED_DATA_DIR="${root}/../shared/data")
+  add_test(NAME runtime_tests.aarch64 COMMAND runtime_tests_aarch64)
+endif()
+
+if(TRAJCAST_CROSS STREQUAL "cortex-m7")
+  add_executable(trajcast_m7_tests cortex-m7/startup.cc cortex-m7/main.cc golden_check.cc ${golden})
+  target_include_directories(trajcast_m7_tests PRIVATE ${root})
+  target_link_libraries(trajcast_m7_tests PRIVATE trajcast_runtime)
+  target_compile_options(trajcast_m7_tests PRIVATE -Os -fno-threadsafe-statics)
+  target_link_options(trajcast_m7_tests PRIVATE -T${CMAKE_CURRENT_SOURCE_DIR}/cortex-m7/mps2_an500.ld
+                      -Wl,-Map=${CMAKE_CURRENT_BINARY_DIR}/trajcast_m7_tests.map)
+  set_target_properties(trajcast_m7_tests PROPERTIES SUFFIX .elf LINK_DEPENDS
+                        ${CMAKE_CURRENT_SOURCE_DIR}/cortex-m7/mps2_an500.ld)
+endif()

@@ -1,0 +1,115 @@
+// Host tool: writes golden_data.cc for cross/golden.h. Each case is a model built with
+// formats::BuildModelFile, a fixed past, the float64 reference forecast and this host's float32
+// runtime forecast. Usage: trajcast_make_golden OUT.cc
+#include <cinttypes>
+#include <cstdio>
+#include <cstring>
+#include <string>
+#include <vector>
+
+#include "tests/support/model_fixtures.h"
+#include "trajcast/forecaster.h"
+
+namespace {
+
+using trajcast::Strategy;
+using trajcast::testing::SmallModel;
+using trajcast::testing::SmallModelOptions;
+
+struct Named {
+  const char* name;
+  trajcast::formats::ModelSpec spec;
+};
+
+std::vector<Named> Models() {
+  std::vector<Named> m;
+  SmallModelOptions o;
+  m.push_back({"joint relu", SmallModel(o)});
+  o.strategy = Strategy::kIndependent;
+  o.activation = trajcast::formats::Activation::kLinear;
+  o.relative = false;
+  o.seed = 5;
+  m.push_back({"independent linear absolute", SmallModel(o)});
+  o = SmallModelOptions{};
+  o.strategy = Strategy::kIterative;
+  o.seed = 9;
+  m.push_back({"iterative relu", SmallModel(o)});
+  o = SmallModelOptions{};
+  o.alpha = 2;
+  o.beta = 5;
+  o.kernel = 5;
+  o.filters = {3};
+  o.dense = {};
+  o.seed = 11;
+  m.push_back({"kernel wider than the window", SmallModel(o)});
+  o = SmallModelOptions{};
+  o.alpha = 25;
+  o.beta = 50;
+  o.filters = {16, 32, 64};
+  o.dense = {64, 32};
+  o.seed = 13;
+  m.push_back({"paper-shaped joint relu, narrower", SmallModel(o)});
+  return m;
+}
+
+std::string Hex(const std::vector<uint8_t>& b) {
+  std::string s;
+  char buf[16];
+  for (size_t i = 0; i < b.size(); ++i) {
+    std::snprintf(buf, sizeof buf, "%s0x%02x", i % 16 ? "," : ",\n    ", b[i]);
+    s += buf;
+  }
+  return s.empty() ? s : s.substr(1);
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc != 2) {
+    std::fprintf(stderr, "usage: %s OUT.cc\n", argv[0]);
+    return 2;
+  }
+  std::string out = "// Written by cross/make_golden.cc at build time; do not edit.\n#include \"cross/golden.h\"\n\n"
+                    "namespace trajcast::golden {\nnamespace {\n";
+  std::string table = "}  // namespace\n\nconst Case kCases[] = {\n";
+  size_t index = 0;
+  for (const Named& n : Models()) {
+    const std::vector<uint8_t> bytes = trajcast::formats::BuildModelFile(n.spec);
+    const uint32_t alpha = n.spec.alpha, horizon = n.spec.beta - n.spec.alpha;
+    std::vector<float> past;
+    std::vector<double> past_d;
+    for (uint32_t t = 0; t < alpha; ++t) {
+      const float x = 320.0f + 4.25f * static_cast<float>(t) + 0.0625f * static_cast<float>(t * t);
+      const float y = 180.0f - 1.5f * static_cast<float>(t);
+      past.insert(past.end(), {x, y});
+      past_d.insert(past_d.end(), {double(x), double(y)});
+    }
+    const std::vector<double> expect = trajcast::testing::RefForecast(n.spec, past_d);
+    trajcast::testing::AlignedBytes model(bytes);
+    size_t need = 0;
+    if (trajcast::Forecaster::RequiredArenaBytes(model.data(), model.size, 1, &need) != trajcast::Status::kOk) return 1;
+    trajcast::testing::Arena arena(need);
+    trajcast::Forecaster f;
+    if (f.Init(model.data(), model.size, arena.data(), need, 1) != trajcast::Status::kOk) return 1;
+    for (uint32_t t = 0; t < alpha; ++t) f.Observe(1, t, past[2 * t], past[2 * t + 1]);
+    std::vector<float> host(2 * horizon);
+    if (f.Forecast(1, host.data(), host.size()) != trajcast::Status::kOk) return 1;
+
+    const std::string i = std::to_string(index++);
+    out += "alignas(16) const uint8_t kModel" + i + "[] = {" + Hex(bytes) + "};\n";
+    out += "const float kPast" + i + "[] = {";
+    char buf[64];
+    for (float v : past) std::snprintf(buf, sizeof buf, "%af,", double(v)), out += buf;  // exact
+    out += "};\nconst double kExpect" + i + "[] = {";
+    for (double v : expect) std::snprintf(buf, sizeof buf, "%.17g,", v), out += buf;
+    out += "};\nconst float kHost" + i + "[] = {";
+    for (float v : host) std::snprintf(buf, sizeof buf, "%af,", double(v)), out += buf;
+    out += "};\n";
+    table += "    {\"" + std::string(n.name) + "\", kModel" + i + ", sizeof kModel" + i + ", " + std::to_string(alpha) +
+             ", " + std::to_string(horizon) + ", kPast" + i + ", kExpect" + i + ", kHost" + i + "},\n";
+  }
+  out += table + "};\nconst size_t kNumCases = sizeof kCases / sizeof kCases[0];\n\n}  // namespace trajcast::golden\n";
+  FILE* file = std::fopen(argv[1], "w");
+  if (!file || std::fwrite(out.data(), 1, out.size(), file) != out.size() || std::fclose(file) != 0) return 1;
+  return 0;
+}
