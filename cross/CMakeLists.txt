@@ -65,4 +65,8 @@ if(TRAJCAST_CROSS STREQUAL "cortex-m7")
                       -Wl,-Map=${CMAKE_CURRENT_BINARY_DIR}/trajcast_m7_tests.map)
   set_target_properties(trajcast_m7_tests PROPERTIES SUFFIX .elf LINK_DEPENDS
                         ${CMAKE_CURRENT_SOURCE_DIR}/cortex-m7/mps2_an500.ld)
+  add_executable(trajcast_m7_fail_control cortex-m7/startup.cc cortex-m7/fail_control.cc)
+  target_include_directories(trajcast_m7_fail_control PRIVATE ${root})
+  target_link_options(trajcast_m7_fail_control PRIVATE -T${CMAKE_CURRENT_SOURCE_DIR}/cortex-m7/mps2_an500.ld)
+  set_target_properties(trajcast_m7_fail_control PROPERTIES SUFFIX .elf)
 endif()

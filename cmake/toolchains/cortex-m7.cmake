@@ -12,5 +12,8 @@ set(CMAKE_FIND_ROOT_PATH_MODE_INCLUDE ONLY)
 set(trajcast_m7_flags "-mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard -mthumb -ffunction-sections -fdata-sections")
 include(${CMAKE_CURRENT_LIST_DIR}/host_headers.cmake)
 set(CMAKE_C_FLAGS_INIT "${CMAKE_C_FLAGS_INIT} ${trajcast_m7_flags}")
-set(CMAKE_CXX_FLAGS_INIT "${CMAKE_CXX_FLAGS_INIT} ${trajcast_m7_flags} -fno-exceptions -fno-rtti")
+# -Wcast-align fires on Arm (strict alignment) at the arena carving in runtime/src/forecaster.cc,
+# which is aligned by construction (AlignUp): a warning, not an error, until the runtime casts
+# through void* there.
+set(CMAKE_CXX_FLAGS_INIT "${CMAKE_CXX_FLAGS_INIT} ${trajcast_m7_flags} -fno-exceptions -fno-rtti -Wno-error=cast-align")
 set(CMAKE_EXE_LINKER_FLAGS_INIT "--specs=nano.specs -nostartfiles -Wl,--gc-sections")
