@@ -358,13 +358,13 @@ void MutateOnce(Rng& r, fs::ModelT& m) {
         uint32_t& v = *f[r.Below(3)];
         v = LimitValue(r, v);
         const uint64_t count = uint64_t{c->out_channels} * c->kernel_size * c->in_channels;
-        if (resize && count < 4096) c->weights.assign(count, 0.25f), c->bias.assign(c->out_channels, 0.0f);
+        if (resize && count < 4096 && c->out_channels < 4096) c->weights.assign(count, 0.25f), c->bias.assign(c->out_channels, 0.0f);
       } else if (auto* d = l->op.AsDense()) {
         uint32_t* f[] = {&d->in_features, &d->out_features};
         uint32_t& v = *f[r.Below(2)];
         v = LimitValue(r, v);
         const uint64_t count = uint64_t{d->out_features} * d->in_features;
-        if (resize && count < 4096) d->weights.assign(count, 0.25f), d->bias.assign(d->out_features, 0.0f);
+        if (resize && count < 4096 && d->out_features < 4096) d->weights.assign(count, 0.25f), d->bias.assign(d->out_features, 0.0f);
       }
       break;
     }
@@ -392,7 +392,12 @@ void MutateOnce(Rng& r, fs::ModelT& m) {
         case 0: v.clear(); break;
         case 1: if (!v.empty()) v.pop_back(); break;
         case 2: v.push_back(0.5f); break;
-        case 3: if (v.size() < 2048) v.insert(v.end(), v.begin(), v.end()); break;
+        case 3:
+          if (v.size() < 2048) {
+            const std::vector<float> copy = v;  // (inserting a vector's own range into it is undefined)
+            v.insert(v.end(), copy.begin(), copy.end());
+          }
+          break;
       }
       break;
     }
