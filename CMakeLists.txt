@@ -17,6 +17,8 @@ option(TRAJCAST_BUILD_TESTS "Build the test suite" ON)
 option(TRAJCAST_BUILD_BENCH "Build the benchmarks in bench/ (peers optional)" OFF)
 option(TRAJCAST_WERROR "Treat compiler warnings as errors" OFF)
 option(TRAJCAST_NATIVE "Compile host code (toolchain, benchmarks) with -march=native" ON)
+option(TRAJCAST_BUILD_FUZZ "Build the libFuzzer targets in fuzz/ (clang; scripts/fuzz)" OFF)
+set(TRAJCAST_CROSS "" CACHE STRING "Other-CPU tests in cross/: host, aarch64 or cortex-m7 (scripts/cross-test)")
 
 option(TRAJCAST_CCACHE "Compile through ccache when it is installed" ON)
 find_program(TRAJCAST_CCACHE_PROGRAM ccache)
@@ -31,7 +33,8 @@ include(TrajcastWarnings)
 add_subdirectory(schemas)
 add_subdirectory(runtime)
 # The layers bottom to top (docs/ARCHITECTURE.md).
-if(TRAJCAST_BUILD_TOOLCHAIN OR TRAJCAST_BUILD_FIRMWARE_SIM OR TRAJCAST_BUILD_TESTS OR TRAJCAST_BUILD_BENCH)
+if(TRAJCAST_BUILD_TOOLCHAIN OR TRAJCAST_BUILD_FIRMWARE_SIM OR TRAJCAST_BUILD_TESTS OR TRAJCAST_BUILD_BENCH OR
+   TRAJCAST_BUILD_FUZZ)
   add_subdirectory(formats)   # every file contract: tracks, KITTI labels, decisions, model file
   add_subdirectory(host)      # host-side library: PNG charts, SHA-256, the allocation counter
   # The exporter's folding library is plain C++ on formats (tests and benchmarks fold models too);
@@ -50,6 +53,12 @@ if(TRAJCAST_BUILD_TESTS)
 endif()
 if(TRAJCAST_BUILD_BENCH)
   add_subdirectory(bench)
+endif()
+if(TRAJCAST_BUILD_FUZZ OR TRAJCAST_BUILD_TESTS)
+  add_subdirectory(fuzz)  # libFuzzer targets, or (tests on) the replays of fuzz/regressions/
+endif()
+if(TRAJCAST_CROSS)
+  add_subdirectory(cross)  # golden forecasts and the runtime suite on aarch64 and Cortex-M7
 endif()
 
 # ---- install: the runtime as a CMake package (find_package(trajcast) -> trajcast::runtime) ----

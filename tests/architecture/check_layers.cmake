@@ -3,7 +3,8 @@
 #     strictly lower layer (so the folder graph has no cycle: ranks only decrease along an edge);
 #  2. OpenCV headers are reached (directly or through project headers) only from the folders that
 #     may use OpenCV, Eigen only from those that may use Eigen;
-#  3. no CMakeLists.txt outside tests/ and bench/ compiles a source file of another folder.
+#  3. no CMakeLists.txt outside the test rigs (tests/, bench/, fuzz/, cross/) compiles a source
+#     file of another folder.
 # Usage: cmake -DROOT=<tree> [-DFOLDER=<folder>] [-DEXPECT=kind,kind...] -P check_layers.cmake
 # FOLDER limits the verdict to the files of one folder (one CTest per folder).
 # Without EXPECT it passes when the tree is clean and prints the folder graph. With EXPECT (the
@@ -28,8 +29,9 @@ set(layers
   "toolchain/report|toolchain/train,toolchain/review,host,formats,runtime"
   "toolchain/cli|toolchain/report,toolchain/export,toolchain/train,toolchain/nn,toolchain/review,toolchain/bootstrap,toolchain/synth,firmware_sim,host,formats,runtime"
   "bench|toolchain/export,toolchain/train,toolchain/nn,toolchain/bootstrap,toolchain/synth,firmware_sim,host,formats,runtime,schemas"
-  "fuzz|host,formats,runtime,schemas"
-  "tests|*")
+  "tests|*"
+  "fuzz|tests,toolchain/export,host,formats,runtime,schemas"
+  "cross|tests,toolchain/export,formats,runtime,schemas")
 set(opencv_ok "toolchain/synth;toolchain/bootstrap;tests;bench")
 set(eigen_ok "toolchain/nn;toolchain/train;toolchain/export;toolchain/report;toolchain/cli;tests;bench")
 set(eigen_direct_ok "toolchain/nn;toolchain/train;toolchain/export;tests;bench")
@@ -193,7 +195,7 @@ endforeach()
 
 # Rule 3: CMakeLists.txt compile only their own folder's sources (tests/ and bench/ may reach).
 file(GLOB_RECURSE lists RELATIVE ${ROOT} ${ROOT}/CMakeLists.txt ${ROOT}/*/CMakeLists.txt)
-list(FILTER lists EXCLUDE REGEX "^(build|\\.git|tests|bench)/")
+list(FILTER lists EXCLUDE REGEX "^(build|\\.git|tests|bench|fuzz|cross)/")
 foreach(cm IN LISTS lists)
   file(STRINGS ${ROOT}/${cm} lines)
   foreach(l IN LISTS lines)
