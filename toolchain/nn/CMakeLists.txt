@@ -2,14 +2,14 @@
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
 
-add_library(trajcast_nn STATIC cnn.cc)
+add_library(trajcast_nn STATIC cnn.cc layers.cc adam.cc checkpoint_io.cc thread_pool.cc)
 add_library(trajcast::nn ALIAS trajcast_nn)
 target_include_directories(trajcast_nn PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(trajcast_nn PUBLIC Eigen3::Eigen trajcast_formats PRIVATE Threads::Threads)
 # These are PUBLIC on purpose: Eigen's GEMM is inline template code, and every translation unit
 # that instantiates it must compile it the same way, or the linker may keep one SSE-only or
 # OpenMP-parallel copy for all of them (an ODR violation that silently changes the speed).
-#  - cnn.cc splits products over its own thread pool, never Eigen's (which busy-waits).
+#  - thread_pool.h splits products over its own thread pool, never Eigen's (which busy-waits).
 #  - -march=native: the host's vector units (AVX-512 here) for every Eigen user.
 target_compile_definitions(trajcast_nn PUBLIC EIGEN_DONT_PARALLELIZE)
 if(TRAJCAST_NATIVE AND CMAKE_CXX_COMPILER_ID MATCHES "GNU|Clang")

@@ -1,0 +1,87 @@
+#include <cmath>
+#include <filesystem>
+#include <stdexcept>
+
+#include "toolchain/train/run.h"
+#include "toolchain/train/run_internal.h"
+
+// --flag validation, the settings as JSON, the --resume fingerprint.
+namespace trajcast::train {
+
+using internal::Json;
+namespace fs = std::filesystem;
+
+void ValidateSettings(const TrainSettings& s) {
+  if (s.tracks.empty()) throw std::runtime_error("--tracks is required");
+  if (s.out.empty()) throw std::runtime_error("--out is required");
+  if (!fs::exists(s.tracks)) throw std::runtime_error("--tracks " + s.tracks + ": no such file");
+  if (s.alpha == 0) throw std::runtime_error("--alpha must be at least 1");
+  if (s.alpha >= s.beta) {
+    throw std::runtime_error("--alpha (" + std::to_string(s.alpha) + ") must be less than --beta (" +
+                             std::to_string(s.beta) + ")");
+  }
+  if (s.alpha < 3) throw std::runtime_error("--alpha must be at least 3 (constant acceleration and Kalman need 3 steps)");
+  if (s.stride == 0) throw std::runtime_error("--stride must be at least 1");
+  if (s.strategies.empty()) throw std::runtime_error("--strategy: nothing to train");
+  if (!(s.split.test_fraction > 0 && s.split.test_fraction < 1)) throw std::runtime_error("--test-fraction must be in (0, 1)");
+  if (!(s.split.val_fraction > 0 && s.split.val_fraction < 1)) throw std::runtime_error("--val-fraction must be in (0, 1)");
+  if (s.cnn.epochs == 0) throw std::runtime_error("--epochs must be at least 1");
+  if (s.cnn.batch == 0) throw std::runtime_error("--batch must be at least 1");
+  if (!(s.cnn.lr > 0) || !std::isfinite(s.cnn.lr)) throw std::runtime_error("--lr must be positive");
+  if (s.cnn.patience == 0) throw std::runtime_error("--patience must be at least 1");
+  const uint32_t horizon = s.beta - s.alpha;
+  if (s.cnn.blocks == 0 || s.cnn.blocks > horizon) {
+    throw std::runtime_error("--blocks must be in [1, beta - alpha = " + std::to_string(horizon) + "]");
+  }
+  if (s.cnn.cnn.kernel == 0) throw std::runtime_error("--kernel must be at least 1");
+  if (s.cnn.cnn.filters.empty()) throw std::runtime_error("--filters must list at least one layer");
+  for (uint32_t f : s.cnn.cnn.filters) {
+    if (f == 0) throw std::runtime_error("--filters: a layer with 0 filters");
+  }
+  for (uint32_t d : s.cnn.cnn.dense) {
+    if (d == 0) throw std::runtime_error("--dense: a layer with 0 units");
+  }
+  if (s.resume && s.overwrite) throw std::runtime_error("--resume and --overwrite exclude each other");
+}
+
+Json SettingsToJson(const TrainSettings& s) {
+  Json strategies = Json::array();
+  for (auto st : s.strategies) strategies.push_back(StrategyName(st));
+  return {{"config", s.config},
+          {"alpha", s.alpha},
+          {"beta", s.beta},
+          {"stride", s.stride},
+          {"split", s.split.mode == SplitMode::kSequence ? "sequence" : "random"},
+          {"test_fraction", s.split.test_fraction},
+          {"val_fraction", s.split.val_fraction},
+          {"seed", s.split.seed},
+          {"normalize", s.cnn.relative ? "relative" : "none"},
+          {"strategies", strategies},
+          {"epochs", s.cnn.epochs},
+          {"batch", s.cnn.batch},
+          {"lr", s.cnn.lr},
+          {"patience", s.cnn.patience},
+          {"blocks", s.cnn.blocks},
+          {"report_block", s.cnn.report_block},
+          {"kernel", s.cnn.cnn.kernel},
+          {"filters", s.cnn.cnn.filters},
+          {"dense", s.cnn.cnn.dense},
+          {"activation", s.cnn.cnn.activation == nn::Activation::kRelu ? "relu" : "linear"},
+          {"iterative_offsets", s.cnn.iterative_offsets},
+          {"threads", s.cnn.threads}};
+}
+
+namespace internal {
+
+Json Fingerprint(const Json& settings, const std::string& sha) {
+  Json f = settings;
+  f.erase("epochs");
+  f.erase("patience");
+  f.erase("threads");
+  f.erase("strategies");
+  f["tracks_sha256"] = sha;
+  return f;
+}
+
+}  // namespace internal
+}  // namespace trajcast::train
