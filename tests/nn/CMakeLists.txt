@@ -3,7 +3,4 @@
 trajcast_add_test_suite(nn_tests
   SOURCES cnn_test.cc cnn_torch_test.cc cnn_runtime_test.cc
   LIBS trajcast_nn trajcast_formats trajcast_runtime
-  LABELS nn
-  # Two-models-on-two-threads determinism fails under CPU contention (seen with a second copy of
-  # the test running): an open bug in the thread pool or its users, noted for planning.
-  SERIAL)
+  LABELS nn)

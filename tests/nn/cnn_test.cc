@@ -266,6 +266,25 @@ TEST_SUITE("nn.adam") {
     CHECK(loss == doctest::Approx(fresh.Loss(x, t)).epsilon(1e-6));
   }
 
+  TEST_CASE("with weight decay the first step is AdamW's: shrink by lr times the decay, then the Adam step") {
+    Cnn cnn(SmallConfig({3, 4}, 3, {5}, 6, 2), 9);
+    const Matrix x = RandomMatrix(3, 12, 5);
+    const Matrix t = RandomMatrix(3, 4, 6);
+    std::vector<float> p0;
+    for (const ParamView& p : cnn.Parameters()) p0.insert(p0.end(), p.data, p.data + p.size);
+    AdamOptions adam;
+    adam.lr = 0.01f;
+    adam.weight_decay = 0.5f;
+    cnn.TrainStep(x, t, adam);
+    std::vector<float> g, p1;
+    for (const ParamView& v : cnn.Gradients()) g.insert(g.end(), v.data, v.data + v.size);
+    for (const ParamView& v : cnn.Parameters()) p1.insert(p1.end(), v.data, v.data + v.size);
+    for (size_t i = 0; i < p0.size(); ++i) {
+      const double expected = p0[i] * (1 - 0.01 * 0.5) - 0.01 * g[i] / (std::abs(static_cast<double>(g[i])) + 1e-8);
+      CHECK(p1[i] == doctest::Approx(expected).epsilon(1e-5));
+    }
+  }
+
   TEST_CASE("four Adam steps match a double-precision torch.optim.Adam reference") {
     Cnn cnn(SmallConfig({3, 4}, 3, {5}, 6, 2), 8);
     const Matrix x = RandomMatrix(3, 12, 3);

@@ -58,7 +58,7 @@ class Writer {
   void Pod(T v) {
     Bytes(&v, sizeof v);
   }
-  void Floats(const std::vector<float>& v) { Bytes(v.data(), v.size() * sizeof(float)); }
+  void Floats(const float* v, size_t n) { Bytes(v, n * sizeof(float)); }
   void Finish() {
     const uint64_t h = hash_.value();
     out_.write(reinterpret_cast<const char*>(&h), sizeof h);
@@ -94,7 +94,7 @@ class Reader {
     }
     return v;
   }
-  void Floats(std::vector<float>& v) { Bytes(v.data(), v.size() * sizeof(float)); }
+  void Floats(float* v, size_t n) { Bytes(v, n * sizeof(float)); }
   void CheckHash() {
     const uint64_t expected = hash_.value();
     uint64_t stored = 0;
@@ -128,9 +128,9 @@ void Cnn::Save(std::ostream& out) const {
   w.Pod<uint32_t>(config_.activation == Activation::kRelu ? 1u : 0u);
   w.Pod<uint64_t>(adam_steps_);
   w.Pod<uint64_t>(params_.size());
-  w.Floats(params_);
-  w.Floats(adam_m_);
-  w.Floats(adam_v_);
+  w.Floats(params_.data(), params_.size());
+  w.Floats(adam_m_.data(), adam_m_.size());
+  w.Floats(adam_v_.data(), adam_v_.size());
   w.Finish();
 }
 
@@ -172,9 +172,9 @@ Cnn Cnn::Load(std::istream& in) {
   }
   if (count > kMaxParameters) throw std::runtime_error("cnn checkpoint: model too large");
   cnn.BuildLayers();
-  r.Floats(cnn.params_);
-  r.Floats(cnn.adam_m_);
-  r.Floats(cnn.adam_v_);
+  r.Floats(cnn.params_.data(), cnn.params_.size());
+  r.Floats(cnn.adam_m_.data(), cnn.adam_m_.size());
+  r.Floats(cnn.adam_v_.data(), cnn.adam_v_.size());
   r.CheckHash();
   return cnn;
 }

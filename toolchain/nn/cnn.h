@@ -59,11 +59,14 @@ void ValidateConfig(const CnnConfig& config);
 //   outputs [batch][output_steps*2] = (x0,y0,...) of the predicted steps
 using Matrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
-// PyTorch's torch.optim.Adam (no weight decay, no amsgrad), bias-corrected:
+// PyTorch's torch.optim.Adam (no amsgrad), bias-corrected:
 //   m = b1 m + (1-b1) g;  v = b2 v + (1-b2) g^2;  t += 1
 //   p -= lr / (1 - b1^t) * m / (sqrt(v) / sqrt(1 - b2^t) + eps)
+// weight_decay > 0 makes it torch.optim.AdamW (decoupled decay of every parameter, first):
+//   p *= 1 - lr * weight_decay
 struct AdamOptions {
   float lr = 1e-4f, beta1 = 0.9f, beta2 = 0.999f, eps = 1e-8f;
+  float weight_decay = 0.0f;
 };
 
 // A named slice of the parameter (or gradient) buffer, e.g. "conv0.weight"; not owned.
@@ -140,7 +143,13 @@ class Cnn {
 
   CnnConfig config_;
   std::vector<Layer> layers_;  // convs, then hidden dense layers, then the head
-  std::vector<float> params_, grads_, adam_m_, adam_v_;
+  // Aligned like Eigen's own matrices (EIGEN_MAX_ALIGN_BYTES): Eigen peels the unaligned head of
+  // an element-wise loop into scalar code, which the compiler may contract into FMAs while the
+  // vector body does not, so with malloc's 16-byte alignment the last bits of Adam's update
+  // depended on where the heap put the buffers (two models training on two threads got other
+  // addresses than the same runs one after another, and other results).
+  using FloatBuffer = std::vector<float, Eigen::aligned_allocator<float>>;
+  FloatBuffer params_, grads_, adam_m_, adam_v_;
   uint64_t adam_steps_ = 0;
   uint32_t threads_ = 0;
   std::unique_ptr<Workspace> ws_;  // training scratch; never shared between copies
