@@ -168,7 +168,8 @@ TEST_SUITE("train.baselines") {
   TEST_CASE("the baseline set survives its JSON round trip") {
     const tt::Matrix data = Quadratic(30, 50, 0.05, 0.01, 6);
     tt::Baselines b;
-    b.Fit(data.leftCols(50), data.rightCols(50), true);
+    const tt::Matrix val = Quadratic(10, 50, 0.05, 0.01, 8);
+    b.Fit(data.leftCols(50), data.rightCols(50), true, val.leftCols(50), val.rightCols(50));
     const tt::Baselines back = tt::Baselines::FromJson(b.ToJson());
     const tt::Matrix q = Quadratic(4, 50, 0.1, 0, 7).leftCols(50);
     for (const auto& name : tt::Baselines::Names()) {

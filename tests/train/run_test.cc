@@ -6,6 +6,7 @@
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 #include <string>
 
@@ -59,6 +60,12 @@ tt::TrainSettings TinySettings(const std::string& tracks, const std::string& out
   s.tracks = tracks;
   s.out = out;
   s.stride = 25;
+  s.strategies = {tt::CnnStrategy::kJoint, tt::CnnStrategy::kIndependent, tt::CnnStrategy::kIterative};
+  s.cnn.residual.constant_velocity = false;  // exportable until the runtime has residual_base
+  s.cnn.isotropic_loss = false;
+  s.cnn.weight_decay = 0;
+  s.paper_row = false;
+  s.bootstrap = 200;
   s.cnn.cnn.filters = {4, 6};
   s.cnn.cnn.dense = {8};
   s.cnn.epochs = 2;
@@ -85,6 +92,7 @@ TEST_SUITE("train.run") {
     const nlohmann::json report = tt::RunTrain(TinySettings(tracks, out), log);
     for (const auto& name : tt::MethodOrder()) {
       CAPTURE(name);
+      if (name == "cnn_joint_paper") continue;  // paper_row off
       REQUIRE(report.at("methods").contains(name));
       const auto& m = report.at("methods").at(name);
       for (const char* key : {"mse", "ade", "fde", "median_displacement", "p90_displacement"}) {
@@ -99,9 +107,12 @@ TEST_SUITE("train.run") {
     for (const auto& b : ind.at("block_mse")) sum += b.get<double>();
     CHECK(ind.at("block_mse_sum").get<double>() == doctest::Approx(sum));
     for (const char* key : {"split", "counts", "seed", "settings", "best_method", "tracks"}) CHECK(report.contains(key));
-    CHECK(report.at("counts").at("windows") == 24 * 5);  // (150 - 50) / 25 + 1 windows per track
-    CHECK(report.at("counts").at("train").get<int>() + report.at("counts").at("val").get<int>() +
-              report.at("counts").at("test").get<int>() == 120);
+    // Test windows at stride beta (3 per track), train and validation at --stride 25 (5 per track).
+    CHECK(report.at("counts").at("windows") == 24 * 3);
+    const int tv = report.at("counts").at("train").get<int>() + report.at("counts").at("val").get<int>();
+    CHECK(tv % 20 == 0);
+    CHECK(tv / 20 * 12 + report.at("counts").at("test").get<int>() == 72);
+    CHECK(report.at("intervals").at("methods").at("cnn_joint").at("minus_kalman").at("ade").contains("lo"));
     // Constant acceleration and Kalman beat the mean on smooth tracks.
     CHECK(report.at("methods").at("constant_acceleration").at("mse") < report.at("methods").at("mean").at("mse"));
     // The file on disk is the returned report.
@@ -119,8 +130,9 @@ TEST_SUITE("train.run") {
 
     // eval on the same tracks: every saved method, same format.
     const nlohmann::json ev = tt::RunEval(tracks, out, (dir / "eval").string(), log, false);
-    CHECK(ev.at("methods").size() == 10);
-    CHECK(ev.at("counts").at("test") == 120);
+    CHECK(ev.at("methods").size() == 13);
+    CHECK(ev.at("counts").at("test") == 72);
+    CHECK(ev.at("intervals").at("windows") == 72);
     CHECK(fs::exists(dir / "eval" / "report.json"));
 
     // Export: runtime forecasts equal the Eigen forward pass, for every strategy.
@@ -136,6 +148,65 @@ TEST_SUITE("train.run") {
       CHECK(text.str().find(std::string("strategy ") + s) != std::string::npos);
       CHECK(text.str().find("test_mse") != std::string::npos);
     }
+    fs::remove_all(dir);
+  }
+
+  TEST_CASE("the test windows and sequences do not change with the training stride") {
+    const fs::path dir = TempDir("stride");
+    const std::string tracks = WriteSyntheticTracks(dir);
+    std::ostringstream log;
+    tt::TrainSettings a = TinySettings(tracks, (dir / "a").string());
+    a.strategies = {tt::CnnStrategy::kJoint};
+    a.cnn.epochs = 1;
+    a.plots = false;
+    tt::TrainSettings b = a;
+    b.out = (dir / "b").string();
+    b.stride = 50;
+    const nlohmann::json ra = tt::RunTrain(a, log), rb = tt::RunTrain(b, log);
+    CHECK(ra.at("split").at("test_sequences") == rb.at("split").at("test_sequences"));
+    CHECK(ra.at("split").at("val_sequences") == rb.at("split").at("val_sequences"));
+    CHECK(ra.at("counts").at("test") == rb.at("counts").at("test"));
+    CHECK(ra.at("counts").at("train").get<int>() * 3 == rb.at("counts").at("train").get<int>() * 5);
+    CHECK(ra.at("methods").at("kalman").at("mse") != rb.at("methods").at("kalman").at("mse"));  // refitted on more windows
+    // --split random with overlapping windows would leak across the parts: refused.
+    tt::TrainSettings r = a;
+    r.split.mode = tt::SplitMode::kRandom;
+    CHECK_THROWS_WITH_AS(tt::ValidateSettings(r), doctest::Contains("overlapping"), std::runtime_error);
+    r.stride = 50;
+    CHECK_NOTHROW(tt::ValidateSettings(r));
+    fs::remove_all(dir);
+  }
+
+  TEST_CASE("cross-validation scores every window once out of fold and writes the interval table") {
+    const fs::path dir = TempDir("folds");
+    const std::string tracks = WriteSyntheticTracks(dir);
+    std::ostringstream log;
+    tt::TrainSettings s = TinySettings(tracks, (dir / "cv").string());
+    s.strategies = {tt::CnnStrategy::kJoint};
+    s.cnn.residual.constant_velocity = true;
+    s.cnn.isotropic_loss = true;
+    s.cnn.epochs = 2;
+    s.folds = 3;
+    s.plots = false;
+    const nlohmann::json report = tt::RunTrain(s, log);
+    CHECK(report.at("folds").size() == 3);
+    CHECK(report.at("crossval").at("windows") == 72);
+    CHECK(report.at("crossval").at("sequences") == 6);
+    std::set<std::string> tested;
+    for (const auto& f : report.at("folds")) {
+      for (const auto& q : f.at("test_sequences")) CHECK(tested.insert(q.get<std::string>()).second);
+    }
+    CHECK(tested.size() == 6);
+    const auto& cnn = report.at("crossval").at("methods").at("cnn_joint");
+    CHECK(cnn.at("ade").at("lo") <= cnn.at("ade").at("mean"));
+    CHECK(cnn.at("ade").at("hi") >= cnn.at("ade").at("mean"));
+    CHECK(report.at("crossval").at("methods").at("kalman").contains("minus_kalman") == false);
+    CHECK(log.str().find("Cross-validation") != std::string::npos);
+    CHECK(fs::exists(dir / "cv" / "fold1" / "cnn_joint.ckpt"));
+    // A residual model cannot be exported until the model format carries its base.
+    CHECK_THROWS_WITH_AS(tt::ExportCheckpoint((dir / "cv" / "fold1" / "cnn_joint.ckpt").string(),
+                                              (dir / "m.tcm").string()),
+                         doctest::Contains("residual"), std::runtime_error);
     fs::remove_all(dir);
   }
 

@@ -1,11 +1,11 @@
 // trajcast train --tracks tracks.csv --out DIR [--strategy joint|independent|iterative|all] ...
 //
-// Defaults (chosen so a KITTI run takes minutes on 2 cores, see docs): the paper's network
-// (kernel 3, filters 24..1024, dense 256/128/64, linear), alpha 25, beta 50, stride 50, batch 3,
-// lr 1e-4, split by sequence, positions relative to the last one and standardised, at most
-// --epochs 30 with early stopping (--patience 8) on the validation MSE.
-// --config paper: raw pixels, random 80/20 split, batch 3, lr 1e-4 (the flags it fixes may not be
-// given with it).
+// Defaults (train/run.h DefaultCnnOptions, chosen by 5-fold cross-validation on KITTI): joint
+// strategy, a small linear CNN (filters 16,32,64, dense 64) forecasting the residual on constant
+// velocity with an isotropic loss, AdamW (lr 1e-3, weight decay 1e-4, batch 16), training windows
+// at stride 5, test windows at stride beta, split by sequence; --folds K cross-validates.
+// --config paper: the paper's network, raw pixels, random 80/20 split, stride beta, batch 3,
+// lr 1e-4 (the flags it fixes may not be given with it).
 #include <CLI/CLI.hpp>
 
 #include <iostream>
@@ -20,12 +20,12 @@ namespace {
 
 struct TrainOptions {
   train::TrainSettings s;
-  std::string strategy = "all", split = "sequence", normalize = "relative", activation = "linear";
-  std::string config = "default";
-  std::vector<uint32_t> filters{24, 32, 64, 128, 256, 512, 1024};
-  std::vector<uint32_t> dense{256, 128, 64};
-  uint32_t stride = 0;  // 0: beta
-  bool no_plots = false, no_progress = false;
+  std::string strategy = "joint", split = "sequence", normalize = "relative", activation = "linear";
+  std::string config = "default", residual = "cv", loss = "isotropic";
+  std::vector<uint32_t> filters = train::DefaultCnnOptions().cnn.filters;
+  std::vector<uint32_t> dense = train::DefaultCnnOptions().cnn.dense;
+  uint32_t stride = 0;  // 0: the default (train::kDefaultTrainStride; beta under --config paper)
+  bool no_plots = false, no_progress = false, no_paper_row = false;
 };
 
 std::vector<train::CnnStrategy> ParseStrategies(const std::string& text) {
@@ -56,7 +56,7 @@ void SetupTrainCommand(CLI::App& app) {
   cmd->add_option("--strategy", o->strategy, "joint, independent, iterative, all, or a comma list")->capture_default_str();
   CLI::Option* alpha = cmd->add_option("--alpha", ts.alpha, "observed steps")->capture_default_str();
   CLI::Option* beta = cmd->add_option("--beta", ts.beta, "observed + predicted steps")->capture_default_str();
-  CLI::Option* stride = cmd->add_option("--stride", o->stride, "window start spacing (default: beta, non-overlapping)");
+  CLI::Option* stride = cmd->add_option("--stride", o->stride, "training window spacing (default 5; test windows are always at stride beta)");
   CLI::Option* split = cmd->add_option("--split", o->split, "sequence (no sequence in two parts) or random (the paper)")
                            ->capture_default_str();
   cmd->add_option("--test-fraction", ts.split.test_fraction, "fraction of windows for the test set")->capture_default_str();
@@ -76,24 +76,33 @@ void SetupTrainCommand(CLI::App& app) {
   cmd->add_option("--iter-offsets", ts.cnn.iterative_offsets,
                   "iterative strategy: one-step samples per window and epoch (0: all)")->capture_default_str();
   cmd->add_option("--threads", ts.cnn.threads, "training threads (0: all cores)")->capture_default_str();
+  cmd->add_option("--folds", ts.folds, "K-fold cross-validation by sequence (0: one split)")->capture_default_str();
+  cmd->add_option("--bootstrap", ts.bootstrap, "bootstrap resamples for the 95 % intervals")->capture_default_str();
+  cmd->add_flag("--no-paper-row", o->no_paper_row, "do not train the paper's configuration beside the chosen one");
+  CLI::Option* residual = cmd->add_option("--residual", o->residual, "cv (forecast the residual on constant velocity) or none")
+                              ->capture_default_str();
+  CLI::Option* span = cmd->add_option("--velocity-span", ts.cnn.residual.velocity_span,
+                                      "steps over which the residual base's velocity is taken")->capture_default_str();
+  CLI::Option* loss = cmd->add_option("--loss", o->loss, "isotropic (one scale for x and y, as the pixel metric) or per-axis")
+                          ->capture_default_str();
+  CLI::Option* wd = cmd->add_option("--weight-decay", ts.cnn.weight_decay, "AdamW decoupled weight decay")->capture_default_str();
+  CLI::Option* flip = cmd->add_flag("--flip", ts.cnn.flip, "add left-right mirrored training windows");
   cmd->add_option("--config", o->config, "default, or paper (raw pixels, random split, batch 3, lr 1e-4)")->capture_default_str();
   cmd->add_flag("--resume", ts.resume, "continue the run in DIR from its checkpoints");
   cmd->add_flag("--overwrite", ts.overwrite, "replace a run already in DIR");
   cmd->add_flag("--no-plots", o->no_plots, "skip the PNG plots");
   cmd->add_flag("--no-progress", o->no_progress, "no progress bar on stderr");
 
-  cmd->callback([o, alpha, beta, stride, split, norm, batch, lr, kernel, filters, dense, act, blocks] {
+  cmd->callback([o, alpha, beta, stride, split, norm, batch, lr, kernel, filters, dense, act, blocks, residual, span,
+                 loss, wd, flip] {
     train::TrainSettings& s = o->s;
     if (o->config == "paper") {
-      for (CLI::Option* fixed : {alpha, beta, stride, split, norm, batch, lr, kernel, filters, dense, act, blocks}) {
+      for (CLI::Option* fixed : {alpha, beta, stride, split, norm, batch, lr, kernel, filters, dense, act, blocks,
+                                 residual, span, loss, wd, flip}) {
         if (fixed->count() > 0) {
           throw CLI::ValidationError(fixed->get_name(), "is fixed by --config paper; drop one of them");
         }
       }
-      o->split = "random";
-      o->normalize = "none";
-      s.cnn.batch = 3;
-      s.cnn.lr = 1e-4f;
     } else if (o->config != "default") {
       throw CLI::ValidationError("--config", "unknown config '" + o->config + "' (default, paper)");
     }
@@ -120,10 +129,26 @@ void SetupTrainCommand(CLI::App& app) {
     } else {
       throw CLI::ValidationError("--activation", "unknown activation '" + o->activation + "' (linear, relu)");
     }
-    s.stride = o->stride == 0 ? s.beta : o->stride;
+    if (o->residual == "cv") {
+      s.cnn.residual.constant_velocity = true;
+    } else if (o->residual == "none") {
+      s.cnn.residual.constant_velocity = false;
+    } else {
+      throw CLI::ValidationError("--residual", "unknown residual base '" + o->residual + "' (cv, none)");
+    }
+    if (o->loss == "isotropic") {
+      s.cnn.isotropic_loss = true;
+    } else if (o->loss == "per-axis") {
+      s.cnn.isotropic_loss = false;
+    } else {
+      throw CLI::ValidationError("--loss", "unknown loss '" + o->loss + "' (isotropic, per-axis)");
+    }
+    if (o->stride != 0) s.stride = o->stride;
     s.cnn.cnn.filters = o->filters;
     s.cnn.cnn.dense = o->dense;
     s.cnn.seed = s.split.seed;
+    s.paper_row = !o->no_paper_row;
+    if (o->config == "paper") s = train::PaperSettings(s);
     s.plots = !o->no_plots;
     s.progress = !o->no_progress;
     try {

@@ -1,7 +1,7 @@
 # trajcast_train: windowing, baselines, CNN training under the three strategies, evaluation,
 # reports, export and inspection; plus the import/train/eval/export/inspect subcommands.
 add_library(trajcast_train STATIC
-  windows.cc dataset.cc metrics.cc baselines.cc cnn_model.cc sha256.cc settings.cc tables.cc plots.cc run.cc
+  windows.cc dataset.cc metrics.cc baselines.cc cnn_model.cc sha256.cc settings.cc tables.cc plots.cc run.cc crossval.cc stats.cc
   export.cc)
 add_library(trajcast::train ALIAS trajcast_train)
 target_include_directories(trajcast_train PUBLIC ${PROJECT_SOURCE_DIR})

@@ -112,6 +112,61 @@ MatrixD LinearRegression::Predict(const MatrixD& x) const {
   return out;
 }
 
+Matrix PredictPolynomial(const Matrix& past, uint32_t horizon, uint32_t degree, uint32_t span) {
+  const Index steps = past.cols() / 2;
+  if (degree < 1 || degree > 2 || span <= degree || span > steps) {
+    throw std::runtime_error("smoothed extrapolation: need degree 1 or 2 and degree < span <= alpha");
+  }
+  // Times t = -(span-1)..0 relative to the last step; the fit's value at t = k is a fixed linear
+  // combination of the last `span` positions, computed once: c_k = [1 k k^2] (A'A)^-1 A'.
+  Eigen::MatrixXd a(span, degree + 1);
+  for (uint32_t i = 0; i < span; ++i) {
+    const double t = static_cast<double>(i) - static_cast<double>(span - 1);
+    for (uint32_t d = 0; d <= degree; ++d) a(i, d) = std::pow(t, d);
+  }
+  const Eigen::MatrixXd pinv = (a.transpose() * a).ldlt().solve(a.transpose());  // [degree+1][span]
+  Eigen::MatrixXd coef(horizon, span);
+  for (uint32_t k = 0; k < horizon; ++k) {
+    Eigen::RowVectorXd basis(degree + 1);
+    for (uint32_t d = 0; d <= degree; ++d) basis(d) = std::pow(static_cast<double>(k + 1), d);
+    coef.row(k) = basis * pinv;
+  }
+  Matrix out(past.rows(), 2 * static_cast<Index>(horizon));
+  for (Index r = 0; r < past.rows(); ++r) {
+    for (int c = 0; c < 2; ++c) {
+      for (uint32_t k = 0; k < horizon; ++k) {
+        double v = 0;
+        for (uint32_t i = 0; i < span; ++i) v += coef(k, i) * past(r, 2 * (steps - span + i) + c);
+        out(r, 2 * k + c) = static_cast<float>(v);
+      }
+    }
+  }
+  return out;
+}
+
+// ---------------------------------------------------------------- ridge
+
+void RidgeRegression::Fit(const MatrixD& x, const MatrixD& y, double penalty) {
+  if (x.rows() != y.rows() || x.rows() == 0) throw std::runtime_error("ridge: bad shapes");
+  lambda = penalty;
+  const Eigen::RowVectorXd xm = x.colwise().mean(), ym = y.colwise().mean();
+  const Eigen::MatrixXd xc = x.rowwise() - xm, yc = y.rowwise() - ym;
+  Eigen::MatrixXd g = xc.transpose() * xc;
+  g.diagonal().array() += penalty;
+  weights = g.ldlt().solve(xc.transpose() * yc);
+  const Eigen::RowVectorXd b = ym - xm * Eigen::MatrixXd(weights);
+  bias.assign(b.data(), b.data() + b.size());
+}
+
+MatrixD RidgeRegression::Predict(const MatrixD& x) const {
+  if (x.cols() != weights.rows()) throw std::runtime_error("ridge: input width differs");
+  MatrixD out = x * weights;
+  for (Index r = 0; r < out.rows(); ++r) {
+    for (Index k = 0; k < out.cols(); ++k) out(r, k) += bias[static_cast<size_t>(k)];
+  }
+  return out;
+}
+
 // ---------------------------------------------------------------- decision tree
 
 void DecisionTree::Fit(const Matrix& x, const MatrixD& y) {
@@ -373,9 +428,20 @@ MatrixD ShiftTargets(const Matrix& past, const Matrix& future, bool relative, do
   return y;
 }
 
+// Ridge features and targets: the past relative to its last position; future minus constant velocity.
+MatrixD RidgeInputs(const Matrix& past) { return RegressorInputs(past, true).cast<double>(); }
+MatrixD RidgeTargets(const Matrix& past, const Matrix& future) {
+  return (future - PredictConstantVelocity(past, static_cast<uint32_t>(future.cols() / 2))).cast<double>();
+}
+
+double MseOf(const Matrix& a, const Matrix& b) {
+  return (a - b).cast<double>().squaredNorm() / static_cast<double>(a.size());
+}
+
 }  // namespace
 
-void Baselines::Fit(const Matrix& past, const Matrix& future, bool relative_fit) {
+void Baselines::Fit(const Matrix& past, const Matrix& future, bool relative_fit, const Matrix& val_past,
+                    const Matrix& val_future) {
   alpha = static_cast<uint32_t>(past.cols() / 2);
   horizon = static_cast<uint32_t>(future.cols() / 2);
   relative = relative_fit;
@@ -392,12 +458,40 @@ void Baselines::Fit(const Matrix& past, const Matrix& future, bool relative_fit)
   series << past, future;
   kalman = FitKalman(series);
   fit_seconds_kalman = Seconds(t0);
+  t0 = std::chrono::steady_clock::now();
+  {
+    const MatrixD rx = RidgeInputs(past), ry = RidgeTargets(past, future);
+    const Matrix base = PredictConstantVelocity(val_past, horizon);
+    const MatrixD vx = RidgeInputs(val_past);
+    double best = INFINITY, best_lambda = 1;
+    for (int e = -8; e <= 28; ++e) {
+      const double lambda = std::pow(10.0, e / 4.0);
+      ridge.Fit(rx, ry, lambda);
+      const double mse = MseOf(base + ridge.Predict(vx).cast<float>(), val_future);
+      if (mse < best) best = mse, best_lambda = lambda;
+    }
+    ridge.Fit(rx, ry, best_lambda);
+  }
+  fit_seconds_ridge = Seconds(t0);
+  auto best_span = [&](uint32_t degree) {
+    uint32_t best_s = degree + 1;
+    double best = INFINITY;
+    for (uint32_t sp : {2u, 3u, 4u, 5u, 6u, 8u, 10u, 12u, 16u, 20u, 25u, 32u, 50u}) {
+      if (sp <= degree || sp > alpha) continue;
+      const double mse = MseOf(PredictPolynomial(past, horizon, degree, sp), future);
+      if (mse < best) best = mse, best_s = sp;
+    }
+    return best_s;
+  };
+  smoothed_cv_span = best_span(1);
+  smoothed_ca_span = best_span(2);
 }
 
 const std::vector<std::string>& Baselines::Names() {
   static const std::vector<std::string> names{"mean",           "last_value",        "linear_regression",
                                               "decision_tree",  "constant_velocity", "constant_acceleration",
-                                              "kalman"};
+                                              "kalman",         "ridge_cv_residual", "smoothed_cv",
+                                              "smoothed_ca"};
   return names;
 }
 
@@ -410,6 +504,11 @@ Matrix Baselines::Predict(const std::string& name, const Matrix& past) const {
   if (name == "constant_velocity") return PredictConstantVelocity(past, horizon);
   if (name == "constant_acceleration") return PredictConstantAcceleration(past, horizon);
   if (name == "kalman") return PredictKalman(kalman, past, horizon);
+  if (name == "smoothed_cv") return PredictPolynomial(past, horizon, 1, smoothed_cv_span);
+  if (name == "smoothed_ca") return PredictPolynomial(past, horizon, 2, smoothed_ca_span);
+  if (name == "ridge_cv_residual") {
+    return PredictConstantVelocity(past, horizon) + ridge.Predict(RidgeInputs(past)).cast<float>();
+  }
   const Matrix x = RegressorInputs(past, relative);
   MatrixD y;
   if (name == "linear_regression") {
@@ -438,8 +537,13 @@ nlohmann::json Baselines::ToJson() const {
   j["decision_tree"] = {{"nodes", nodes}, {"outputs", tree.values.cols()}, {"values", v},
                         {"leaves", tree.leaves()}, {"depth", tree.depth()}};
   j["kalman"] = {{"q", kalman.q}, {"r", kalman.r}, {"log_likelihood", kalman.log_likelihood}};
+  std::vector<double> rw(ridge.weights.data(), ridge.weights.data() + ridge.weights.size());
+  j["ridge_cv_residual"] = {{"lambda", ridge.lambda}, {"inputs", ridge.weights.rows()},
+                            {"outputs", ridge.weights.cols()}, {"weights", rw}, {"bias", ridge.bias}};
+  j["smoothed_cv"] = {{"span", smoothed_cv_span}};
+  j["smoothed_ca"] = {{"span", smoothed_ca_span}};
   j["fit_seconds"] = {{"linear_regression", fit_seconds_linear}, {"decision_tree", fit_seconds_tree},
-                      {"kalman", fit_seconds_kalman}};
+                      {"kalman", fit_seconds_kalman}, {"ridge_cv_residual", fit_seconds_ridge}};
   return j;
 }
 
@@ -484,6 +588,16 @@ Baselines Baselines::FromJson(const nlohmann::json& j) {
     b.kalman.q = k.at("q");
     b.kalman.r = k.at("r");
     b.kalman.log_likelihood = k.at("log_likelihood");
+    const auto& rr = j.at("ridge_cv_residual");
+    const Index rin = rr.at("inputs"), rout = rr.at("outputs");
+    const std::vector<double> rw = rr.at("weights");
+    if (static_cast<Index>(rw.size()) != rin * rout) throw std::runtime_error("ridge_cv_residual.weights size");
+    b.ridge.weights = Eigen::Map<const MatrixD>(rw.data(), rin, rout);
+    b.ridge.bias = rr.at("bias").get<std::vector<double>>();
+    b.ridge.lambda = rr.at("lambda");
+    if (static_cast<Index>(b.ridge.bias.size()) != rout) throw std::runtime_error("ridge_cv_residual.bias size");
+    b.smoothed_cv_span = j.at("smoothed_cv").at("span");
+    b.smoothed_ca_span = j.at("smoothed_ca").at("span");
     return b;
   } catch (const nlohmann::json::exception& e) {
     throw std::runtime_error(std::string("baselines: ") + e.what());

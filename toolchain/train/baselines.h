@@ -29,6 +29,11 @@ Matrix PredictConstantVelocity(const Matrix& past, uint32_t horizon);
 // Exact on positions quadratic in time. Needs alpha >= 3 (falls back to velocity otherwise).
 Matrix PredictConstantAcceleration(const Matrix& past, uint32_t horizon);
 
+// Smoothed extrapolation: per axis, a least-squares polynomial of `degree` (1: velocity, 2:
+// acceleration) in time over the last `span` past steps (span > degree), evaluated at the future
+// steps. degree 2 with span 3 is constant acceleration, degree 1 with span 2 constant velocity.
+Matrix PredictPolynomial(const Matrix& past, uint32_t horizon, uint32_t degree, uint32_t span);
+
 // ---- least squares: Y = X W + b, minimum-norm solution on centred data (as scikit-learn's
 // LinearRegression / scipy lstsq), computed in double with a complete orthogonal decomposition,
 // so rank-deficient inputs (e.g. the always-zero last relative position) are fine.
@@ -36,6 +41,16 @@ struct LinearRegression {
   MatrixD weights;             // [inputs][outputs]
   std::vector<double> bias;    // [outputs]
   void Fit(const MatrixD& x, const MatrixD& y);
+  MatrixD Predict(const MatrixD& x) const;
+};
+
+// ---- ridge regression (scikit-learn Ridge with fit_intercept): on centred data,
+// W = (Xc' Xc + lambda I)^-1 Xc' Yc, b = mean(Y) - mean(X) W; the intercept is not penalised.
+struct RidgeRegression {
+  double lambda = 1;
+  MatrixD weights;           // [inputs][outputs]
+  std::vector<double> bias;  // [outputs]
+  void Fit(const MatrixD& x, const MatrixD& y, double penalty);
   MatrixD Predict(const MatrixD& x) const;
 };
 
@@ -85,12 +100,20 @@ struct Baselines {
   LinearRegression linear;
   DecisionTree tree;
   KalmanParams kalman;
-  double fit_seconds_linear = 0, fit_seconds_tree = 0, fit_seconds_kalman = 0;
+  // Strong versions beside the paper's: ridge on the residual to constant velocity (inputs the
+  // past relative to its last position, targets future - constant velocity), its penalty chosen
+  // on the validation windows over a log10 grid (1e-2..1e7, quarter decades); and the smoothed
+  // constant acceleration / velocity, their spans chosen on the training windows.
+  RidgeRegression ridge;
+  uint32_t smoothed_ca_span = 3, smoothed_cv_span = 2;
+  double fit_seconds_linear = 0, fit_seconds_tree = 0, fit_seconds_kalman = 0, fit_seconds_ridge = 0;
 
-  // past [n][2*alpha], future [n][2*horizon] pixels of the training windows.
-  void Fit(const Matrix& past, const Matrix& future, bool relative_fit);
+  // past [n][2*alpha], future [n][2*horizon] pixels of the training windows; val_* of the
+  // validation windows (used to pick the ridge penalty only).
+  void Fit(const Matrix& past, const Matrix& future, bool relative_fit, const Matrix& val_past,
+           const Matrix& val_future);
   // Method names in report order: mean, last_value, linear_regression, decision_tree,
-  // constant_velocity, constant_acceleration, kalman.
+  // constant_velocity, constant_acceleration, kalman, ridge_cv_residual, smoothed_cv, smoothed_ca.
   static const std::vector<std::string>& Names();
   Matrix Predict(const std::string& name, const Matrix& past) const;
 

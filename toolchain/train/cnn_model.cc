@@ -84,7 +84,7 @@ formats::NormalizationSpec NormalizationFromJson(const Json& j) {
 }
 
 Matrix PredictWith(CnnStrategy strategy, uint32_t alpha, uint32_t horizon, const formats::NormalizationSpec& norm,
-                   const std::vector<const nn::Cnn*>& nets, const std::vector<uint32_t>& first_step,
+                   const ResidualBase& residual, const std::vector<const nn::Cnn*>& nets, const std::vector<uint32_t>& first_step,
                    const Matrix& past) {
   if (past.cols() != 2 * static_cast<Index>(alpha)) {
     throw std::runtime_error("cnn: expected " + std::to_string(alpha) + " past steps");
@@ -93,7 +93,8 @@ Matrix PredictWith(CnnStrategy strategy, uint32_t alpha, uint32_t horizon, const
   if (strategy == CnnStrategy::kIterative) {
     Matrix window = past;
     for (uint32_t s = 0; s < horizon; ++s) {
-      const Matrix step = DenormalizeOutputs(norm, window, nets.at(0)->Forward(NormalizeInputs(norm, window)));
+      const Matrix step =
+          DenormalizeOutputs(norm, window, nets.at(0)->Forward(NormalizeInputs(norm, window)), residual, 0);
       out.middleCols(2 * static_cast<Index>(s), 2) = step.leftCols(2);
       if (alpha > 1) {
         Matrix shifted(window.rows(), window.cols());
@@ -108,7 +109,7 @@ Matrix PredictWith(CnnStrategy strategy, uint32_t alpha, uint32_t horizon, const
   }
   const Matrix in = NormalizeInputs(norm, past);
   for (size_t i = 0; i < nets.size(); ++i) {
-    const Matrix p = DenormalizeOutputs(norm, past, nets[i]->Forward(in));
+    const Matrix p = DenormalizeOutputs(norm, past, nets[i]->Forward(in), residual, first_step[i]);
     out.middleCols(2 * static_cast<Index>(first_step[i]), p.cols()) = p;
   }
   return out;
@@ -117,7 +118,7 @@ Matrix PredictWith(CnnStrategy strategy, uint32_t alpha, uint32_t horizon, const
 Matrix CnnForecaster::Predict(const Matrix& past) const {
   std::vector<const nn::Cnn*> p;
   for (const auto& n : nets) p.push_back(&n);
-  return PredictWith(strategy, alpha, horizon(), normalization, p, first_step, past);
+  return PredictWith(strategy, alpha, horizon(), normalization, residual, p, first_step, past);
 }
 
 formats::ModelSpec CnnForecaster::ToModelSpec() const {
@@ -230,6 +231,10 @@ CnnCheckpoint LoadCheckpoint(const std::string& path, bool with_current) {
     c.best.alpha = h.at("alpha");
     c.best.beta = h.at("beta");
     c.best.normalization = NormalizationFromJson(h.at("normalization"));
+    if (h.contains("residual")) {
+      c.best.residual.constant_velocity = h.at("residual").at("base") == "constant_velocity";
+      c.best.residual.velocity_span = h.at("residual").at("velocity_span");
+    }
     for (const auto& n : h.at("nets")) c.best.first_step.push_back(n.at("first_step"));
   } catch (const Json::exception& e) {
     throw std::runtime_error(path + ": checkpoint header: " + e.what());
@@ -319,19 +324,34 @@ CnnTrainResult TrainCnn(CnnStrategy strategy, const CnnTrainOptions& options, co
   train_series << data.train_past, data.train_future;
   Matrix val_series(data.val_past.rows(), 2 * static_cast<Index>(beta));
   val_series << data.val_past, data.val_future;
+  if (options.flip) {
+    // Mirror every training window left-right about its last observed x.
+    Matrix flipped = train_series;
+    for (Index r = 0; r < flipped.rows(); ++r) {
+      const float x0 = train_series(r, 2 * (static_cast<Index>(alpha) - 1));
+      for (Index k = 0; k < flipped.cols(); k += 2) flipped(r, k) = 2.0f * x0 - train_series(r, k);
+    }
+    Matrix both(2 * train_series.rows(), train_series.cols());
+    both << train_series, flipped;
+    train_series.swap(both);
+  }
+  const Matrix train_past = train_series.leftCols(2 * static_cast<Index>(alpha));
+  const Matrix train_future = train_series.rightCols(2 * static_cast<Index>(horizon));
   Matrix s_past, s_future, v_past, v_future;
   if (strategy == CnnStrategy::kIterative) {
     OneStepSamples(train_series, alpha, horizon, &s_past, &s_future);
     OneStepSamples(val_series, alpha, horizon, &v_past, &v_future);
   } else {
-    s_past = data.train_past;
-    s_future = data.train_future;
+    s_past = train_past;
+    s_future = train_future;
     v_past = data.val_past;
     v_future = data.val_future;
   }
-  const formats::NormalizationSpec norm = FitNormalization(options.relative, s_past, s_future);
-  const Matrix in = NormalizeInputs(norm, s_past), tgt = NormalizeTargets(norm, s_past, s_future);
-  const Matrix val_in = NormalizeInputs(norm, v_past), val_tgt = NormalizeTargets(norm, v_past, v_future);
+  const ResidualBase& residual = options.residual;
+  const formats::NormalizationSpec norm =
+      FitNormalization(options.relative, s_past, s_future, residual, options.isotropic_loss);
+  const Matrix in = NormalizeInputs(norm, s_past), tgt = NormalizeTargets(norm, s_past, s_future, residual);
+  const Matrix val_in = NormalizeInputs(norm, v_past), val_tgt = NormalizeTargets(norm, v_past, v_future, residual);
 
   std::vector<NetJob> jobs;
   if (strategy == CnnStrategy::kIndependent) {
@@ -367,6 +387,8 @@ CnnTrainResult TrainCnn(CnnStrategy strategy, const CnnTrainOptions& options, co
   header["alpha"] = alpha;
   header["beta"] = beta;
   header["normalization"] = NormalizationToJson(norm);
+  header["residual"] = {{"base", residual.constant_velocity ? "constant_velocity" : "none"},
+                        {"velocity_span", residual.velocity_span}};
   for (const auto& [k, v] : run_info.items()) header[k] = v;
   uint32_t epochs_done = 0;
   bool resumed = false;
@@ -433,7 +455,7 @@ CnnTrainResult TrainCnn(CnnStrategy strategy, const CnnTrainOptions& options, co
       ++active;
       size_t samples = static_cast<size_t>(j.in.rows());
       if (strategy == CnnStrategy::kIterative && options.iterative_offsets > 0 && options.iterative_offsets < horizon) {
-        samples = static_cast<size_t>(data.train_past.rows()) * options.iterative_offsets;
+        samples = static_cast<size_t>(train_past.rows()) * options.iterative_offsets;
       }
       total_batches += (samples + options.batch - 1) / options.batch;
     }
@@ -454,7 +476,7 @@ CnnTrainResult TrainCnn(CnnStrategy strategy, const CnnTrainOptions& options, co
           options.iterative_offsets < horizon) {
         // K distinct offsets per window, re-drawn every epoch.
         std::vector<size_t> offsets(horizon);
-        for (Index w = 0; w < data.train_past.rows(); ++w) {
+        for (Index w = 0; w < train_past.rows(); ++w) {
           for (size_t o = 0; o < offsets.size(); ++o) offsets[o] = o;
           SeededShuffle(&offsets, MixSeed(epoch_seed, static_cast<uint64_t>(w) + 1));
           for (uint32_t k = 0; k < options.iterative_offsets; ++k) {
@@ -468,6 +490,7 @@ CnnTrainResult TrainCnn(CnnStrategy strategy, const CnnTrainOptions& options, co
       SeededShuffle(&order, epoch_seed);
       nn::AdamOptions adam;
       adam.lr = options.lr;
+      adam.weight_decay = options.weight_decay;
       double loss_sum = 0;
       size_t seen = 0;
       Matrix bx, by;
@@ -503,12 +526,12 @@ CnnTrainResult TrainCnn(CnnStrategy strategy, const CnnTrainOptions& options, co
       rec.train_loss = loss_sum / static_cast<double>(seen);
       rec.val_loss = j.current->Loss(j.val_in, j.val_tgt);
       if (strategy == CnnStrategy::kIndependent) {
-        const Matrix p = DenormalizeOutputs(norm, data.val_past, j.current->Forward(j.val_in));
+        const Matrix p = DenormalizeOutputs(norm, data.val_past, j.current->Forward(j.val_in), residual, j.first_step);
         const Metrics m = ComputeMetrics(p, Cols(data.val_future, j.first_step, j.steps), j.steps);
         rec.val_mse = m.mse;
         rec.val_block_mse = {m.mse};
       } else {
-        const Matrix p = PredictWith(strategy, alpha, horizon, norm, {j.current.get()}, {0}, data.val_past);
+        const Matrix p = PredictWith(strategy, alpha, horizon, norm, residual, {j.current.get()}, {0}, data.val_past);
         const Metrics m = ComputeMetrics(p, data.val_future, options.report_block);
         rec.val_mse = m.mse;
         rec.val_block_mse = m.block_mse;
@@ -546,6 +569,7 @@ CnnTrainResult TrainCnn(CnnStrategy strategy, const CnnTrainOptions& options, co
   result.best.alpha = alpha;
   result.best.beta = beta;
   result.best.normalization = norm;
+  result.best.residual = residual;
   for (auto& j : jobs) {
     result.best.first_step.push_back(j.first_step);
     result.best.nets.push_back(*j.best);

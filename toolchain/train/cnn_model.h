@@ -38,6 +38,7 @@ struct CnnForecaster {
   CnnStrategy strategy = CnnStrategy::kJoint;
   uint32_t alpha = 25, beta = 50;
   formats::NormalizationSpec normalization;
+  ResidualBase residual;  // the output is a residual on this base (dataset.h)
   std::vector<nn::Cnn> nets;
   std::vector<uint32_t> first_step;  // per network, into the horizon
 
@@ -50,7 +51,8 @@ struct CnnForecaster {
 
 // Same as CnnForecaster::Predict on borrowed networks (the trainer validates its current ones).
 Matrix PredictWith(CnnStrategy strategy, uint32_t alpha, uint32_t horizon,
-                   const formats::NormalizationSpec& norm, const std::vector<const nn::Cnn*>& nets,
+                   const formats::NormalizationSpec& norm, const ResidualBase& residual,
+                   const std::vector<const nn::Cnn*>& nets,
                    const std::vector<uint32_t>& first_step, const Matrix& past);
 
 struct CnnTrainOptions {
@@ -68,6 +70,11 @@ struct CnnTrainOptions {
   // offsets, re-drawn every epoch); 0 = all beta - alpha of them. Keeps an epoch's cost near the
   // other strategies' instead of 25 times it.
   uint32_t iterative_offsets = 5;
+  // The better forecaster's options (each off in the paper's configuration):
+  ResidualBase residual;        // output as a residual on constant velocity (dataset.h)
+  bool isotropic_loss = false;  // one output scale for x and y: the loss is the pixel MSE / const
+  float weight_decay = 0;       // AdamW's decoupled decay
+  bool flip = false;            // add every training window mirrored left-right (x -> 2 x_last - x)
 };
 
 // One epoch of one network: mean training loss (normalised units, mean of batch losses weighted

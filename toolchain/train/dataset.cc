@@ -52,12 +52,44 @@ void Stats(const Matrix& m, const Matrix& past, bool relative, std::array<float,
 
 }  // namespace
 
-formats::NormalizationSpec FitNormalization(bool relative, const Matrix& past, const Matrix& future) {
+Matrix ResidualBaseForecast(const ResidualBase& base, const Matrix& past, uint32_t first_step, uint32_t steps) {
+  Matrix out = Matrix::Zero(past.rows(), 2 * static_cast<Eigen::Index>(steps));
+  if (!base.constant_velocity) return out;
+  const Eigen::Index a = past.cols() / 2, span = base.velocity_span;
+  if (span < 1 || span >= a) throw std::runtime_error("residual base: velocity span must be in [1, alpha)");
+  for (Eigen::Index r = 0; r < past.rows(); ++r) {
+    for (int c = 0; c < 2; ++c) {
+      const float p = past(r, 2 * (a - 1) + c);
+      const float v = (p - past(r, 2 * (a - 1 - span) + c)) / static_cast<float>(span);
+      for (Eigen::Index s = 0; s < steps; ++s) {
+        out(r, 2 * s + c) = p + static_cast<float>(first_step + s + 1) * v;
+      }
+    }
+  }
+  return out;
+}
+
+formats::NormalizationSpec FitNormalization(bool relative, const Matrix& past, const Matrix& future,
+                                            const ResidualBase& base, bool isotropic_output) {
   formats::NormalizationSpec n;
-  if (!relative) return n;
+  if (!relative) {
+    if (base.constant_velocity) throw std::runtime_error("a residual base needs relative normalisation");
+    return n;
+  }
   n.relative_to_last = true;
   Stats(past, past, true, &n.input_mean, &n.input_std);
-  Stats(future, past, true, &n.output_mean, &n.output_std);
+  if (base.constant_velocity) {
+    // future - base + last = the residual, with the stats' own "- last".
+    Matrix resid = future - ResidualBaseForecast(base, past, 0, static_cast<uint32_t>(future.cols() / 2));
+    for (Eigen::Index k = 0; k < resid.cols(); ++k) resid.col(k) += past.col(past.cols() - 2 + (k & 1));
+    Stats(resid, past, true, &n.output_mean, &n.output_std);
+  } else {
+    Stats(future, past, true, &n.output_mean, &n.output_std);
+  }
+  if (isotropic_output) {
+    const float sd = std::sqrt(0.5f * (n.output_std[0] * n.output_std[0] + n.output_std[1] * n.output_std[1]));
+    n.output_std = {sd, sd};
+  }
   return n;
 }
 
@@ -74,7 +106,18 @@ Matrix NormalizeInputs(const formats::NormalizationSpec& n, const Matrix& past) 
   return out;
 }
 
-Matrix NormalizeTargets(const formats::NormalizationSpec& n, const Matrix& past, const Matrix& future) {
+Matrix NormalizeTargets(const formats::NormalizationSpec& n, const Matrix& past, const Matrix& future,
+                        const ResidualBase& base, uint32_t first_step) {
+  if (base.constant_velocity) {
+    // The residual r = future - base; normalised as (r - mean) / std (the base already holds ref).
+    const Matrix r = future - ResidualBaseForecast(base, past, first_step, static_cast<uint32_t>(future.cols() / 2));
+    Matrix out(r.rows(), r.cols());
+    for (Eigen::Index k = 0; k < r.cols(); ++k) {
+      const int c = static_cast<int>(k & 1);
+      out.col(k) = (r.col(k).array() - n.output_mean[c]) / n.output_std[c];
+    }
+    return out;
+  }
   Matrix out(future.rows(), future.cols());
   for (Eigen::Index r = 0; r < future.rows(); ++r) {
     float ref[2];
@@ -87,7 +130,16 @@ Matrix NormalizeTargets(const formats::NormalizationSpec& n, const Matrix& past,
   return out;
 }
 
-Matrix DenormalizeOutputs(const formats::NormalizationSpec& n, const Matrix& past, const Matrix& out) {
+Matrix DenormalizeOutputs(const formats::NormalizationSpec& n, const Matrix& past, const Matrix& out,
+                          const ResidualBase& base, uint32_t first_step) {
+  if (base.constant_velocity) {
+    Matrix p = ResidualBaseForecast(base, past, first_step, static_cast<uint32_t>(out.cols() / 2));
+    for (Eigen::Index k = 0; k < out.cols(); ++k) {
+      const int c = static_cast<int>(k & 1);
+      p.col(k).array() += out.col(k).array() * n.output_std[c] + n.output_mean[c];
+    }
+    return p;
+  }
   Matrix p(out.rows(), out.cols());
   for (Eigen::Index r = 0; r < out.rows(); ++r) {
     float ref[2];

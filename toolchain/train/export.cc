@@ -88,6 +88,15 @@ RoundTrip CheckWithRuntime(const std::vector<uint8_t>& model, const CnnForecaste
 
 ExportResult ExportCheckpoint(const std::string& checkpoint, const std::string& out, double tolerance) {
   const CnnCheckpoint ck = LoadCheckpoint(checkpoint);
+  if (ck.best.residual.constant_velocity) {
+    // formats::NormalizationSpec has no residual_base / velocity_span yet (they come with the
+    // runtime change on branch speed); writing the file without them would make the runtime
+    // forecast the residual as if it were the position.
+    throw std::runtime_error(checkpoint + ": the network forecasts a residual on constant velocity (span " +
+                             std::to_string(ck.best.residual.velocity_span) +
+                             "), which this runtime's model format cannot express yet; retrain with "
+                             "--residual none to export, or export with a trajcast that has Normalization.residual_base");
+  }
   formats::ModelSpec spec = ck.best.ToModelSpec();
   const Json& h = ck.header;
   spec.provenance.tool_version = kToolVersion;

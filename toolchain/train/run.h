@@ -15,7 +15,20 @@
 //   "horizon_block", "blocks": ["t25-30", ...], "best_method",
 //   "methods": {name: {"mse", "ade", "fde", "per_step_rmse": [horizon], "block_mse": [blocks],
 //                      "median_displacement", "p90_displacement", "windows", "seconds",
-//                      ("block_mse_sum" for cnn_independent), ("training" for CNNs)}}}
+//                      ("block_mse_sum" for cnn_independent), ("training" for CNNs)}},
+//   "intervals" (train, eval) or "crossval" (--folds, on the pooled out-of-fold windows):
+//     {"windows", "sequences", "resamples", "interval",
+//      "methods": {name: {"mse"|"ade"|"fde": {"mean", "lo", "hi"},
+//                         "minus_kalman": {"mse"|"ade"|"fde": {"mean", "lo", "hi"}} (paired),
+//                         "ade_over_constant_velocity": {"mean", "lo", "hi"}}}},
+//   "folds" (--folds): per fold its sequences, counts and every method's test metrics}
+//
+// Protocol: test windows are cut at stride beta from the test sequences whatever --stride is,
+// and the split is made on those windows, so no sequence changes part with --stride; --stride
+// applies to the training and validation sequences only. --split random with --stride < beta is
+// refused (overlapping windows would straddle the parts). Methods: every baseline, cnn_<strategy>,
+// and cnn_joint_paper (the paper's network, raw pixels, batch 3, lr 1e-4, on stride-beta windows
+// of the same training sequences) unless --no-paper-row or --config paper.
 #ifndef TRAJCAST_TOOLCHAIN_TRAIN_RUN_H_
 #define TRAJCAST_TOOLCHAIN_TRAIN_RUN_H_
 
@@ -33,15 +46,42 @@
 
 namespace trajcast::train {
 
+constexpr uint32_t kDefaultTrainStride = 5;
+
+// Defaults chosen by 5-fold cross-validation on the KITTI tracks (README, toolchain/train).
+inline CnnTrainOptions DefaultCnnOptions() {
+  CnnTrainOptions o;
+  o.cnn.filters = {16, 32, 64};
+  o.cnn.dense = {64};
+  o.batch = 16;
+  o.lr = 1e-3f;
+  o.epochs = 30;
+  o.patience = 6;
+  o.residual.constant_velocity = true;
+  o.residual.velocity_span = 1;
+  o.isotropic_loss = true;
+  o.weight_decay = 1e-4f;
+  return o;
+}
+
 struct TrainSettings {
   std::string tracks, out;
-  std::vector<CnnStrategy> strategies{CnnStrategy::kJoint, CnnStrategy::kIndependent, CnnStrategy::kIterative};
-  uint32_t alpha = 25, beta = 50, stride = 50;
+  std::vector<CnnStrategy> strategies{CnnStrategy::kJoint};
+  uint32_t alpha = 25, beta = 50, stride = kDefaultTrainStride;
   SplitOptions split;
-  CnnTrainOptions cnn;  // cnn.relative is --normalize relative; cnn.seed = split.seed
+  CnnTrainOptions cnn = DefaultCnnOptions();  // cnn.relative is --normalize relative; cnn.seed = split.seed
   std::string config = "default";  // or "paper"
   bool resume = false, overwrite = false, plots = true, progress = true;
+  uint32_t folds = 0;      // >= 2: K-fold cross-validation by sequence (RunCrossVal)
+  bool paper_row = true;   // also train cnn_joint_paper beside the chosen configuration
+  uint32_t bootstrap = 2000;  // resamples for the intervals
 };
+
+// The defaults (TrainSettings{}) and the paper's configuration (--config paper: the paper's
+// network, raw pixels, random split, stride beta, batch 3, lr 1e-4, none of the options below).
+TrainSettings PaperSettings(TrainSettings s);
+// The paper's CNN training options with epochs, patience, threads, seed, report_block of `base`.
+CnnTrainOptions PaperCnnOptions(const CnnTrainOptions& base);
 
 // Throws std::runtime_error naming the flag when settings are invalid.
 void ValidateSettings(const TrainSettings& s);
@@ -49,7 +89,12 @@ nlohmann::json SettingsToJson(const TrainSettings& s);
 
 // Runs everything; tables go to `out`, the progress bar to stderr (when s.progress).
 // Returns the report (also written to DIR/report.json).
+// With s.folds >= 2 it is RunCrossVal.
 nlohmann::json RunTrain(const TrainSettings& s, std::ostream& out);
+// K-fold cross-validation by sequence: per fold, everything RunTrain fits, on that fold's
+// sequences as test (validation from the others); DIR/fold<k>/ holds each fold's checkpoints, and
+// report.json the pooled out-of-fold metrics with intervals.
+nlohmann::json RunCrossVal(const TrainSettings& s, std::ostream& out);
 
 // Evaluates every method saved in run_dir on the windows of `tracks` (all of them are test
 // windows), writing out_dir/report.json (same format) and the error-vs-horizon plot.

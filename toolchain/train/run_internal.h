@@ -6,17 +6,58 @@
 #include <nlohmann/json.hpp>
 
 #include <cstdint>
+#include <iosfwd>
 #include <map>
 #include <string>
 #include <vector>
 
+#include "toolchain/train/baselines.h"
 #include "toolchain/train/cnn_model.h"
 #include "toolchain/train/metrics.h"
+#include "toolchain/train/run.h"
 #include "toolchain/train/windows.h"
 
 namespace trajcast::train::internal {
 
 using Json = nlohmann::json;
+
+// ---- run.cc
+double Now();                        // steady clock, seconds
+std::string FormatDuration(double s);  // "1h02m", "3m05s", "42s"
+
+// The fixed protocol: test windows at stride beta (the split is made on them, so sequences stay
+// in their part whatever --stride is); training and validation windows at --stride from the
+// training and validation sequences only.
+struct Protocol {
+  std::string sha;                    // of the tracks file
+  WindowCounts counts;                // of the stride-beta windows
+  std::vector<Window> test_windows;   // stride beta
+  std::vector<Window> train_windows;  // stride --stride (a copy of test_windows when it is beta)
+};
+Protocol CutProtocol(const TrainSettings& s);
+
+struct PartData {
+  TrainData data;                     // train and val at --stride
+  TrainData paper;                    // train and val at stride beta (the paper's row)
+  Matrix test_past, test_future;
+  std::vector<size_t> train_idx, val_idx;  // into train_windows (test_windows under --split random)
+  std::vector<size_t> test_idx;            // into test_windows
+};
+PartData MakePartData(const TrainSettings& s, const Protocol& p, const Split& split);
+
+struct Evaluated;
+struct FoldOutcome;
+// Fits every baseline, trains every CNN (and the paper's row when s.paper_row), scores all on
+// the test windows; checkpoints and baselines.json go to dir.
+FoldOutcome FitAndScore(const TrainSettings& s, const PartData& d, const std::string& dir, const Json& run_info,
+                        std::ostream& out);
+
+// ---- crossval.cc
+// Per method: mean and cluster-bootstrap interval of MSE, ADE, FDE; the paired difference to the
+// Kalman filter; ADE over constant velocity's (format in run.h).
+Json IntervalTable(const std::map<std::string, Matrix>& pred, const Matrix& truth,
+                   const std::vector<std::string>& cluster, uint32_t resamples, uint64_t seed);
+void PrintIntervalTable(const Json& table, std::ostream& out, const std::string& title);
 
 // ---- settings.cc
 // What must not change for --resume: everything but epochs, patience, threads, strategies.
@@ -34,6 +75,13 @@ struct Evaluated {  // one method on the test windows
 Json MethodJson(const Evaluated& e);
 // best_method, and the independent CNN's block_mse_sum.
 void FinishReport(Json* report, const std::map<std::string, Evaluated>& results);
+
+struct FoldOutcome {
+  std::map<std::string, Evaluated> results;  // every method on the test windows
+  Baselines baselines;
+  std::map<std::string, Json> headers;   // strategy name -> checkpoint header (plots)
+  std::map<std::string, Json> training;  // method -> training summary (report.json)
+};
 
 // ---- plots.cc (each appends the paths it wrote to *written)
 // learning_<strategy>.png, and fig4b_joint_blocks.png or fig5_independent.png, from a checkpoint header.

@@ -22,6 +22,26 @@ void ValidateSettings(const TrainSettings& s) {
   }
   if (s.alpha < 3) throw std::runtime_error("--alpha must be at least 3 (constant acceleration and Kalman need 3 steps)");
   if (s.stride == 0) throw std::runtime_error("--stride must be at least 1");
+  if (s.split.mode == SplitMode::kRandom && s.stride < s.beta) {
+    throw std::runtime_error("--split random with --stride " + std::to_string(s.stride) + " < beta " +
+                             std::to_string(s.beta) + ": overlapping windows of one track would straddle train and "
+                             "test; use --split sequence (or --folds), or --stride " + std::to_string(s.beta));
+  }
+  if (s.folds == 1) throw std::runtime_error("--folds must be at least 2 (or 0 for one split)");
+  if (s.folds >= 2 && s.split.mode == SplitMode::kRandom) {
+    throw std::runtime_error("--folds splits by sequence; drop --split random");
+  }
+  if (s.folds >= 2 && s.resume) throw std::runtime_error("--resume is not supported with --folds");
+  if (s.bootstrap < 100) throw std::runtime_error("--bootstrap needs at least 100 resamples");
+  if (s.cnn.residual.constant_velocity) {
+    if (!s.cnn.relative) throw std::runtime_error("--residual cv needs --normalize relative");
+    if (s.cnn.residual.velocity_span == 0 || s.cnn.residual.velocity_span >= s.alpha) {
+      throw std::runtime_error("--velocity-span must be in [1, alpha)");
+    }
+  }
+  if (!(s.cnn.weight_decay >= 0) || !std::isfinite(s.cnn.weight_decay)) {
+    throw std::runtime_error("--weight-decay must be >= 0");
+  }
   if (s.strategies.empty()) throw std::runtime_error("--strategy: nothing to train");
   if (!(s.split.test_fraction > 0 && s.split.test_fraction < 1)) throw std::runtime_error("--test-fraction must be in (0, 1)");
   if (!(s.split.val_fraction > 0 && s.split.val_fraction < 1)) throw std::runtime_error("--val-fraction must be in (0, 1)");
@@ -68,7 +88,38 @@ Json SettingsToJson(const TrainSettings& s) {
           {"dense", s.cnn.cnn.dense},
           {"activation", s.cnn.cnn.activation == nn::Activation::kRelu ? "relu" : "linear"},
           {"iterative_offsets", s.cnn.iterative_offsets},
-          {"threads", s.cnn.threads}};
+          {"threads", s.cnn.threads},
+          {"residual", s.cnn.residual.constant_velocity ? "cv" : "none"},
+          {"velocity_span", s.cnn.residual.velocity_span},
+          {"loss", s.cnn.isotropic_loss ? "isotropic" : "per_axis"},
+          {"weight_decay", s.cnn.weight_decay},
+          {"flip", s.cnn.flip},
+          {"folds", s.folds},
+          {"paper_row", s.paper_row},
+          {"bootstrap", s.bootstrap}};
+}
+
+CnnTrainOptions PaperCnnOptions(const CnnTrainOptions& base) {
+  CnnTrainOptions o;  // the paper's network and training: CnnTrainOptions' own defaults
+  o.relative = false;
+  o.batch = 3;
+  o.lr = 1e-4f;
+  o.epochs = base.epochs;
+  o.patience = base.patience;
+  o.threads = base.threads;
+  o.seed = base.seed;
+  o.report_block = base.report_block;
+  o.blocks = base.blocks;
+  return o;
+}
+
+TrainSettings PaperSettings(TrainSettings s) {
+  const CnnTrainOptions paper = PaperCnnOptions(s.cnn);
+  s.cnn = paper;
+  s.config = "paper";
+  s.split.mode = SplitMode::kRandom;
+  s.stride = s.beta;
+  return s;
 }
 
 namespace internal {
@@ -79,6 +130,8 @@ Json Fingerprint(const Json& settings, const std::string& sha) {
   f.erase("patience");
   f.erase("threads");
   f.erase("strategies");
+  f.erase("bootstrap");
+  f.erase("paper_row");
   f["tracks_sha256"] = sha;
   return f;
 }

@@ -50,7 +50,8 @@ void FinishReport(Json* report, const std::map<std::string, Evaluated>& results)
 const std::vector<std::string>& MethodOrder() {
   static const std::vector<std::string> order{"mean", "last_value", "linear_regression", "decision_tree",
                                               "constant_velocity", "constant_acceleration", "kalman",
-                                              "cnn_joint", "cnn_independent", "cnn_iterative"};
+                                              "ridge_cv_residual", "smoothed_cv", "smoothed_ca",
+                                              "cnn_joint", "cnn_independent", "cnn_iterative", "cnn_joint_paper"};
   return order;
 }
 
@@ -96,7 +97,9 @@ void PrintTables(const Json& report, std::ostream& out) {
       {"linear_regression", "Linear regression"}, {"mean", "Mean"},
       {"cnn_independent", "Independent CNN (mean of blocks)"}, {"cnn_joint", "Joint CNN"},
       {"constant_velocity", "+ Constant velocity"}, {"constant_acceleration", "+ Constant acceleration"},
-      {"kalman", "+ Kalman filter (CV)"},         {"cnn_iterative", "+ Iterative CNN"}};
+      {"kalman", "+ Kalman filter (CV)"},         {"cnn_iterative", "+ Iterative CNN"},
+      {"ridge_cv_residual", "+ Ridge on the CV residual"}, {"smoothed_cv", "+ Smoothed constant velocity"},
+      {"smoothed_ca", "+ Smoothed constant acceleration"}, {"cnn_joint_paper", "Joint CNN, paper's configuration"}};
   for (const auto& [key, label] : rows) {
     if (!methods.contains(key)) continue;
     const Json& m = methods.at(key);

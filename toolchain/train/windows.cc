@@ -82,7 +82,138 @@ void TakeGroups(const std::vector<std::string>& order, const std::map<std::strin
   }
 }
 
+// Constant-velocity MSE (last two past steps) of one window: how much it moves in a way the
+// simplest forecaster misses.
+double CvMse(const Window& w, uint32_t alpha) {
+  const size_t beta = w.xy.size() / 2;
+  if (alpha < 2 || alpha >= beta) return 0;
+  double se = 0;
+  for (int c = 0; c < 2; ++c) {
+    const double p = w.xy[2 * (alpha - 1) + c], v = p - w.xy[2 * (alpha - 2) + c];
+    for (size_t t = alpha; t < beta; ++t) {
+      const double e = p + static_cast<double>(t - alpha + 1) * v - w.xy[2 * t + c];
+      se += e * e;
+    }
+  }
+  return se / static_cast<double>(2 * (beta - alpha));
+}
+
+double MeanCvMse(const std::vector<Window>& windows, const std::map<std::string, std::vector<size_t>>& groups,
+                 const std::vector<std::string>& names, uint32_t alpha) {
+  double s = 0;
+  size_t n = 0;
+  for (const auto& name : names) {
+    for (size_t i : groups.at(name)) s += CvMse(windows[i], alpha), ++n;
+  }
+  return n ? s / static_cast<double>(n) : 0.0;
+}
+
+// Draws kValidationDraws seeded orders of `pool` (always leaving one sequence for training), takes
+// about `target` windows of whole sequences from each, and keeps the draw whose validation windows
+// move most like the training windows: |log(val CV MSE / train CV MSE)| smallest. A validation set
+// of parked cars would otherwise select the network that predicts no motion.
+std::set<std::string> ChooseValidation(const std::vector<Window>& windows,
+                                       const std::map<std::string, std::vector<size_t>>& groups,
+                                       const std::vector<std::string>& pool, const SplitOptions& options,
+                                       double target, double* motion_ratio) {
+  constexpr int kValidationDraws = 16;
+  std::set<std::string> best;
+  double best_score = INFINITY, best_ratio = NAN;
+  for (int d = 0; d < kValidationDraws; ++d) {
+    std::vector<size_t> perm(pool.size());
+    for (size_t i = 0; i < perm.size(); ++i) perm[i] = i;
+    uint64_t st = options.seed ^ (static_cast<uint64_t>(d) * 0x9E3779B97F4A7C15ull);
+    SeededShuffle(&perm, d == 0 ? options.seed : SplitMix64(&st));
+    std::vector<std::string> order;
+    for (size_t i : perm) order.push_back(pool[i]);
+    std::vector<std::string> candidates(order.begin(), order.end() - 1);
+    std::set<std::string> val;
+    size_t n_val = 0;
+    TakeGroups(candidates, groups, target, &val, &n_val);
+    std::vector<std::string> vs(val.begin(), val.end()), ts;
+    for (const auto& n : pool) {
+      if (!val.count(n)) ts.push_back(n);
+    }
+    const double v = MeanCvMse(windows, groups, vs, options.alpha), t = MeanCvMse(windows, groups, ts, options.alpha);
+    const double ratio = t > 0 ? v / t : 1.0;
+    const double score = ratio > 0 ? std::abs(std::log(ratio)) : INFINITY;
+    if (score < best_score || best.empty()) {
+      best_score = score;
+      best_ratio = ratio;
+      best = std::move(val);
+    }
+  }
+  if (motion_ratio) *motion_ratio = best_ratio;
+  return best;
+}
+
 }  // namespace
+
+std::vector<std::vector<std::string>> FoldSequences(const std::vector<Window>& windows, uint32_t folds,
+                                                    uint64_t seed) {
+  std::map<std::string, size_t> count;
+  for (const auto& w : windows) ++count[w.sequence];
+  if (folds < 2) throw std::runtime_error("--folds must be at least 2");
+  if (count.size() < static_cast<size_t>(folds) + 2) {
+    throw std::runtime_error("--folds " + std::to_string(folds) + " needs windows from at least " +
+                             std::to_string(folds + 2) + " sequences, got " + std::to_string(count.size()));
+  }
+  std::vector<std::string> names;
+  for (const auto& [n, c] : count) names.push_back(n);
+  std::vector<size_t> perm(names.size());
+  for (size_t i = 0; i < perm.size(); ++i) perm[i] = i;
+  SeededShuffle(&perm, seed ^ 0xF01D5ull);
+  // Largest first (ties in the seeded order), each to the fold that holds the fewest windows.
+  std::stable_sort(perm.begin(), perm.end(), [&](size_t a, size_t b) { return count[names[a]] > count[names[b]]; });
+  std::vector<std::vector<std::string>> out(folds);
+  std::vector<size_t> held(folds, 0);
+  for (size_t i : perm) {
+    const size_t f = static_cast<size_t>(std::min_element(held.begin(), held.end()) - held.begin());
+    out[f].push_back(names[i]);
+    held[f] += count[names[i]];
+  }
+  for (auto& f : out) std::sort(f.begin(), f.end());
+  return out;
+}
+
+Split FoldSplit(const std::vector<Window>& windows, const std::vector<std::vector<std::string>>& folds, uint32_t fold,
+                const SplitOptions& options) {
+  if (fold >= folds.size()) throw std::runtime_error("fold out of range");
+  std::map<std::string, std::vector<size_t>> groups;
+  for (size_t i = 0; i < windows.size(); ++i) groups[windows[i].sequence].push_back(i);
+  const std::set<std::string> test(folds[fold].begin(), folds[fold].end());
+  std::vector<std::string> rest;
+  size_t n_rest = 0;
+  for (const auto& [name, members] : groups) {
+    if (!test.count(name)) rest.push_back(name), n_rest += members.size();
+  }
+  if (rest.size() < 2) throw std::runtime_error("fold " + std::to_string(fold) + " leaves fewer than 2 sequences");
+  SplitOptions o = options;
+  o.seed = options.seed + 7919 * (fold + 1);
+  Split s;
+  const std::set<std::string> val =
+      ChooseValidation(windows, groups, rest, o, options.val_fraction * static_cast<double>(n_rest), &s.val_motion_ratio);
+  for (const auto& [name, members] : groups) {
+    auto* part = test.count(name) ? &s.test : val.count(name) ? &s.val : &s.train;
+    auto* names_of = test.count(name) ? &s.test_sequences : val.count(name) ? &s.val_sequences : &s.train_sequences;
+    part->insert(part->end(), members.begin(), members.end());
+    names_of->push_back(name);
+  }
+  std::sort(s.train.begin(), s.train.end());
+  std::sort(s.val.begin(), s.val.end());
+  std::sort(s.test.begin(), s.test.end());
+  if (s.train.empty() || s.val.empty() || s.test.empty()) throw std::runtime_error("fold split left a part empty");
+  return s;
+}
+
+std::vector<size_t> WindowsOfSequences(const std::vector<Window>& windows, const std::vector<std::string>& sequences) {
+  const std::set<std::string> keep(sequences.begin(), sequences.end());
+  std::vector<size_t> out;
+  for (size_t i = 0; i < windows.size(); ++i) {
+    if (keep.count(windows[i].sequence)) out.push_back(i);
+  }
+  return out;
+}
 
 Split SplitWindows(const std::vector<Window>& windows, const SplitOptions& options) {
   if (!(options.test_fraction > 0 && options.test_fraction < 1)) {
@@ -124,7 +255,7 @@ Split SplitWindows(const std::vector<Window>& windows, const SplitOptions& optio
     std::vector<std::string> order;
     for (size_t i : perm) order.push_back(names[i]);
     std::set<std::string> test, val;
-    size_t n_test = 0, n_val = 0;
+    size_t n_test = 0;
     // Always leave two sequences for training and validation.
     std::vector<std::string> test_order(order.begin(), order.end() - 2);
     TakeGroups(test_order, groups, options.test_fraction * static_cast<double>(windows.size()), &test, &n_test);
@@ -132,8 +263,8 @@ Split SplitWindows(const std::vector<Window>& windows, const SplitOptions& optio
     for (const auto& n : order) {
       if (!test.count(n)) rest.push_back(n);
     }
-    std::vector<std::string> val_order(rest.begin(), rest.end() - 1);
-    TakeGroups(val_order, groups, options.val_fraction * static_cast<double>(windows.size() - n_test), &val, &n_val);
+    val = ChooseValidation(windows, groups, rest, options, options.val_fraction * static_cast<double>(windows.size() - n_test),
+                           &s.val_motion_ratio);
     for (const auto& [name, members] : groups) {
       auto* part = test.count(name) ? &s.test : val.count(name) ? &s.val : &s.train;
       auto* names_of = test.count(name) ? &s.test_sequences : val.count(name) ? &s.val_sequences : &s.train_sequences;

@@ -7,6 +7,7 @@
 #ifndef TRAJCAST_TOOLCHAIN_TRAIN_WINDOWS_H_
 #define TRAJCAST_TOOLCHAIN_TRAIN_WINDOWS_H_
 
+#include <cmath>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -39,6 +40,7 @@ struct SplitOptions {
   double test_fraction = 0.2;  // of all windows
   double val_fraction = 0.15;  // of the windows left for training
   uint64_t seed = 1;
+  uint32_t alpha = 25;  // for the validation motion check (constant-velocity error of the future)
 };
 
 // Indices into the window list. kSequence: whole sequences go to test, then (of the rest) to
@@ -49,8 +51,23 @@ struct SplitOptions {
 struct Split {
   std::vector<size_t> train, val, test;
   std::vector<std::string> train_sequences, val_sequences, test_sequences;  // sorted, unique
+  // kSequence and folds: validation windows' constant-velocity MSE over the training windows'
+  // (of the 16 seeded draws of validation sequences, the one closest to 1 is kept); NaN for kRandom.
+  double val_motion_ratio = NAN;
 };
 Split SplitWindows(const std::vector<Window>& windows, const SplitOptions& options);
+
+// K-fold cross-validation by sequence: the sequences dealt into `folds` groups of about equal
+// window counts (seeded order, largest sequence first, each to the group holding fewest windows).
+// Throws when there are fewer than folds + 2 sequences.
+std::vector<std::vector<std::string>> FoldSequences(const std::vector<Window>& windows, uint32_t folds,
+                                                    uint64_t seed);
+// Fold `fold`: its sequences are the test part; validation sequences come from the others (about
+// val_fraction of their windows, the motion check above); the rest train.
+Split FoldSplit(const std::vector<Window>& windows, const std::vector<std::vector<std::string>>& folds, uint32_t fold,
+                const SplitOptions& options);
+// Indices of the windows whose sequence is listed (in window order).
+std::vector<size_t> WindowsOfSequences(const std::vector<Window>& windows, const std::vector<std::string>& sequences);
 
 // Deterministic across platforms (std::shuffle is not): Fisher-Yates on a splitmix64 stream.
 void SeededShuffle(std::vector<size_t>* v, uint64_t seed);
