@@ -1,0 +1,101 @@
+// Pieces of `train` / `eval` shared by run.cc, settings.cc, tables.cc and plots.cc (internal to
+// trajcast_train; the API is run.h).
+#ifndef TRAJCAST_TOOLCHAIN_TRAIN_RUN_INTERNAL_H_
+#define TRAJCAST_TOOLCHAIN_TRAIN_RUN_INTERNAL_H_
+
+#include <nlohmann/json.hpp>
+
+#include <cstdint>
+#include <iosfwd>
+#include <map>
+#include <string>
+#include <vector>
+
+#include "toolchain/train/baselines.h"
+#include "toolchain/train/cnn_model.h"
+#include "toolchain/train/metrics.h"
+#include "toolchain/train/run.h"
+#include "toolchain/train/windows.h"
+
+namespace trajcast::train::internal {
+
+using Json = nlohmann::json;
+
+// ---- run.cc
+double Now();                        // steady clock, seconds
+std::string FormatDuration(double s);  // "1h02m", "3m05s", "42s"
+
+// The fixed protocol: test windows at stride beta (the split is made on them, so sequences stay
+// in their part whatever --stride is); training and validation windows at --stride from the
+// training and validation sequences only.
+struct Protocol {
+  std::string sha;                    // of the tracks file
+  WindowCounts counts;                // of the stride-beta windows
+  std::vector<Window> test_windows;   // stride beta
+  std::vector<Window> train_windows;  // stride --stride (a copy of test_windows when it is beta)
+};
+Protocol CutProtocol(const TrainSettings& s);
+
+struct PartData {
+  TrainData data;                     // train and val at --stride
+  TrainData paper;                    // train and val at stride beta (the paper's row)
+  Matrix test_past, test_future;
+  std::vector<size_t> train_idx, val_idx;  // into train_windows (test_windows under --split random)
+  std::vector<size_t> test_idx;            // into test_windows
+};
+PartData MakePartData(const TrainSettings& s, const Protocol& p, const Split& split);
+
+struct Evaluated;
+struct FoldOutcome;
+// Fits every baseline, trains every CNN (and the paper's row when s.paper_row), scores all on
+// the test windows; checkpoints and baselines.json go to dir.
+FoldOutcome FitAndScore(const TrainSettings& s, const PartData& d, const std::string& dir, const Json& run_info,
+                        std::ostream& out);
+
+// ---- crossval.cc
+// Per method: mean and cluster-bootstrap interval of MSE, ADE, FDE; the paired difference to the
+// Kalman filter; ADE over constant velocity's (format in run.h).
+Json IntervalTable(const std::map<std::string, Matrix>& pred, const Matrix& truth,
+                   const std::vector<std::string>& cluster, uint32_t resamples, uint64_t seed);
+void PrintIntervalTable(const Json& table, std::ostream& out, const std::string& title);
+
+// ---- settings.cc
+// What must not change for --resume: everything but epochs, patience, threads, strategies.
+Json Fingerprint(const Json& settings, const std::string& sha);
+
+// ---- tables.cc
+std::string BlockLabel(uint32_t alpha, uint32_t first, uint32_t last);  // "t25-30"
+std::vector<std::string> BlockLabels(uint32_t alpha, uint32_t horizon, uint32_t block);
+
+struct Evaluated {  // one method on the test windows
+  Matrix pred;
+  Metrics metrics;
+  double seconds = 0;
+};
+Json MethodJson(const Evaluated& e);
+// best_method, and the independent CNN's block_mse_sum.
+void FinishReport(Json* report, const std::map<std::string, Evaluated>& results);
+
+struct FoldOutcome {
+  std::map<std::string, Evaluated> results;  // every method on the test windows
+  Baselines baselines;
+  std::map<std::string, Json> headers;   // strategy name -> checkpoint header (plots)
+  std::map<std::string, Json> training;  // method -> training summary (report.json)
+};
+
+// ---- plots.cc (each appends the paths it wrote to *written)
+// learning_<strategy>.png, and fig4b_joint_blocks.png or fig5_independent.png, from a checkpoint header.
+void PlotLearning(const std::string& dir, const std::string& strategy, const Json& header,
+                  std::vector<std::string>* written);
+// learning_curves.png: validation MSE in pixels of every strategy (Fig. 4a analogue).
+void PlotStrategies(const std::string& dir, const std::map<std::string, Json>& headers,
+                    std::vector<std::string>* written);
+// error_vs_horizon.png from a report.
+void PlotErrorVsHorizon(const std::string& dir, const Json& report, std::vector<std::string>* written);
+// fig3_trajectory.png: one test window, past / truth / every forecast (rows of 2*horizon).
+void PlotTrajectory(const std::string& dir, const Window& w, const std::string& title_suffix, uint32_t alpha,
+                    const std::map<std::string, Matrix>& forecasts, std::vector<std::string>* written);
+
+}  // namespace trajcast::train::internal
+
+#endif  // TRAJCAST_TOOLCHAIN_TRAIN_RUN_INTERNAL_H_
