@@ -6,7 +6,7 @@ find_package(OpenCV 4 REQUIRED COMPONENTS core imgproc imgcodecs videoio video d
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(Threads REQUIRED)
 
-add_executable(trajcast main.cc)
+add_executable(trajcast main.cc cli/merge.cc)  # merge: tracks CSVs only (formats)
 target_include_directories(trajcast PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(trajcast PRIVATE CLI11::CLI11 nlohmann_json::nlohmann_json trajcast_formats trajcast_runtime)
 trajcast_set_warnings(trajcast)

@@ -220,7 +220,7 @@ TEST_SUITE("bootstrap.pipeline") {
       CHECK(s.tp + s.fp == 0);
       const auto file = tb::ToTracksFile(r);
       CHECK(file.tracks.size() == 4);
-      CHECK(file.tracks[3].track_id == 3);
+      CHECK(file.tracks[3].track_id == 4);  // window 1 x max_vehicles 3 + rank 1
       CHECK(file.tracks[0].sequence == "frames");
       // The CSV round-trips through the shared parser.
       const auto back = trajcast::formats::ParseTracksCsv(trajcast::formats::FormatTracksCsv(file), "out");

@@ -234,6 +234,10 @@ void CheckOptions(const BootstrapOptions& o) {
   if (o.mil.init_radius < 1) throw std::runtime_error("--mil-pos-radius must be >= 1");
   if (o.mil.max_negatives < 4) throw std::runtime_error("--mil-negatives must be >= 4");
   if (o.threads < 1) throw std::runtime_error("--threads must be >= 1");
+  if (o.first_frame < 0) throw std::runtime_error("--frames: the first frame must be >= 0");
+  if (o.end_frame >= 0 && o.end_frame < o.first_frame) {
+    throw std::runtime_error("--frames A:B: B must be >= A");
+  }
   CheckFailureTestParams(o.failure);
   if (2 * o.failure.frames > o.beta + 1) throw std::runtime_error("--kl-frames must be at most (beta + 1) / 2");
 }
@@ -286,7 +290,6 @@ BootstrapResult RunBootstrap(const BootstrapOptions& o, Detector& detector) {
   WindowFrames wf;
   bool window_open = false;
   bool window_empty = false;
-  int64_t next_id = 0;
   Progress progress(o.progress, src.estimated_frames());
   Prefetcher prefetch(src, o.prefetch);
   cv::Mat gray, small;
@@ -317,10 +320,13 @@ BootstrapResult RunBootstrap(const BootstrapOptions& o, Detector& detector) {
     r.frames = item.index + 1;
     const int pos = static_cast<int>(item.index % span);
 
-    if (pos == 0) {
+    if (pos == 0 && o.end_frame >= 0 && item.index >= o.end_frame) break;  // past the shard
+    if (pos == 0 && item.index < o.first_frame) {
+      window_open = false;  // a window of an earlier shard: decoded, not processed
+    } else if (pos == 0) {
       // ---- a new window: detect once, select, start MIL on each vehicle ----
       ++r.windows;
-      const int window = r.windows - 1;
+      const int window = static_cast<int>(item.index / span);
       active.clear();
       window_open = true;
       const auto td = Clock::now();
@@ -335,9 +341,11 @@ BootstrapResult RunBootstrap(const BootstrapOptions& o, Detector& detector) {
       }
       const auto tt = Clock::now();
       const cv::Mat& tf = tracking_frame(frame);
-      for (const Detection& d : dets) {
+      for (size_t j = 0; j < dets.size(); ++j) {
+        const Detection& d = dets[j];
         Active a;
-        a.track.track_id = next_id++;
+        // Ids from the window alone, so that shards agree with a whole run (bootstrap.h).
+        a.track.track_id = static_cast<int64_t>(window) * o.selection.max_vehicles + static_cast<int64_t>(j);
         a.track.window = window;
         a.track.start_frame = item.index;
         a.track.cls = d.cls;
@@ -459,11 +467,7 @@ BootstrapResult RunBootstrap(const BootstrapOptions& o, Detector& detector) {
          " of " + std::to_string(span) + " frames; it is dropped" +
          (r.windows == 1 ? " (the video is shorter than one window: no trajectories)" : ""));
     --r.windows;
-    if (active.empty()) {
-      if (r.windows_without_vehicles > 0 && window_empty) --r.windows_without_vehicles;
-    } else {
-      next_id -= static_cast<int64_t>(active.size());  // ids stay dense over the kept tracks
-    }
+    if (active.empty() && r.windows_without_vehicles > 0 && window_empty) --r.windows_without_vehicles;
   }
   r.seconds_total = Seconds(t_start, Clock::now());
   return r;

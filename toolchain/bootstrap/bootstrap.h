@@ -7,6 +7,13 @@
 // at t_k, then beta MIL boxes). A window the video ends inside is dropped (warning), so a video
 // shorter than beta + 1 frames yields a valid tracks CSV with a header and no rows.
 //
+// Shards (`--frames A:B`): only the windows whose start t_k is in [A, B) are processed (B < 0: to
+// the end); a window that starts inside the range runs to its own end even past B. Track ids are
+// k * max_vehicles + j (window k, j-th selected vehicle), so they depend on the window alone: the
+// shards of a video, concatenated, give the same tracks (ids, boxes, verdicts) as one run over the
+// whole video. Frames before the first window of the range are decoded and skipped (no seeking,
+// which is not frame-exact in every container); reading stops at the first window start >= B.
+//
 // Speed: MIL runs on a grey, `track_scale`-downscaled copy of the frame, with its search radius
 // (`mil_search`, in downscaled pixels) and its Haar feature count as parameters. Frames are decoded
 // ahead in a thread of their own. The trackers of one frame run one after the other, because
@@ -78,6 +85,8 @@ struct BootstrapOptions {
   std::string review_dir;     // empty: no review output
   bool progress = true;       // progress bar on stderr (warnings are printed either way)
   std::string sequence;       // the tracks CSV `sequence`; empty: the video's file stem
+  int64_t first_frame = 0;    // process the windows that start in [first_frame, end_frame)
+  int64_t end_frame = -1;     // -1: to the end of the video
 };
 
 // Validates options that need no file; throws std::runtime_error naming the flag.
@@ -87,8 +96,8 @@ void CheckOptions(const BootstrapOptions& o);
 MilParams EffectiveMilParams(const MilParams& p, int frame_width);
 
 struct BootTrack {
-  int64_t track_id = 0;
-  int window = 0;
+  int64_t track_id = 0;  // window * max_vehicles + rank in the window's selection
+  int window = 0;        // k of t_k = k (beta + 1), counted from the video's first frame
   int64_t start_frame = 0;
   std::string cls;
   float score = 0;
@@ -105,7 +114,7 @@ struct BootstrapResult {
   double source_fps = 0;
   std::vector<BootTrack> tracks;
   std::vector<int64_t> source_index;  // output frame -> source frame
-  int windows = 0, windows_without_vehicles = 0;
+  int windows = 0, windows_without_vehicles = 0;  // of the processed range
   int64_t frames = 0;               // output frames read
   int64_t dropped_tail_frames = 0;  // frames of an incomplete last window
   std::vector<std::string> warnings;

@@ -3,10 +3,12 @@
 // See toolchain/bootstrap/bootstrap.h for the windows and toolchain/bootstrap/failure_test.h for
 // the test.
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -18,8 +20,10 @@
 #include "formats/tracks_csv.h"
 #include "toolchain/bootstrap/bootstrap.h"
 #include "toolchain/bootstrap/detector.h"
+#include "toolchain/bootstrap/frame_source.h"
 #include "toolchain/bootstrap/scoring.h"
 #include "toolchain/cli/commands.h"
+#include "toolchain/version.h"
 
 namespace trajcast::cli {
 namespace {
@@ -28,9 +32,41 @@ struct BootstrapCliOptions {
   bootstrap::BootstrapOptions run;
   std::string detector, out, classes = "car,bus,truck", min_box = "20x15";
   std::string truth, scene, scores;
+  std::string frames, provenance;
   bootstrap::ScoreParams score;
-  bool quiet = false, no_prefetch = false;
+  bool quiet = false, no_prefetch = false, probe = false;
 };
+
+// "A:B" (A inclusive, B exclusive), "A:" (to the end), ":B" (from 0); non-negative integers.
+void ParseFrames(const std::string& s, int64_t* first, int64_t* end) {
+  const auto bad = [&] { return CLI::ValidationError("--frames", "--frames '" + s + "': expected A:B, A: or :B (frame indices, B >= A)"); };
+  const size_t colon = s.find(':');
+  if (colon == std::string::npos || s.find(':', colon + 1) != std::string::npos) throw bad();
+  auto number = [&](const std::string& t, int64_t dflt) -> int64_t {
+    if (t.empty()) return dflt;
+    if (t.find_first_not_of("0123456789") != std::string::npos || t.size() > 15) throw bad();
+    return std::stoll(t);
+  };
+  *first = number(s.substr(0, colon), 0);
+  *end = number(s.substr(colon + 1), -1);
+  if (*end >= 0 && *end < *first) throw bad();
+}
+
+// `--probe`: what the workflow needs to plan shards, as JSON on stdout. The frame count is the
+// container's estimate (exact for the files `trajcast synth` writes); a shard plan should leave
+// its last shard open-ended ("A:") so that a low estimate drops nothing.
+void Probe(const BootstrapCliOptions& o) {
+  if (!std::filesystem::exists(o.run.video)) throw std::runtime_error("video '" + o.run.video + "' does not exist");
+  const bootstrap::FrameSource src(o.run.video, o.run.fps, o.run.dir_fps);
+  const nlohmann::json j = {{"video", o.run.video},
+                            {"sequence", o.run.sequence.empty() ? src.stem() : o.run.sequence},
+                            {"frames_estimated", src.estimated_frames()},
+                            {"fps", src.fps()},
+                            {"source_fps", src.source_fps()},
+                            {"width", src.frame_size().width},
+                            {"height", src.frame_size().height}};
+  std::printf("%s\n", j.dump(2).c_str());
+}
 
 cv::Size ParseMinBox(const std::string& s) {
   int w = 0, h = 0;
@@ -67,6 +103,10 @@ void RequireWritableParent(const std::string& path, const std::string& flag) {
 
 void Run(BootstrapCliOptions& o) {
   auto& r = o.run;
+  if (o.probe) return Probe(o);
+  if (o.detector.empty()) throw CLI::RequiredError("--detector");
+  if (o.out.empty()) throw CLI::RequiredError("--out");
+  if (!o.frames.empty()) ParseFrames(o.frames, &r.first_frame, &r.end_frame);
   r.selection.classes = SplitCommas(o.classes);
   r.selection.min_box = ParseMinBox(o.min_box);
   r.progress = !o.quiet;
@@ -89,12 +129,42 @@ void Run(BootstrapCliOptions& o) {
     if (o.scores.empty()) o.scores = std::filesystem::path(o.out).replace_extension(".scores.json").string();
     RequireWritableParent(o.scores, "--scores");
   }
+  if (!o.provenance.empty()) RequireWritableParent(o.provenance, "--provenance");
   const std::unique_ptr<bootstrap::Detector> detector =
       bootstrap::MakeDetector(bootstrap::ParseDetectorSpec(o.detector), std::min(0.2f, r.selection.conf));
 
   const bootstrap::BootstrapResult res = bootstrap::RunBootstrap(r, *detector);
   const formats::TracksFile file = bootstrap::ToTracksFile(res);
   formats::WriteTracksCsv(o.out, file);
+  if (!o.provenance.empty()) {
+    // Where these tracks came from (read by `trajcast merge`; toolchain/cli/merge.cc).
+    int64_t id_min = -1, id_max = -1;
+    for (const auto& t : res.tracks) {
+      id_min = id_min < 0 ? t.track_id : std::min(id_min, t.track_id);
+      id_max = std::max(id_max, t.track_id);
+    }
+    nlohmann::json p = {{"tool", std::string("trajcast ") + kToolVersion},
+                        {"tracks", o.out},
+                        {"video", r.video},
+                        {"sequence", res.sequence},
+                        {"detector", o.detector},
+                        {"frames", {{"first", r.first_frame}, {"end", r.end_frame < 0 ? nlohmann::json() : nlohmann::json(r.end_frame)}}},
+                        {"frames_read", res.frames},
+                        {"fps", res.fps},
+                        {"source_fps", res.source_fps},
+                        {"alpha", r.alpha},
+                        {"beta", r.beta},
+                        {"max_vehicles", r.selection.max_vehicles},
+                        {"classes", o.classes},
+                        {"conf", r.selection.conf},
+                        {"windows", res.windows},
+                        {"windows_without_vehicles", res.windows_without_vehicles},
+                        {"track_count", res.tracks.size()},
+                        {"track_ids", id_min < 0 ? nlohmann::json() : nlohmann::json({id_min, id_max})},
+                        {"seconds", res.seconds_total},
+                        {"warnings", res.warnings}};
+    formats::WriteFileAtomically(o.provenance, p.dump(2) + "\n");
+  }
 
   int full = 0, flagged = 0;
   for (const auto& t : res.tracks) {
@@ -146,9 +216,15 @@ void SetupBootstrapCommand(CLI::App& app) {
   auto& r = opt->run;
   sub->add_option("--video", r.video, "Video file, or a directory of frames (.png/.jpg, name order)")->required();
   sub->add_option("--detector", opt->detector,
-                  "darknet:CFG:WEIGHTS | yolofastestv2:ONNX | tf-faster-rcnn:PB:PBTXT | labels:CSV")
-      ->required();
-  sub->add_option("--out", opt->out, "Output tracks CSV (written atomically)")->required();
+                  "darknet:CFG:WEIGHTS | yolofastestv2:ONNX | tf-faster-rcnn:PB:PBTXT | labels:CSV (required)");
+  sub->add_option("--out", opt->out, "Output tracks CSV (written atomically; required)");
+  sub->add_option("--frames", opt->frames,
+                  "A:B, A: or :B: only the windows that START in [A, B) (output frame indices); shards of a "
+                  "video give the tracks of one whole run (ids = window x max-vehicles + rank)");
+  sub->add_option("--provenance", opt->provenance,
+                  "Also write this JSON: video, shard, detector, settings, track ids (read by trajcast merge)");
+  sub->add_flag("--probe", opt->probe,
+                "Print the video's estimated frame count, rate and size as JSON and exit (no --detector/--out)");
   sub->add_option("--alpha", r.alpha, "Forecaster input length (checked: alpha < beta)")->capture_default_str();
   sub->add_option("--beta", r.beta, "Window length: a track has beta+1 observations")->capture_default_str();
   sub->add_option("--max-vehicles", r.selection.max_vehicles, "Vehicles tracked per window (largest boxes first)")

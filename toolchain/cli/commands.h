@@ -23,6 +23,7 @@ void SetupBootstrapCommand(CLI::App& app);  // bootstrap
 void SetupReviewCommand(CLI::App& app);     // review
 void SetupSynthCommand(CLI::App& app);      // synth
 void SetupSimulateCommand(CLI::App& app);   // simulate (firmware_sim)
+void SetupMergeCommand(CLI::App& app);      // merge (tracks CSVs with provenance)
 
 }  // namespace trajcast::cli
 
