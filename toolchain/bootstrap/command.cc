@@ -1,7 +1,9 @@
 #include "toolchain/bootstrap/command.h"
 
+#include <nlohmann/json.hpp>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <memory>
@@ -10,8 +12,10 @@
 
 #include "formats/atomic_file.h"
 #include "formats/tracks_csv.h"
+#include "host/version.h"
 #include "toolchain/bootstrap/bootstrap.h"
 #include "toolchain/bootstrap/detector.h"
+#include "toolchain/bootstrap/frame_source.h"
 #include "toolchain/bootstrap/scoring.h"
 
 namespace trajcast::bootstrap {
@@ -53,12 +57,43 @@ void RunBootstrapCommand(BootstrapCommand o) {
     if (o.scores.empty()) o.scores = std::filesystem::path(o.out).replace_extension(".scores.json").string();
     RequireWritableParent(o.scores, "--scores");
   }
+  if (!o.provenance.empty()) RequireWritableParent(o.provenance, "--provenance");
   const std::unique_ptr<Detector> detector =
       MakeDetector(ParseDetectorSpec(o.detector), std::min(0.2f, r.selection.conf));
 
   const BootstrapResult res = RunBootstrap(r, *detector);
   const formats::TracksFile file = ToTracksFile(res);
   formats::WriteTracksCsv(o.out, file);
+  if (!o.provenance.empty()) {
+    // Where these tracks came from (read by `trajcast merge`; toolchain/cli/merge.cc).
+    int64_t id_min = -1, id_max = -1;
+    for (const auto& t : res.tracks) {
+      id_min = id_min < 0 ? t.track_id : std::min(id_min, t.track_id);
+      id_max = std::max(id_max, t.track_id);
+    }
+    nlohmann::json p = {{"tool", std::string("trajcast ") + kToolVersion},
+                        {"tracks", o.out},
+                        {"video", r.video},
+                        {"sequence", res.sequence},
+                        {"detector", o.detector},
+                        {"frames", {{"first", r.first_frame}, {"end", r.end_frame < 0 ? nlohmann::json() : nlohmann::json(r.end_frame)}}},
+                        {"frames_read", res.frames},
+                        {"fps", res.fps},
+                        {"source_fps", res.source_fps},
+                        {"alpha", r.alpha},
+                        {"beta", r.beta},
+                        {"max_vehicles", r.selection.max_vehicles},
+                        {"classes", o.classes_text},
+                        {"conf", r.selection.conf},
+                        {"windows", res.windows},
+                        {"windows_without_vehicles", res.windows_without_vehicles},
+                        {"track_count", res.tracks.size()},
+                        {"track_ids", id_min < 0 ? nlohmann::json() : nlohmann::json({id_min, id_max})},
+                        {"seconds", res.seconds_total},
+                        {"warnings", res.warnings}};
+    formats::WriteFileAtomically(o.provenance, p.dump(2) + "\n");
+  }
+
 
   int full = 0, flagged = 0;
   for (const auto& t : res.tracks) {
@@ -99,5 +134,18 @@ void RunBootstrapCommand(BootstrapCommand o) {
   }
 }
 
+
+void ProbeVideo(const BootstrapOptions& o) {
+  if (!std::filesystem::exists(o.video)) throw std::runtime_error("video '" + o.video + "' does not exist");
+  const FrameSource src(o.video, o.fps, o.dir_fps);
+  const nlohmann::json j = {{"video", o.video},
+                            {"sequence", o.sequence.empty() ? src.stem() : o.sequence},
+                            {"frames_estimated", src.estimated_frames()},
+                            {"fps", src.fps()},
+                            {"source_fps", src.source_fps()},
+                            {"width", src.frame_size().width},
+                            {"height", src.frame_size().height}};
+  std::printf("%s\n", j.dump(2).c_str());
+}
 
 }  // namespace trajcast::bootstrap

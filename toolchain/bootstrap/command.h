@@ -18,11 +18,18 @@ struct BootstrapCommand {
   std::string truth;     // optional: a synthetic scene's truth.csv
   std::string scene;     // optional: its scene.json (default: beside truth)
   std::string scores;    // optional: scores JSON (default: OUT with extension .scores.json)
+  std::string provenance;  // optional: where the tracks came from (JSON, read by `trajcast merge`)
+  std::string classes_text;  // the --classes text, as the provenance records it
   ScoreParams score;
 };
 
 // Throws std::runtime_error naming the input and the problem; nothing is written then.
 void RunBootstrapCommand(BootstrapCommand c);
+
+// `--probe`: what the workflow needs to plan shards, as JSON on stdout: the video, its sequence
+// name, the container's frame estimate (exact for the files `trajcast synth` writes; a shard plan
+// leaves its last shard open-ended, "A:", so that a low estimate drops nothing), rates and size.
+void ProbeVideo(const BootstrapOptions& o);
 
 }  // namespace trajcast::bootstrap
 

@@ -4,6 +4,7 @@
 #ifndef TRAJCAST_TOOLCHAIN_BOOTSTRAP_OPTIONS_H_
 #define TRAJCAST_TOOLCHAIN_BOOTSTRAP_OPTIONS_H_
 
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -61,6 +62,8 @@ struct BootstrapOptions {
   std::string review_dir;     // empty: no review output
   bool progress = true;       // progress bar on stderr (warnings are printed either way)
   std::string sequence;       // the tracks CSV `sequence`; empty: the video's file stem
+  int64_t first_frame = 0;    // process the windows that start in [first_frame, end_frame)
+  int64_t end_frame = -1;     // -1: to the end of the video
 };
 
 // Scoring against a synthetic scene's truth (scoring.h).

@@ -18,9 +18,24 @@ namespace {
 
 struct BootstrapCliOptions {
   bootstrap::BootstrapCommand command;
-  std::string classes = "car,bus,truck", min_box = "20x15";
-  bool quiet = false, no_prefetch = false;
+  std::string classes = "car,bus,truck", min_box = "20x15", frames;
+  bool quiet = false, no_prefetch = false, probe = false;
 };
+
+// "A:B" (A inclusive, B exclusive), "A:" (to the end), ":B" (from 0); non-negative integers.
+void ParseFrames(const std::string& s, int64_t* first, int64_t* end) {
+  const auto bad = [&] { return CLI::ValidationError("--frames", "--frames '" + s + "': expected A:B, A: or :B (frame indices, B >= A)"); };
+  const size_t colon = s.find(':');
+  if (colon == std::string::npos || s.find(':', colon + 1) != std::string::npos) throw bad();
+  auto number = [&](const std::string& t, int64_t dflt) -> int64_t {
+    if (t.empty()) return dflt;
+    if (t.find_first_not_of("0123456789") != std::string::npos || t.size() > 15) throw bad();
+    return std::stoll(t);
+  };
+  *first = number(s.substr(0, colon), 0);
+  *end = number(s.substr(colon + 1), -1);
+  if (*end >= 0 && *end < *first) throw bad();
+}
 
 bootstrap::BoxSize ParseMinBox(const std::string& s) {
   int w = 0, h = 0;
@@ -43,6 +58,11 @@ std::vector<std::string> SplitCommas(const std::string& s) {
 
 void Run(BootstrapCliOptions& o) {
   auto& r = o.command.run;
+  if (o.probe) return bootstrap::ProbeVideo(r);
+  if (o.command.detector.empty()) throw CLI::RequiredError("--detector");
+  if (o.command.out.empty()) throw CLI::RequiredError("--out");
+  if (!o.frames.empty()) ParseFrames(o.frames, &r.first_frame, &r.end_frame);
+  o.command.classes_text = o.classes;
   r.selection.classes = SplitCommas(o.classes);
   r.selection.min_box = ParseMinBox(o.min_box);
   r.progress = !o.quiet;
@@ -61,9 +81,15 @@ void SetupBootstrapCommand(CLI::App& app) {
   auto& r = opt->command.run;
   sub->add_option("--video", r.video, "Video file, or a directory of frames (.png/.jpg, name order)")->required();
   sub->add_option("--detector", opt->command.detector,
-                  "darknet:CFG:WEIGHTS | yolofastestv2:ONNX | tf-faster-rcnn:PB:PBTXT | labels:CSV")
-      ->required();
-  sub->add_option("--out", opt->command.out, "Output tracks CSV (written atomically)")->required();
+                  "darknet:CFG:WEIGHTS | yolofastestv2:ONNX | tf-faster-rcnn:PB:PBTXT | labels:CSV (required)");
+  sub->add_option("--out", opt->command.out, "Output tracks CSV (written atomically; required)");
+  sub->add_option("--frames", opt->frames,
+                  "A:B, A: or :B: only the windows that START in [A, B) (output frame indices); shards of a "
+                  "video give the tracks of one whole run (ids = window x max-vehicles + rank)");
+  sub->add_option("--provenance", opt->command.provenance,
+                  "Also write this JSON: video, shard, detector, settings, track ids (read by trajcast merge)");
+  sub->add_flag("--probe", opt->probe,
+                "Print the video's estimated frame count, rate and size as JSON and exit (no --detector/--out)");
   sub->add_option("--alpha", r.alpha, "Forecaster input length (checked: alpha < beta)")->capture_default_str();
   sub->add_option("--beta", r.beta, "Window length: a track has beta+1 observations")->capture_default_str();
   sub->add_option("--max-vehicles", r.selection.max_vehicles, "Vehicles tracked per window (largest boxes first)")

@@ -20,6 +20,7 @@ int main(int argc, char** argv) {
   trajcast::cli::SetupSynthCommand(app);
   trajcast::cli::SetupReviewCommand(app);
   trajcast::cli::SetupBootstrapCommand(app);
+  trajcast::cli::SetupMergeCommand(app);
 #if TRAJCAST_HAVE_SIMULATE
   trajcast::cli::SetupSimulateCommand(app);  // only where firmware_sim is built
 #endif
