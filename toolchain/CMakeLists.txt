@@ -14,7 +14,7 @@ trajcast_host_target(trajcast)
 install(TARGETS trajcast RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 
 # Each part adds its libraries and its cli/*.cc files to `trajcast` (target_sources).
-foreach(part nn train synth review bootstrap)
+foreach(part nn train synth review bootstrap report)
   if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${part}/CMakeLists.txt)
     add_subdirectory(${part})
   endif()

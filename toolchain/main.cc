@@ -21,6 +21,7 @@ int main(int argc, char** argv) {
   trajcast::cli::SetupSynthCommand(app);
   trajcast::cli::SetupReviewCommand(app);
   trajcast::cli::SetupBootstrapCommand(app);
+  trajcast::cli::SetupReportCommand(app);
   // END subcommands
   try {
     app.parse(argc, argv);

@@ -23,6 +23,7 @@ void SetupBootstrapCommand(CLI::App& app);  // bootstrap
 void SetupReviewCommand(CLI::App& app);     // review
 void SetupSynthCommand(CLI::App& app);      // synth
 void SetupSimulateCommand(CLI::App& app);   // simulate (firmware_sim)
+void SetupReportCommand(CLI::App& app);     // report
 
 }  // namespace trajcast::cli
 

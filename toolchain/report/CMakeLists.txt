@@ -1,0 +1,15 @@
+# trajcast_report: the self-contained HTML/Markdown report and the review page (standard library,
+# nlohmann-json, the PNG chart writer; no OpenCV, no Eigen).
+find_package(nlohmann_json 3 REQUIRED)
+
+add_library(trajcast_report STATIC report.cc review_page.cc util.cc)
+add_library(trajcast::report ALIAS trajcast_report)
+target_include_directories(trajcast_report PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(trajcast_report PUBLIC trajcast_formats PRIVATE trajcast_plot nlohmann_json::nlohmann_json)
+trajcast_set_warnings(trajcast_report)
+trajcast_host_target(trajcast_report)
+
+if(TARGET trajcast)
+  target_sources(trajcast PRIVATE ${PROJECT_SOURCE_DIR}/toolchain/cli/report.cc)
+  target_link_libraries(trajcast PRIVATE trajcast_report)
+endif()
