@@ -20,6 +20,7 @@
 #include "toolchain/bootstrap/detector.h"
 #include "toolchain/bootstrap/scoring.h"
 #include "toolchain/cli/commands.h"
+#include "toolchain/report/review_page.h"
 
 namespace trajcast::cli {
 namespace {
@@ -95,6 +96,10 @@ void Run(BootstrapCliOptions& o) {
   const bootstrap::BootstrapResult res = bootstrap::RunBootstrap(r, *detector);
   const formats::TracksFile file = bootstrap::ToTracksFile(res);
   formats::WriteTracksCsv(o.out, file);
+  if (!r.review_dir.empty()) {  // the review page for the human step (toolchain/report/review_page.h)
+    const auto page = report::WriteReviewPage(o.out, r.review_dir, (std::filesystem::path(r.review_dir) / "review.html").string());
+    if (!o.quiet) std::printf("review page: %zu tracks -> %s/review.html\n", page.tracks, r.review_dir.c_str());
+  }
 
   int full = 0, flagged = 0;
   for (const auto& t : res.tracks) {

@@ -2,6 +2,7 @@
 // labels, scores the automatic tracking-failure test against them (toolchain/review/review.h).
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <optional>
 #include <string>
@@ -9,6 +10,7 @@
 #include "formats/atomic_file.h"
 #include "formats/tracks_csv.h"
 #include "toolchain/cli/commands.h"
+#include "toolchain/report/review_page.h"
 #include "toolchain/review/review.h"
 
 namespace trajcast::cli {
@@ -17,6 +19,7 @@ namespace {
 struct ReviewOptions {
   std::string tracks, decisions, out, json;
   std::string undecided = "keep";
+  std::string page, strips;  // --page review.html [--strips DIR]
 };
 
 std::string Value(const std::optional<double>& v) {
@@ -27,6 +30,15 @@ std::string Value(const std::optional<double>& v) {
 }
 
 void RunReview(const ReviewOptions& o) {
+  if (!o.page.empty()) {  // the review page for the person (toolchain/report/review_page.h)
+    const std::string strips = o.strips.empty() ? std::filesystem::path(o.page).parent_path().string() : o.strips;
+    const report::ReviewPageStats st = report::WriteReviewPage(o.tracks, strips.empty() ? "." : strips, o.page);
+    std::printf("review: page with %zu tracks (%zu with a strip from %s, %zu flagged) -> %s\n", st.tracks, st.with_strip,
+                strips.empty() ? "." : strips.c_str(), st.flagged, o.page.c_str());
+    if (o.decisions.empty() && o.out.empty()) return;
+  }
+  if (o.decisions.empty()) throw CLI::RequiredError("--decisions");
+  if (o.out.empty()) throw CLI::RequiredError("--out");
   const formats::TracksFile tracks = formats::ReadTracksCsv(o.tracks);
   const review::DecisionsFile decisions = review::ReadDecisionsCsv(o.decisions);
   const review::UndecidedRule rule = o.undecided == "drop" ? review::UndecidedRule::kDrop : review::UndecidedRule::kKeep;
@@ -75,8 +87,11 @@ void SetupReviewCommand(CLI::App& app) {
       "Apply keep/drop decisions (decisions.csv: sequence,track_id,decision[,label]; decision keep|drop, "
       "label failed|ok) and score the automatic failure flags against human labels");
   cmd->add_option("--tracks", o->tracks, "Tracks CSV (e.g. from trajcast bootstrap)")->required();
-  cmd->add_option("--decisions", o->decisions, "decisions.csv: sequence,track_id,decision[,label]")->required();
-  cmd->add_option("--out", o->out, "Clean tracks CSV (written atomically)")->required();
+  cmd->add_option("--decisions", o->decisions, "decisions.csv: sequence,track_id,decision[,label] (required unless --page)");
+  cmd->add_option("--out", o->out, "Clean tracks CSV (written atomically; required with --decisions)");
+  cmd->add_option("--page", o->page, "Also (or only) write a self-contained review page: every track's strip, keep/drop "
+                                     "and failed/ok buttons with keys, a button that saves decisions.csv");
+  cmd->add_option("--strips", o->strips, "Folder of the bootstrap review strips for --page (default: the page's folder)");
   cmd->add_option("--undecided", o->undecided, "What happens to tracks without a decision (a warning counts them)")
       ->check(CLI::IsMember({"keep", "drop"}))
       ->capture_default_str();
