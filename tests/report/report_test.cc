@@ -1,0 +1,199 @@
+// trajcast report and the review page: encoders against known vectors, "not run" for missing
+// inputs (nothing invented), the paper's numbers beside ours, every image embedded, no external
+// reference of any kind, and the review page's contents. The browser tests (tests/browser) render
+// both pages in Chromium.
+#include <doctest/doctest.h>
+
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <regex>
+#include <string>
+
+#include "toolchain/report/report.h"
+#include "toolchain/report/review_page.h"
+#include "toolchain/report/util.h"
+#if __has_include("host/plot/plot.h")
+#include "host/plot/plot.h"
+#else
+#include "toolchain/plot/plot.h"
+#endif
+
+namespace fs = std::filesystem;
+using namespace trajcast::report;
+
+namespace {
+
+fs::path FreshDir(const std::string& name) {
+  const fs::path d = fs::temp_directory_path() / ("trajcast_report_test_" + name + "_" + std::to_string(::getpid()));
+  fs::remove_all(d);
+  fs::create_directories(d);
+  return d;
+}
+
+void Write(const fs::path& p, const std::string& s) {
+  fs::create_directories(p.parent_path());
+  std::ofstream(p, std::ios::binary) << s;
+}
+
+std::string SmallPng() {
+  trajcast::plot::Chart c;
+  c.series.push_back({"a", {0, 1, 2}, {1, 3, 2}});
+  const auto b = trajcast::plot::EncodePng(trajcast::plot::RenderChart(c, 120, 80));
+  return std::string(b.begin(), b.end());
+}
+
+// Every src/href in the page is a data URI or an in-page anchor; no URL scheme anywhere else.
+void CheckSelfContained(const std::string& html) {
+  const std::regex attr(R"((src|href)\s*=\s*"([^"]*)\")");
+  int n = 0;
+  for (auto it = std::sregex_iterator(html.begin(), html.end(), attr); it != std::sregex_iterator(); ++it) {
+    const std::string v = (*it)[2].str();
+    CHECK_MESSAGE((v.rfind("data:image/png;base64,", 0) == 0 || v.rfind("#", 0) == 0), v.substr(0, 60));
+    ++n;
+  }
+  CHECK(html.find("http://") == std::string::npos);
+  CHECK(html.find("https://") == std::string::npos);
+  CHECK(html.find("file:") == std::string::npos);
+  CHECK(html.find("url(") == std::string::npos);
+  CHECK(html.find("@import") == std::string::npos);
+  (void)n;
+}
+
+const char* kReport = R"({"format":"trajcast-report","version":1,"tool_version":"0.1.0","created_utc":"x",
+ "tracks":{"path":"/nonexistent/tracks.csv","sha256":"abc"},"settings":{"split":"sequence","epochs":3},
+ "counts":{"tracks":10,"runs":10,"windows":9,"train":5,"val":2,"test":2,"skipped_failed_tracks":0},
+ "blocks":["t25-30","t30-35","t35-40","t40-45","t45-50"],"alpha":25,"beta":50,"best_method":"kalman",
+ "methods":{
+  "kalman":{"mse":111.25,"ade":7.5,"fde":12.5,"per_step_rmse":[1,2,3,4,5,6,7,8,9,10,11,12,13,14,15,16,17,18,19,20,21,22,23,24,25],
+            "block_mse":[10,20,30,40,50],"median_displacement":6,"p90_displacement":9,"windows":2},
+  "cnn_independent":{"mse":222.5,"ade":9.5,"fde":15,"per_step_rmse":[1,2,3,4,5,6,7,8,9,10,11,12,13,14,15,16,17,18,19,20,21,22,23,24,25],
+            "block_mse":[100,150,200,250,300],"block_mse_sum":1000,"median_displacement":6,"p90_displacement":9,"windows":2,
+            "training":{"epochs_done":3,"seconds_total":1.5,"parameters_per_network":1234}}},
+ "cross_validation":{"folds":3,"methods":{"kalman":{"mse_mean":100.5,"mse_ci95":[90.0,110.0]}}}})";
+
+const char* kSim = R"({"frames":100,"forecasts":40,"vehicles_max":3,"deadline_us":50000,"deadline_misses":1,
+ "degraded_forecasts":4,"latency_us":{"median":1000,"p99":3000,"p999":3500,"max":4000},
+ "work_per_forecast":{"multiply_adds":51346736,"kernel_calls":12,"constant":true},"heap_allocations_after_init":0,
+ "arena_bytes":206192,"ade":5.5,"fde":9.25,
+ "timing":{"histogram":{"bin_edges_us":[0,1000,2000,3000,4000],"counts":[10,80,9,1]}}})";
+
+}  // namespace
+
+TEST_CASE("base64 and sha256 match the RFC and FIPS test vectors") {
+  CHECK(Base64("") == "");
+  CHECK(Base64("f") == "Zg==");
+  CHECK(Base64("fo") == "Zm8=");
+  CHECK(Base64("foo") == "Zm9v");
+  CHECK(Base64("foobar") == "Zm9vYmFy");
+  CHECK(Sha256Hex("") == "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
+  CHECK(Sha256Hex("abc") == "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+  CHECK(Sha256Hex("abcdbcdecdefdefgefghfghighijhijkijkljklmklmnlmnomnopnopq") ==
+        "248d6a61d20638b8e5c026930c3e6039a33ce45964ff2167f6ecedd419db06c1");
+  CHECK(Sha256Hex(std::string(1000, 'a')) == "41edece42d63e8d9bf515a9ba6932e1c20cbc9f5a5d134645adb5db1b9737ea3");
+  CHECK(HtmlEscape("<a href=\"x\">&'") == "&lt;a href=&quot;x&quot;&gt;&amp;&#39;");
+}
+
+TEST_CASE("a report from an empty folder says not run for every section and invents nothing") {
+  const fs::path d = FreshDir("empty");
+  ReportOptions o;
+  o.inputs = {d.string()};
+  o.out_html = (d / "out" / "report.html").string();
+  fs::create_directories(d / "out");
+  const ReportSummary s = WriteReport(o);
+  CHECK(s.train_runs == 0);
+  CHECK(s.figures == 0);
+  CHECK(s.not_run.size() >= 10);
+  const std::string html = ReadFileText(o.out_html);
+  CHECK(html.find("not run: no training run") != std::string::npos);
+  CHECK(html.find("not run: no firmware_sim report") != std::string::npos);
+  CHECK(html.find("not run: no bootstrap scores") != std::string::npos);
+  CHECK(html.find("data:image") == std::string::npos);
+  CheckSelfContained(html);
+  CHECK(fs::exists(d / "out" / "report.md"));
+  fs::remove_all(d);
+}
+
+TEST_CASE("a report of a training run and a replay shows the paper's numbers beside ours with every image embedded") {
+  const fs::path d = FreshDir("run");
+  Write(d / "run" / "report.json", kReport);
+  Write(d / "run" / "fig3_trajectory.png", SmallPng());
+  Write(d / "sim_report.json", kSim);
+  Write(d / "review1" / "scene1_w0.png", SmallPng());
+  Write(d / "review1" / "scene1_w0_t0.png", SmallPng());
+  Write(d / "tracks1.csv", "sequence,track_id,frame,cx,cy,w,h,failed\nscene1,0,0,10,20,5,5,1\nscene1,0,1,11,21,5,5,1\n");
+  Write(d / "scene1" / "truth.csv", "sequence,track_id,frame,cx,cy,w,h\nscene1,0,0,10,20,5,5\n");
+  Write(d / "scene1" / "scene.json", R"({"seed":1,"frames":2})");
+  Write(d / "tracks1.scores.json", R"({"sequence":"scene1","tracks":1,"matched":1,"mean_centre_error_px":2.5,
+    "median_track_error_px":1.5,"failure_test":{"tp":1,"fp":0,"fn":0,"tn":0,"precision":1.0,"recall":1.0}})");
+  Write(d / "model.inspect.txt", "model: joint, 12 layers <b>\n");
+  Write(d / "commands.tsv", "trajcast synth --out scene1\t1.5\t0\n");
+  ReportOptions o;
+  o.inputs = {d.string()};
+  o.out_html = (d / "report.html").string();
+  const ReportSummary s = WriteReport(o);
+  CHECK(s.train_runs == 1);
+  CHECK(s.sims == 1);
+  CHECK(s.scores == 1);
+  CHECK(s.review_dirs == 1);
+  CHECK(s.tracks_files == 1);  // the scene's truth.csv is not a bootstrap output
+  const std::string html = ReadFileText(o.out_html);
+  CheckSelfContained(html);
+  // The paper's Table 2 and Table 1 numbers and the note on its sum.
+  for (const char* v : {"39516.8", "23511.6", "19600.4", "7259.3", "3393.6", "15181.6", "3036.3", "558.3", "6192.5"}) {
+    CHECK_MESSAGE(html.find(v) != std::string::npos, v);
+  }
+  CHECK(html.find("SUM of its five block MSEs") != std::string::npos);
+  // Ours.
+  CHECK(html.find("111.2") != std::string::npos);   // kalman MSE (111.25 at one decimal)
+  CHECK(html.find("1000.0") != std::string::npos);  // the independent CNN's block sum
+  CHECK(html.find("51,346,736") != std::string::npos);
+  CHECK(html.find("206,192") != std::string::npos);
+  CHECK(html.find("mse_ci95") != std::string::npos);  // optional cross-validation fields are shown
+  CHECK(html.find("&lt;b&gt;") != std::string::npos);  // inspect text escaped
+  CHECK(html.find("trajcast synth --out scene1") != std::string::npos);
+  // Fig. 1 sheet + strip, Fig. 2, Fig. 3, per-block, horizon, latency: each one embedded image.
+  size_t images = 0;
+  for (size_t p = html.find("<img"); p != std::string::npos; p = html.find("<img", p + 1)) ++images;
+  CHECK(images == s.figures);
+  CHECK(s.figures >= 7);
+  // Markdown twin: same tables, images as links to files that exist.
+  const std::string md = ReadFileText((d / "report.md").string());
+  CHECK(md.find("| Joint CNN | 3393.6 |") != std::string::npos);
+  const std::regex link(R"(!\[[^\]]*\]\(([^)]+)\))");
+  size_t links = 0;
+  for (auto it = std::sregex_iterator(md.begin(), md.end(), link); it != std::sregex_iterator(); ++it, ++links) {
+    CHECK_MESSAGE(fs::exists(d / (*it)[1].str()), (*it)[1].str());
+  }
+  CHECK(links == s.figures);
+  fs::remove_all(d);
+}
+
+TEST_CASE("the review page embeds every track's strip, shows the automatic flag and saves the review format") {
+  const fs::path d = FreshDir("page");
+  Write(d / "tracks.csv",
+        "sequence,track_id,frame,cx,cy,w,h,failed,kl_positive,kl_negative\n"
+        "clip,0,0,10,20,5,5,0,0.1,0.9\nclip,0,1,11,21,5,5,0,0.1,0.9\n"
+        "clip,1,0,30,20,5,5,1,0.8,0.2\n");
+  Write(d / "review" / "clip_w0_t0.png", SmallPng());
+  const ReviewPageStats s = WriteReviewPage((d / "tracks.csv").string(), (d / "review").string(), (d / "review.html").string());
+  CHECK(s.tracks == 2);
+  CHECK(s.with_strip == 1);
+  CHECK(s.flagged == 1);
+  const std::string html = ReadFileText((d / "review.html").string());
+  CheckSelfContained(html);
+  CHECK(html.find("data:image/png;base64,") != std::string::npos);
+  CHECK(html.find("sequence,track_id,decision,label") != std::string::npos);
+  CHECK(html.find("window.trajcastReview") != std::string::npos);
+  // The embedded data is valid JSON with both tracks.
+  const size_t a = html.find("<script type=\"application/json\" id=\"data\">");
+  REQUIRE(a != std::string::npos);
+  const size_t b = html.find("</script>", a);
+  const auto j = nlohmann::json::parse(html.substr(a + 42, b - a - 42));
+  CHECK(j["tracks"].size() == 2);
+  CHECK(j["tracks"][1]["failed"] == true);
+  CHECK_FALSE(j["tracks"][1].contains("img"));
+  fs::remove_all(d);
+}
