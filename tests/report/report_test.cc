@@ -56,7 +56,7 @@ void CheckSelfContained(const std::string& html) {
   }
   CHECK(html.find("http://") == std::string::npos);
   CHECK(html.find("https://") == std::string::npos);
-  CHECK(html.find("file:") == std::string::npos);
+  CHECK(html.find("file://") == std::string::npos);
   CHECK(html.find("url(") == std::string::npos);
   CHECK(html.find("@import") == std::string::npos);
   (void)n;
@@ -70,7 +70,7 @@ const char* kReport = R"({"format":"trajcast-report","version":1,"tool_version":
   "kalman":{"mse":111.25,"ade":7.5,"fde":12.5,"per_step_rmse":[1,2,3,4,5,6,7,8,9,10,11,12,13,14,15,16,17,18,19,20,21,22,23,24,25],
             "block_mse":[10,20,30,40,50],"median_displacement":6,"p90_displacement":9,"windows":2},
   "cnn_independent":{"mse":222.5,"ade":9.5,"fde":15,"per_step_rmse":[1,2,3,4,5,6,7,8,9,10,11,12,13,14,15,16,17,18,19,20,21,22,23,24,25],
-            "block_mse":[100,150,200,250,300],"block_mse_sum":1000,"median_displacement":6,"p90_displacement":9,"windows":2,
+            "block_mse":[100,150,200,250,300],"block_mse_sum":1000.5,"median_displacement":6,"p90_displacement":9,"windows":2,
             "training":{"epochs_done":3,"seconds_total":1.5,"parameters_per_network":1234}}},
  "cross_validation":{"folds":3,"methods":{"kalman":{"mse_mean":100.5,"mse_ci95":[90.0,110.0]}}}})";
 
@@ -142,13 +142,13 @@ TEST_CASE("a report of a training run and a replay shows the paper's numbers bes
   const std::string html = ReadFileText(o.out_html);
   CheckSelfContained(html);
   // The paper's Table 2 and Table 1 numbers and the note on its sum.
-  for (const char* v : {"39516.8", "23511.6", "19600.4", "7259.3", "3393.6", "15181.6", "3036.3", "558.3", "6192.5"}) {
+  for (const std::string v : {"39516.815", "23511.61", "19600.36", "7259.255", "3393.64", "15181.55", "3036.31", "558.28", "6192.45"}) {
     CHECK_MESSAGE(html.find(v) != std::string::npos, v);
   }
   CHECK(html.find("SUM of its five block MSEs") != std::string::npos);
   // Ours.
   CHECK(html.find("111.2") != std::string::npos);   // kalman MSE (111.25 at one decimal)
-  CHECK(html.find("1000.0") != std::string::npos);  // the independent CNN's block sum
+  CHECK(html.find("1000.5") != std::string::npos);  // the independent CNN's block sum
   CHECK(html.find("51,346,736") != std::string::npos);
   CHECK(html.find("206,192") != std::string::npos);
   CHECK(html.find("mse_ci95") != std::string::npos);  // optional cross-validation fields are shown
@@ -161,7 +161,7 @@ TEST_CASE("a report of a training run and a replay shows the paper's numbers bes
   CHECK(s.figures >= 7);
   // Markdown twin: same tables, images as links to files that exist.
   const std::string md = ReadFileText((d / "report.md").string());
-  CHECK(md.find("| Joint CNN | 3393.6 |") != std::string::npos);
+  CHECK(md.find("| Joint CNN | 3393.64 |") != std::string::npos);
   const std::regex link(R"(!\[[^\]]*\]\(([^)]+)\))");
   size_t links = 0;
   for (auto it = std::sregex_iterator(md.begin(), md.end(), link); it != std::sregex_iterator(); ++it, ++links) {

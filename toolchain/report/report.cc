@@ -36,24 +36,25 @@ namespace {
 struct PaperRow {
   const char* key;
   const char* label;
-  std::optional<double> mse;
+  const char* mse;  // as printed in the paper; nullptr: not in the paper
 };
 const std::vector<PaperRow>& MethodRows() {
   static const std::vector<PaperRow> rows = {
-      {"decision_tree", "Decision tree", 39516.815},
-      {"last_value", "Last value", 23511.61},
-      {"linear_regression", "Linear regression", 19600.36},
-      {"mean", "Mean", 7259.255},
-      {"cnn_independent", "Independent CNN (mean of its blocks)", 15181.55 / 5.0},
-      {"cnn_independent_sum", "Independent CNN, sum of its 5 blocks (what the paper printed)", 15181.55},
-      {"cnn_joint", "Joint CNN", 3393.64},
-      {"cnn_iterative", "Iterative CNN (paper: not trained)", std::nullopt},
-      {"constant_velocity", "Constant velocity (not in the paper)", std::nullopt},
-      {"constant_acceleration", "Constant acceleration (not in the paper)", std::nullopt},
-      {"kalman", "Kalman filter, CV (not in the paper)", std::nullopt}};
+      {"decision_tree", "Decision tree", "39516.815"},
+      {"last_value", "Last value", "23511.61"},
+      {"linear_regression", "Linear regression", "19600.36"},
+      {"mean", "Mean", "7259.255"},
+      {"cnn_independent", "Independent CNN (mean of its blocks)", "3036.31 (its 5 blocks' mean)"},
+      {"cnn_independent_sum", "Independent CNN, sum of its 5 blocks (what the paper printed)", "15181.55"},
+      {"cnn_joint", "Joint CNN", "3393.64"},
+      {"cnn_iterative", "Iterative CNN (paper: not trained)", nullptr},
+      {"constant_velocity", "Constant velocity (not in the paper)", nullptr},
+      {"constant_acceleration", "Constant acceleration (not in the paper)", nullptr},
+      {"kalman", "Kalman filter, CV (not in the paper)", nullptr}};
   return rows;
 }
 const double kPaperBlocks[5] = {558.28, 1574.35, 2684.40, 4172.05, 6192.45};
+const char* const kPaperBlockText[5] = {"558.28", "1574.35", "2684.40", "4172.05", "6192.45"};
 
 // ---------------------------------------------------------------- document model
 struct Table {
@@ -391,7 +392,7 @@ class Builder {
       const std::string best = r.report.value("best_method", std::string());
       std::string line = "Training run " + r.label + ": " + Num(r.report, {"counts", "test"}, 0) + " test windows; best by MSE: " +
                          best + " (" + Num(m, {best.c_str(), "mse"}, 1) + " px^2, ADE " + Num(m, {best.c_str(), "ade"}, 1) + " px)";
-      if (m.contains("cnn_joint")) line += "; joint CNN " + Num(m, {"cnn_joint", "mse"}, 1) + " px^2 (paper 3393.6)";
+      if (m.contains("cnn_joint")) line += "; joint CNN " + Num(m, {"cnn_joint", "mse"}, 1) + " px^2 (paper 3393.64)";
       if (m.contains("constant_velocity")) line += "; constant velocity " + Num(m, {"constant_velocity", "mse"}, 1);
       lines.push_back(line + ".");
     }
@@ -560,7 +561,7 @@ class Builder {
       const bool paper_blocks = blocks.size() == 5;
       if (paper_blocks) {
         std::vector<std::string> row{"paper: independent CNN"};
-        for (double v : kPaperBlocks) row.push_back(Fmt(v, 1));
+        for (const char* v : kPaperBlockText) row.push_back(v);
         t.rows.push_back(row);
       }
       for (const auto& pr : MethodRows()) {
@@ -586,7 +587,7 @@ class Builder {
     }
     s.Text("MSE in px^2 is the mean over x, y and all future steps; ADE/FDE in px. Note: the paper's "
            "'Independent CNN 15,181.6' is the SUM of its five block MSEs (558.3 + 1,574.4 + 2,684.4 + 4,172.1 + 6,192.5); "
-           "their mean, comparable to every other row, is 3,036.3, which would beat its joint CNN (3,393.6). "
+           "their mean, comparable to every other row, is 3,036.31, which would beat its joint CNN (3,393.64). "
            "Both are shown. The paper's baseline order (mean beating last value and linear regression) is implausible "
            "for moving vehicles; our numbers are what the data gives, not tuned towards the paper's.");
     Table t{{"method", "paper MSE"}, {}};
@@ -599,7 +600,7 @@ class Builder {
       bool any = false;
       for (const auto& r : in_.train) any = any || (r.report.contains("methods") && r.report["methods"].contains(key));
       if (!any && !pr.mse) continue;
-      std::vector<std::string> row{pr.label, pr.mse ? Fmt(*pr.mse, 1) : "—"};
+      std::vector<std::string> row{pr.label, pr.mse ? pr.mse : "—"};
       for (const auto& r : in_.train) {
         const Json& m = r.report.value("methods", Json::object());
         if (!m.contains(key)) {
@@ -1122,7 +1123,7 @@ std::string RenderMd(const std::string& title, const std::vector<Section>& secti
         case Block::Kind::kText: m += b.text + "\n\n"; break;
         case Block::Kind::kNotRun: m += "**not run**: " + b.text + "\n\n"; break;
         case Block::Kind::kPre: m += "```\n" + b.text + (b.text.empty() || b.text.back() != '\n' ? "\n" : "") + "```\n\n"; break;
-        case Block::Kind::kFigure: m += "![" + MdCell(b.text) + "](" + b.md_ref + ")\n\n" + b.text + "\n\n"; break;
+        case Block::Kind::kFigure: m += "![figure](" + b.md_ref + ")\n\n" + b.text + "\n\n"; break;
         case Block::Kind::kTable: {
           m += "|";
           for (const auto& c : b.table.head) m += " " + MdCell(c) + " |";
