@@ -46,8 +46,10 @@ const {launch, fail} = require('./browser');
     }
     const progress = await page.$eval('#progress', e => e.textContent);
     if (!progress.startsWith(`${tracks.length} of ${tracks.length} decided, ${tracks.length} labelled`)) fail('progress says: ' + progress);
-    // Undo/redo of one track with single keys: go up, clear, set again.
+    // Undo/redo of one track with single keys: the page stays on the last track after the last
+    // decision; up and down again, clear it, set its two fields one key each.
     await page.keyboard.press('p');
+    await page.keyboard.press('j');
     await page.keyboard.press('u');
     const after_clear = await page.$eval('#progress', e => e.textContent);
     if (!after_clear.startsWith(`${tracks.length - 1} of`)) fail('clear did not undo a decision: ' + after_clear);

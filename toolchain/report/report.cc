@@ -256,6 +256,11 @@ std::string Fmt(double v, int prec) {
   std::snprintf(buf, sizeof buf, "%.*f", prec, v);
   return buf;
 }
+// Microseconds as "12.3 µs" below a millisecond, "4.56 ms" above.
+std::string Duration(double us) {
+  if (!std::isfinite(us)) return "—";
+  return us < 1000 ? Fmt(us, 1) + " \u00b5s" : Fmt(us / 1000, 2) + " ms";
+}
 std::string Int(long long v) {
   std::string s = std::to_string(v < 0 ? -v : v), out;
   for (size_t i = 0; i < s.size(); ++i) {
@@ -390,7 +395,7 @@ class Builder {
     for (const auto& r : in_.train) {
       const Json& m = r.report.value("methods", Json::object());
       const std::string best = r.report.value("best_method", std::string());
-      std::string line = "Training run " + r.label + ": " + Num(r.report, {"counts", "test"}, 0) + " test windows; best by MSE: " +
+      std::string line = "Run " + r.label + ": " + Num(r.report, {"counts", "test"}, 0) + " test windows; best by MSE: " +
                          best + " (" + Num(m, {best.c_str(), "mse"}, 1) + " px^2, ADE " + Num(m, {best.c_str(), "ade"}, 1) + " px)";
       if (m.contains("cnn_joint")) line += "; joint CNN " + Num(m, {"cnn_joint", "mse"}, 1) + " px^2 (paper 3393.64)";
       if (m.contains("constant_velocity")) line += "; constant velocity " + Num(m, {"constant_velocity", "mse"}, 1);
@@ -412,8 +417,8 @@ class Builder {
     for (const auto& sim : in_.sims) {
       lines.push_back("Runtime replay " + Rel(sim.path, html_dir_) + ": " + Num(sim.j, {"frames"}, 0) + " frames, " +
                       Num(sim.j, {"forecasts"}, 0) + " forecasts (" + Num(sim.j, {"degraded_forecasts"}, 0) +
-                      " degraded), latency median " + Fmt(Dbl(sim.j, {"latency_us", "median"}).value_or(NAN) / 1000, 2) +
-                      " ms, p99 " + Fmt(Dbl(sim.j, {"latency_us", "p99"}).value_or(NAN) / 1000, 2) + " ms, " +
+                      " degraded), latency median " + Duration(Dbl(sim.j, {"latency_us", "median"}).value_or(NAN)) +
+                      ", p99 " + Duration(Dbl(sim.j, {"latency_us", "p99"}).value_or(NAN)) + ", " +
                       Num(sim.j, {"deadline_misses"}, 0) + " deadline misses, " +
                       Num(sim.j, {"heap_allocations_after_init"}, 0) + " heap allocations after Init.");
     }
@@ -452,8 +457,8 @@ class Builder {
                         Sha256Hex(ReadFileText(m.string()))});
     }
     for (const auto& sim : in_.sims) {
-      v.rows.push_back({"firmware_sim " + Rel(sim.path, html_dir_), Str(sim.j, {"model", "provenance", "tool_version"}, ""),
-                        Str(sim.j, {"model", "provenance", "created_utc"}, ""), ""});
+      v.rows.push_back({"firmware_sim " + Rel(sim.path, html_dir_), Str(sim.j, {"model", "tool_version"}, ""),
+                        Str(sim.j, {"model", "created_utc"}, ""), ""});
     }
     v.rows.push_back({"this report", std::string("trajcast ") + kToolVersion + ", compiler " + __VERSION__, UtcNow(), ""});
     s.Add(std::move(v), "Versions and data hashes:");
@@ -951,7 +956,7 @@ class Builder {
     };
     auto ms = [](const Json& j, const char* k) {
       const auto v = Dbl(j, {"latency_us", k});
-      return v ? Fmt(*v / 1000, 2) + " ms" : std::string("—");
+      return v ? Duration(*v) : std::string("—");
     };
     row("model", [&](const Json& j) { return fs::path(Str(j, {"inputs", "model"}, "")).filename().string() + " (" + Str(j, {"model", "strategy"}, "?") + ")"; });
     row("tracks", [&](const Json& j) { return fs::path(Str(j, {"inputs", "tracks"}, "")).filename().string(); });
