@@ -36,7 +36,7 @@ main{padding:12px 16px}
 .card h2{font-size:15px;margin:0 0 4px 0;display:flex;gap:10px;align-items:center;flex-wrap:wrap}
 .flag{padding:1px 6px;border-radius:3px;color:#fff;font-size:12px}
 .flag.bad{background:#c0392b}.flag.good{background:#27ae60}
-.card img{max-width:100%;display:block;margin:4px 0}
+.card img{max-width:100%;max-height:calc(100vh - 230px);display:block;margin:4px 0}
 button{font-size:13px;padding:4px 10px;margin-right:4px;border:1px solid #888;border-radius:4px;background:#f8f8f8;cursor:pointer}
 button.on{background:#0072b2;color:#fff;border-color:#0072b2}
 button.drop.on,button.failed.on{background:#c0392b;border-color:#c0392b}
@@ -84,16 +84,16 @@ tracks.forEach(function(t, i){
       (t.has_kl ? '  (KL to vehicle ' + t.kl_positive.toFixed(3) + ', to surroundings ' + t.kl_negative.toFixed(3) + ')' : '');
   h.appendChild(f);
   c.appendChild(h);
+  const b = document.createElement('div');
+  c.appendChild(b);  // the buttons above the strip: they stay on screen with the strip
   if (t.img) { const im = document.createElement('img'); im.src = t.img; im.alt = 'strip of ' + key(t); im.loading = 'lazy'; c.appendChild(im); }
   else { const p = document.createElement('p'); p.className = 'nostrip'; p.textContent = 'no strip for this track'; c.appendChild(p); }
-  const b = document.createElement('div');
   [['keep','decision','keep'],['drop','decision','drop'],['failed','label','failed'],['ok','label','ok']].forEach(function(s){
     const btn = document.createElement('button');
     btn.textContent = s[0]; btn.className = s[0]; btn.dataset.field = s[1]; btn.dataset.value = s[2];
     btn.addEventListener('click', function(ev){ ev.stopPropagation(); current = i; set(s[1], s[2]); });
     b.appendChild(btn);
   });
-  c.appendChild(b);
   c.addEventListener('click', function(){ select(i, false); });
   main.appendChild(c);
   cards.push(c);
