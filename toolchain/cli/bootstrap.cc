@@ -4,6 +4,7 @@
 #include <CLI/CLI.hpp>
 
 #include <cstdio>
+#include <filesystem>
 #include <memory>
 #include <sstream>
 #include <stdexcept>
@@ -12,6 +13,7 @@
 
 #include "toolchain/bootstrap/command.h"
 #include "toolchain/cli/commands.h"
+#include "toolchain/report/review_page.h"
 
 namespace trajcast::cli {
 namespace {
@@ -68,6 +70,11 @@ void Run(BootstrapCliOptions& o) {
   r.progress = !o.quiet;
   r.prefetch = !o.no_prefetch;
   bootstrap::RunBootstrapCommand(o.command);
+  if (!r.review_dir.empty()) {  // the review page for the human step (toolchain/report/review_page.h)
+    const std::string page = (std::filesystem::path(r.review_dir) / "review.html").string();
+    const auto st = report::WriteReviewPage(o.command.out, r.review_dir, page);
+    if (!o.quiet) std::printf("review page: %zu tracks -> %s\n", st.tracks, page.c_str());
+  }
 }
 
 }  // namespace

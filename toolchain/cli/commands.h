@@ -24,6 +24,7 @@ void SetupReviewCommand(CLI::App& app);     // review
 void SetupSynthCommand(CLI::App& app);      // synth
 void SetupSimulateCommand(CLI::App& app);   // simulate (firmware_sim; built only with it)
 void SetupMergeCommand(CLI::App& app);      // merge (tracks CSVs with provenance)
+void SetupReportCommand(CLI::App& app);     // report
 
 }  // namespace trajcast::cli
 

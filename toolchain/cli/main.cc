@@ -24,6 +24,7 @@ int main(int argc, char** argv) {
 #if TRAJCAST_HAVE_SIMULATE
   trajcast::cli::SetupSimulateCommand(app);  // only where firmware_sim is built
 #endif
+  trajcast::cli::SetupReportCommand(app);
   // END subcommands
   try {
     app.parse(argc, argv);

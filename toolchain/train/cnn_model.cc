@@ -103,6 +103,11 @@ formats::ModelSpec CnnForecaster::ToModelSpec() const {
   spec.strategy = strategy;
   for (size_t i = 0; i < nets.size(); ++i) spec.networks.push_back(nets[i].ToNetworkSpec(first_step[i]));
   spec.normalization = normalization;
+  // The runtime adds the same constant-velocity base (schema Normalization.residual_base).
+  if (residual.constant_velocity) {
+    spec.normalization.residual_base = formats::ResidualBase::kConstantVelocity;
+    spec.normalization.velocity_span = residual.velocity_span;
+  }
   return spec;
 }
 
