@@ -23,7 +23,7 @@ include(TrajcastWarnings)
 
 add_subdirectory(schemas)
 add_subdirectory(runtime)
-if(TRAJCAST_BUILD_TOOLCHAIN OR TRAJCAST_BUILD_FIRMWARE_SIM OR TRAJCAST_BUILD_TESTS)
+if(TRAJCAST_BUILD_TOOLCHAIN OR TRAJCAST_BUILD_FIRMWARE_SIM OR TRAJCAST_BUILD_TESTS OR TRAJCAST_BUILD_BENCH)
   add_subdirectory(formats)
   add_subdirectory(toolchain/plot)  # PNG charts: std + libpng, shared by the toolchain and firmware_sim
 endif()

@@ -1,0 +1,200 @@
+// trajcast's runtime through its public C++ API only (trajcast::Forecaster), on model bytes made
+// by formats::BuildModelFile from the same weights as every peer.
+//
+// Rows: one per model form (layer by layer fp32; folded fp32; folded reduced precision) and, at
+// batch 16, one per call pattern: ForecastAll over 16 ready vehicles, or 16 single Forecast calls.
+// Normalisation is the identity (mean 0, std 1, not relative to the last point), so the
+// forecast equals the network's head output, index 2 * step + coordinate.
+#include <cstdlib>
+#include <cstring>
+#include <stdexcept>
+
+#include "bench/runtime/peer.h"
+#include "formats/model_file.h"
+#include "trajcast/forecaster.h"
+
+namespace trajcast::bench {
+namespace {
+
+enum class Form { kLayers, kFolded, kFoldedReduced };
+enum class Calls { kForecastAll, kSingles };
+
+formats::ModelSpec Spec(const Model& m) {
+  using formats::Activation;
+  using formats::LayerKind;
+  using formats::LayerSpec;
+  const Activation act = m.act == Act::kRelu ? Activation::kRelu : Activation::kLinear;
+  formats::NetworkSpec net;
+  net.first_step = 0;
+  net.output_steps = m.horizon;
+  for (const ConvLayer& c : m.convs) {
+    LayerSpec l;
+    l.kind = LayerKind::kConv1D;
+    l.in = c.in;
+    l.out = c.out;
+    l.kernel_size = c.kernel;
+    l.activation = act;
+    l.weights = c.weights;
+    l.bias = c.bias;
+    net.layers.push_back(std::move(l));
+  }
+  LayerSpec pool;
+  pool.kind = LayerKind::kGlobalMaxPool1D;
+  net.layers.push_back(pool);
+  for (const DenseLayer& d : m.dense) {
+    LayerSpec l;
+    l.kind = LayerKind::kDense;
+    l.in = d.in;
+    l.out = d.out;
+    l.activation = d.activation ? act : Activation::kLinear;
+    l.weights = d.weights;
+    l.bias = d.bias;
+    net.layers.push_back(std::move(l));
+  }
+  formats::ModelSpec spec;
+  spec.alpha = m.alpha;
+  spec.beta = m.alpha + m.horizon;
+  spec.strategy = Strategy::kJoint;
+  spec.networks.push_back(std::move(net));
+  spec.provenance.tool_version = "bench/runtime";
+  spec.provenance.method = "random weights";
+  return spec;
+}
+
+// ---- The model bytes of each form. The folded forms come from the exporter's folding entry
+// point (issue #9, branch `speed`); until that is merged they are reported as not available.
+std::string ModelBytes(const Model& m, Form form, std::vector<uint8_t>* bytes) {
+  try {
+    switch (form) {
+      case Form::kLayers:
+        *bytes = formats::BuildModelFile(Spec(m));
+        return "";
+      case Form::kFolded:
+      case Form::kFoldedReduced:
+        return "not available: no folding entry point in this build (speed work not merged)";
+    }
+  } catch (const std::exception& e) {
+    return std::string("model file: ") + e.what();
+  }
+  return "unknown form";
+}
+
+const char* FormName(Form f) {
+  switch (f) {
+    case Form::kLayers: return "layers fp32";
+    case Form::kFolded: return "folded fp32";
+    case Form::kFoldedReduced: return "folded reduced";
+  }
+  return "?";
+}
+
+struct AlignedBuffer {
+  uint8_t* data = nullptr;
+  size_t size = 0;
+  void Reset(size_t n) {
+    std::free(data);
+    size = (n + 63) / 64 * 64;
+    data = static_cast<uint8_t*>(std::aligned_alloc(64, size));
+  }
+  ~AlignedBuffer() { std::free(data); }
+};
+
+class TrajcastPeer : public Peer {
+ public:
+  TrajcastPeer(Form form, Calls calls) : form_(form), calls_(calls) {}
+
+  std::string name() const override {
+    return std::string("trajcast ") + FormName(form_) +
+           (calls_ == Calls::kSingles ? " (Forecast x N)" : "");
+  }
+  bool reduced_precision() const override { return form_ == Form::kFoldedReduced; }
+  bool Applies(const Model& m, uint32_t batch) const override {
+    if (calls_ == Calls::kSingles && batch == 1) return false;  // same as the ForecastAll row
+    if (form_ != Form::kLayers && m.act == Act::kRelu) return false;  // ReLU does not fold
+    return true;
+  }
+
+  std::string Prepare(const Model& m, uint32_t batch) override {
+    std::vector<uint8_t> bytes;
+    if (std::string why = ModelBytes(m, form_, &bytes); !why.empty()) return why;
+    model_.Reset(bytes.size());
+    std::memcpy(model_.data, bytes.data(), bytes.size());
+    model_size_ = bytes.size();
+    size_t need = 0;
+    Status s = Forecaster::RequiredArenaBytes(model_.data, model_size_, batch, &need);
+    if (s != Status::kOk) return std::string("RequiredArenaBytes: ") + StatusName(s);
+    arena_.Reset(need);
+    s = fc_.Init(model_.data, model_size_, arena_.data, arena_.size, batch);
+    if (s != Status::kOk) return std::string("Init: ") + StatusName(s);
+    batch_ = batch;
+    outputs_ = m.outputs();
+    entries_.assign(batch, ForecastEntry{});
+    block_.assign(size_t{batch} * outputs_, 0.0f);
+    return "";
+  }
+
+  void Run(const float* inputs, float* outputs) override {
+    if (!observed_) Observe(inputs);
+    if (calls_ == Calls::kSingles || batch_ == 1) {
+      for (uint32_t v = 0; v < batch_; ++v) {
+        const Status s = fc_.Forecast(v + 1, outputs + size_t{v} * outputs_, outputs_);
+        if (s != Status::kOk) Fail("Forecast", s);
+      }
+      return;
+    }
+    size_t count = 0;
+    const Status s = fc_.ForecastAll(entries_.data(), entries_.size(), block_.data(), block_.size(), &count);
+    if (s != Status::kOk || count != batch_) Fail("ForecastAll", s);
+    for (size_t i = 0; i < count; ++i) {
+      if (entries_[i].status != Status::kOk) Fail("ForecastAll entry", entries_[i].status);
+      std::memcpy(outputs + size_t{entries_[i].vehicle_id - 1} * outputs_,
+                  block_.data() + entries_[i].output_offset, outputs_ * sizeof(float));
+    }
+  }
+
+ private:
+  // The histories: vehicle v (id v + 1) observes its alpha steps once; every Run then forecasts
+  // from the same windows (Forecast does not consume them). The harness passes the same inputs
+  // to every Run of a case, which is what makes this valid.
+  void Observe(const float* inputs) {
+    const uint32_t alpha = fc_.info().alpha;
+    for (uint32_t v = 0; v < batch_; ++v)
+      for (uint32_t t = 0; t < alpha; ++t) {
+        const float* p = inputs + (size_t{v} * alpha + t) * 2;
+        const Status s = fc_.Observe(v + 1, t, p[0], p[1]);
+        if (s != Status::kOk) Fail("Observe", s);
+      }
+    observed_ = true;
+  }
+  [[noreturn]] static void Fail(const char* what, Status s) {
+    throw std::runtime_error(std::string("trajcast ") + what + ": " + StatusName(s));
+  }
+
+  Form form_;
+  Calls calls_;
+  AlignedBuffer model_, arena_;
+  size_t model_size_ = 0;
+  Forecaster fc_;
+  uint32_t batch_ = 0, outputs_ = 0;
+  bool observed_ = false;
+  std::vector<ForecastEntry> entries_;
+  std::vector<float> block_;
+};
+
+PeerEntry Entry(const char* key, Form form, Calls calls) {
+  return {key, TrajcastPeer(form, calls).name(),
+          [form, calls] { return std::make_unique<TrajcastPeer>(form, calls); }, ""};
+}
+
+}  // namespace
+
+std::vector<PeerEntry> TrajcastPeers() {
+  return {Entry("trajcast.layers.all", Form::kLayers, Calls::kForecastAll),
+          Entry("trajcast.layers.single", Form::kLayers, Calls::kSingles),
+          Entry("trajcast.folded.all", Form::kFolded, Calls::kForecastAll),
+          Entry("trajcast.folded.single", Form::kFolded, Calls::kSingles),
+          Entry("trajcast.reduced.all", Form::kFoldedReduced, Calls::kForecastAll),
+          Entry("trajcast.reduced.single", Form::kFoldedReduced, Calls::kSingles)};
+}
+
+}  // namespace trajcast::bench
