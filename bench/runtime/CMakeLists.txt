@@ -3,7 +3,7 @@
 # translation unit; a peer whose library is not found is compiled as a stub that reports it absent.
 add_executable(runtime_bench main.cc model.cc
   peers/trajcast_peer.cc peers/onednn_peer.cc peers/xnnpack_peer.cc peers/torch_peer.cc
-  peers/eigen_peer.cc peers/ort_peer.cc)
+  peers/eigen_peer.cc peers/ort_peer.cc peers/onnx_model.cc)
 target_include_directories(runtime_bench PRIVATE ${PROJECT_SOURCE_DIR})
 target_link_libraries(runtime_bench PRIVATE trajcast_runtime trajcast_formats ${CMAKE_DL_LIBS})
 trajcast_set_warnings(runtime_bench)
@@ -23,7 +23,8 @@ find_library(DNNL_LIBRARY dnnl)
 if(DNNL_INCLUDE_DIR AND DNNL_LIBRARY)
   set(dnnl_FOUND TRUE)
   set_source_files_properties(peers/onednn_peer.cc PROPERTIES COMPILE_DEFINITIONS TRAJCAST_BENCH_HAVE_ONEDNN)
-  target_link_libraries(runtime_bench PRIVATE ${DNNL_LIBRARY})
+  find_package(OpenMP REQUIRED COMPONENTS CXX)  # Debian's oneDNN threads with OpenMP
+  target_link_libraries(runtime_bench PRIVATE ${DNNL_LIBRARY} OpenMP::OpenMP_CXX)
 endif()
 
 find_path(XNNPACK_INCLUDE_DIR xnnpack.h)

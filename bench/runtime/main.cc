@@ -368,10 +368,11 @@ int Main(int argc, char** argv) {
               continue;
             }
             const bool folded = w.key.find("folded") != std::string::npos || w.key.find("reduced") != std::string::npos;
-            std::printf("  %-44s %6d %10.1f %10.1f %10.1f %9.1f %5.1f%-4s %7.2fx%s %9.2g %s\n",
+            const std::string ratio = w.ratio > 0 ? Fmt("%7.2fx", w.ratio) : "       -";
+            std::printf("  %-44s %6d %10.1f %10.1f %10.1f %9.1f %5.1f%-4s %s %9.2g %s\n",
                         (w.name + (w.base ? " *" : "")).c_str(), w.stats.n, w.stats.median, w.stats.p99,
-                        w.stats.max, w.stats.median / w.vehicles, w.gflops, folded ? " eff" : "", w.ratio,
-                        "", w.max_err, w.check_ok ? "ok" : "FAIL");
+                        w.stats.max, w.stats.median / w.vehicles, w.gflops, folded ? " eff" : "", ratio.c_str(),
+                        w.max_err, w.check_ok ? "ok" : "FAIL");
           }
           std::fflush(stdout);
         }
