@@ -46,3 +46,9 @@ endif()
 # into build/peers and passes its path in TRAJCAST_BENCH_ORT_LIB.
 message(STATUS "bench/runtime peers: Eigen ${Eigen3_FOUND}, oneDNN ${dnnl_FOUND}, "
                "XNNPACK ${XNNPACK_LIBRARY}, libtorch ${Torch_FOUND}, ONNX Runtime at run time")
+
+# trajcast's folded forms come from the exporter's exact folding (toolchain/export).
+if(TARGET trajcast_fold)
+  set_property(SOURCE peers/trajcast_peer.cc APPEND PROPERTY COMPILE_DEFINITIONS TRAJCAST_BENCH_HAVE_FOLD)
+  target_link_libraries(runtime_bench PRIVATE trajcast_fold)
+endif()

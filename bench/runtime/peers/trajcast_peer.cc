@@ -12,6 +12,9 @@
 #include "bench/runtime/peer.h"
 #include "formats/model_file.h"
 #include "trajcast/forecaster.h"
+#ifdef TRAJCAST_BENCH_HAVE_FOLD
+#include "toolchain/export/fold.h"
+#endif
 
 namespace trajcast::bench {
 namespace {
@@ -61,8 +64,8 @@ formats::ModelSpec Spec(const Model& m) {
   return spec;
 }
 
-// ---- The model bytes of each form. The folded forms come from the exporter's folding entry
-// point (issue #9, branch `speed`); until that is merged they are reported as not available.
+// ---- The model bytes of each form: the layers as trained, or the exporter's exact folding
+// (toolchain/export/fold.h, FoldModel) with fp32 or fp16 folded kernels.
 std::string ModelBytes(const Model& m, Form form, std::vector<uint8_t>* bytes) {
   try {
     switch (form) {
@@ -70,8 +73,18 @@ std::string ModelBytes(const Model& m, Form form, std::vector<uint8_t>* bytes) {
         *bytes = formats::BuildModelFile(Spec(m));
         return "";
       case Form::kFolded:
-      case Form::kFoldedReduced:
-        return "not available: no folding entry point in this build (speed work not merged)";
+      case Form::kFoldedReduced: {
+#ifdef TRAJCAST_BENCH_HAVE_FOLD
+        const formats::ModelSpec spec = Spec(m);
+        if (!exporter::CanFold(spec)) return "does not fold";
+        exporter::FoldOptions options;
+        options.weights = form == Form::kFolded ? formats::WeightType::kFloat32 : formats::WeightType::kFloat16;
+        *bytes = formats::BuildModelFile(exporter::FoldModel(spec, options));
+        return "";
+#else
+        return "not available: no folding entry point in this build (toolchain/export/fold.h)";
+#endif
+      }
     }
   } catch (const std::exception& e) {
     return std::string("model file: ") + e.what();
@@ -83,7 +96,7 @@ const char* FormName(Form f) {
   switch (f) {
     case Form::kLayers: return "layers fp32";
     case Form::kFolded: return "folded fp32";
-    case Form::kFoldedReduced: return "folded reduced";
+    case Form::kFoldedReduced: return "folded fp16";
   }
   return "?";
 }
@@ -104,8 +117,8 @@ class TrajcastPeer : public Peer {
   TrajcastPeer(Form form, Calls calls) : form_(form), calls_(calls) {}
 
   std::string name() const override {
-    return std::string("trajcast ") + FormName(form_) +
-           (calls_ == Calls::kSingles ? " (Forecast x N)" : "");
+    return std::string("trajcast ") + FormName(form_) + (calls_ == Calls::kSingles ? " Forecast x N" : "") +
+           (fc_.initialized() ? std::string(" [") + fc_.kernel_path_name() + "]" : "");
   }
   bool reduced_precision() const override { return form_ == Form::kFoldedReduced; }
   bool Applies(const Model& m, uint32_t batch) const override {
