@@ -226,7 +226,7 @@ int Main(int argc, char** argv) {
   head << "bench/runtime  " << UtcNow() << "\n"
        << "cpu: " << CpuModel() << ", " << sysconf(_SC_NPROCESSORS_ONLN) << " online, L2 "
        << sysconf(_SC_LEVEL2_CACHE_SIZE) / 1024 << " KiB, L3 " << sysconf(_SC_LEVEL3_CACHE_SIZE) / 1024
-       << " KiB\n"
+       << " KiB (as cpuid reports them; one core sees its own CCD's share of L3)\n"
        << "load: " << Command("uptime") << "\n"
        << "model: paper CNN, alpha 25, conv 24,32,64,128,256,512,1024 (same zero padding), global max pool, dense "
           "256,128,64, joint head 2x25; weights seed "
