@@ -4,7 +4,7 @@
 //
 //   runtime_bench [--seconds S] [--rounds R] [--min-iters N] [--kernels 3,5] [--acts linear,relu]
 //                 [--vehicles 1,16] [--caches warm,cold] [--evict-mb 64] [--only KEY,KEY]
-//                 [--json PATH]
+//                 [--clock wall|cpu] [--json PATH]
 //
 // Per case (kernel x activation x vehicles x cache) every row is prepared once (untimed), checked
 // against the float64 reference (a failure is printed and makes the exit status 1), then timed:
@@ -43,7 +43,7 @@ constexpr double kTolReduced = 3e-2;  // the same, for reduced-precision weights
 
 struct Options {
   double seconds = 0.6;
-  int rounds = 3;
+  int rounds = 6;
   int min_iters = 5;
   std::vector<uint32_t> kernels{3, 5};
   std::vector<std::string> acts{"linear", "relu"};
@@ -52,6 +52,7 @@ struct Options {
   size_t evict_mb = 64;
   std::vector<std::string> only;
   std::string json = "runtime_bench.json";
+  bool cpu_clock = false;  // --clock cpu: ratios, GFLOP/s and targets from thread CPU time
 };
 
 std::vector<std::string> Split(const std::string& s) {
@@ -86,6 +87,11 @@ Options Parse(int argc, char** argv) {
     else if (a == "--evict-mb") o.evict_mb = std::stoul(value());
     else if (a == "--only") o.only = Split(value());
     else if (a == "--json") o.json = value();
+    else if (a == "--clock") {
+      const std::string c = value();
+      if (c != "wall" && c != "cpu") throw std::runtime_error("--clock wall|cpu");
+      o.cpu_clock = c == "cpu";
+    }
     else throw std::runtime_error("unknown option " + a + " (see the header of bench/runtime/main.cc)");
   }
   return o;
@@ -125,6 +131,14 @@ std::string UtcNow() {
 
 // ---- timing ----
 using Clock = std::chrono::steady_clock;
+
+// CPU time of this thread: excludes the time other processes held the core (not their effect
+// on the caches). The wall clock is the figure; this one shows how much of it was preemption.
+double ThreadCpuUs() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e6 + ts.tv_nsec * 1e-3;
+}
 
 class Evictor {
  public:
@@ -173,7 +187,8 @@ struct Row {
   std::string key, name;
   std::string status = "ok";  // ok | absent | error
   std::string reason;
-  Stats stats;
+  Stats stats;      // the clock chosen with --clock: ratios, GFLOP/s and targets use it
+  Stats wall, cpu;  // both clocks
   double gflops = 0, ratio = 0, max_err = 0, tol = 0;
   bool check_ok = true;
   bool base = false;  // the trajcast row the ratios are taken against
@@ -186,7 +201,7 @@ struct Live {  // a prepared peer within one (model, batch)
   std::string status = "ok", reason;
   double max_err = 0, tol = 0;
   bool check_ok = true;
-  std::map<std::string, std::vector<double>> times;  // cache -> microseconds
+  std::map<std::string, std::vector<double>> wall, cpu;  // cache -> microseconds per Run
 };
 
 std::string Fmt(const char* f, double v) {
@@ -238,7 +253,13 @@ int Main(int argc, char** argv) {
        << " s per row and case; cold = " << opt.evict_mb << " MB written through before each run\n"
        << "check: max abs error vs float64 reference <= tol x max(1, max|ref|), tol " << kTolFp32
        << " (fp32) / " << kTolReduced << " (reduced precision)\n"
-       << "ratio = row median / median of the trajcast row marked * in the same case (peer/trajcast)\n";
+       << "ratio = row median / median of the trajcast row marked * in the same case (peer/trajcast)\n"
+       << "times: " << (opt.cpu_clock ? "thread CPU time (--clock cpu)" : "wall clock")
+       << " per run; 'cpu med' is the median thread CPU time (wall minus the time other processes held the core)\n";
+  double load1 = 0;
+  if (std::ifstream la("/proc/loadavg"); la >> load1, load1 > sysconf(_SC_NPROCESSORS_ONLN))
+    head << "WARNING: load " << load1 << " > " << sysconf(_SC_NPROCESSORS_ONLN)
+         << " cores: wall times include preemption (compare 'cpu med', or run with --clock cpu)\n";
   std::fputs(head.str().c_str(), stdout);
   std::fflush(stdout);
 
@@ -259,7 +280,7 @@ int Main(int argc, char** argv) {
         for (size_t i = 0; i < size_t{batch} * m.outputs(); ++i) ref_scale = std::max(ref_scale, std::fabs(ref[i]));
         std::vector<Live> live;
         for (const PeerEntry& e : entries) {
-          Live l{&e, nullptr, {}, "ok", "", 0, 0, true, {}};
+          Live l{&e, nullptr, {}, "ok", "", 0, 0, true, {}, {}};
           if (!e.make) {
             l.status = "absent";
             l.reason = e.absent;
@@ -304,15 +325,18 @@ int Main(int argc, char** argv) {
               try {
                 const double budget = opt.seconds / opt.rounds;
                 const int min_iters = (opt.min_iters + opt.rounds - 1) / opt.rounds;
-                std::vector<double>& t = l.times[cache];
+                std::vector<double>& t = l.wall[cache];
+                std::vector<double>& c = l.cpu[cache];
                 if (!cold) l.peer->Run(in.data(), l.out.data());  // not counted
                 double spent = 0;
                 const auto wall0 = Clock::now();
                 for (int it = 0; spent < budget || it < min_iters; ++it) {
                   if (cold) evictor.Evict();
+                  const double c0 = ThreadCpuUs();
                   const auto t0 = Clock::now();
                   l.peer->Run(in.data(), l.out.data());
                   const auto t1 = Clock::now();
+                  c.push_back(ThreadCpuUs() - c0);
                   const double us = std::chrono::duration<double, std::micro>(t1 - t0).count();
                   t.push_back(us);
                   spent += us * 1e-6;
@@ -341,7 +365,9 @@ int Main(int argc, char** argv) {
             row.tol = l.tol;
             row.check_ok = l.check_ok;
             if (l.status == "ok") {
-              row.stats = Summarise(l.times[cache]);
+              row.wall = Summarise(l.wall[cache]);
+              row.cpu = Summarise(l.cpu[cache]);
+              row.stats = opt.cpu_clock ? row.cpu : row.wall;
               row.gflops = 2.0 * double(m.MultiplyAdds()) * batch / (row.stats.median * 1e3);
             }
             rows.push_back(row);
@@ -359,8 +385,8 @@ int Main(int argc, char** argv) {
           // print this case now, so a long run shows progress
           std::printf("\n== %s, %u vehicle%s, %s cache ==\n", m.name().c_str(), batch, batch > 1 ? "s" : "",
                       cache.c_str());
-          std::printf("  %-44s %6s %10s %10s %10s %9s %9s %8s %9s %s\n", "implementation", "n", "median us",
-                      "p99 us", "max us", "us/veh", "GFLOP/s", "ratio", "max err", "check");
+          std::printf("  %-44s %6s %10s %10s %10s %10s %9s %9s %8s %9s %s\n", "implementation", "n", "median us",
+                      "p99 us", "max us", "cpu med", "us/veh", "GFLOP/s", "ratio", "max err", "check");
           for (size_t i = first; i < rows.size(); ++i) {
             const Row& w = rows[i];
             if (w.status != "ok") {
@@ -369,9 +395,9 @@ int Main(int argc, char** argv) {
             }
             const bool folded = w.key.find("folded") != std::string::npos || w.key.find("reduced") != std::string::npos;
             const std::string ratio = w.ratio > 0 ? Fmt("%7.2fx", w.ratio) : "       -";
-            std::printf("  %-44s %6d %10.1f %10.1f %10.1f %9.1f %5.1f%-4s %s %9.2g %s\n",
+            std::printf("  %-44s %6d %10.1f %10.1f %10.1f %10.1f %9.1f %5.1f%-4s %s %9.2g %s\n",
                         (w.name + (w.base ? " *" : "")).c_str(), w.stats.n, w.stats.median, w.stats.p99,
-                        w.stats.max, w.stats.median / w.vehicles, w.gflops, folded ? " eff" : "", ratio.c_str(),
+                        w.stats.max, w.cpu.median, w.stats.median / w.vehicles, w.gflops, folded ? " eff" : "", ratio.c_str(),
                         w.max_err, w.check_ok ? "ok" : "FAIL");
           }
           std::fflush(stdout);
@@ -479,7 +505,7 @@ int Main(int argc, char** argv) {
     std::ofstream js(opt.json);
     js << "{\n  \"date_utc\": " << JsonString(UtcNow()) << ",\n  \"cpu\": " << JsonString(CpuModel())
        << ",\n  \"uptime\": " << JsonString(Command("uptime")) << ",\n  \"threads\": 1,\n  \"rounds\": " << opt.rounds
-       << ",\n  \"seconds_per_row\": " << opt.seconds << ",\n  \"evict_mb\": " << opt.evict_mb
+       << ",\n  \"clock\": " << (opt.cpu_clock ? "\"cpu\"" : "\"wall\"") << ",\n  \"seconds_per_row\": " << opt.seconds << ",\n  \"evict_mb\": " << opt.evict_mb
        << ",\n  \"multiply_adds_per_vehicle\": {\"k3\": " << paper.MultiplyAdds()
        << ", \"k5\": " << PaperModel(5, Act::kLinear, kWeightSeed).MultiplyAdds() << "},\n  \"rows\": [\n";
     for (size_t i = 0; i < rows.size(); ++i) {
@@ -490,6 +516,8 @@ int Main(int argc, char** argv) {
       if (r.status == "ok")
         js << ", \"n\": " << r.stats.n << ", \"median_us\": " << r.stats.median << ", \"p99_us\": " << r.stats.p99
            << ", \"max_us\": " << r.stats.max << ", \"mean_us\": " << r.stats.mean
+           << ", \"wall_median_us\": " << r.wall.median << ", \"cpu_median_us\": " << r.cpu.median
+           << ", \"cpu_p99_us\": " << r.cpu.p99
            << ", \"per_vehicle_us\": " << r.stats.median / r.vehicles << ", \"gflops\": " << r.gflops
            << ", \"ratio_to_trajcast\": " << r.ratio << ", \"trajcast_base\": " << (r.base ? "true" : "false")
            << ", \"max_abs_error\": " << r.max_err << ", \"tolerance\": " << r.tol
