@@ -4,10 +4,10 @@
 //
 //   runtime_bench [--seconds S] [--rounds R] [--min-iters N] [--kernels 3,5] [--acts linear,relu]
 //                 [--vehicles 1,16] [--caches warm,cold] [--evict-mb 64] [--only KEY,KEY]
-//                 [--clock wall|cpu] [--json PATH]
+//                 [--clock wall|cpu] [--paths scalar,avx2,avx512] [--json PATH]
 //
 // Per case (kernel x activation x vehicles x cache) every row is prepared once (untimed), checked
-// against the float64 reference (a failure is printed and makes the exit status 1), then timed:
+// against the float64 reference, again after timing (a failure is printed and makes the exit status 1), then timed:
 // R rounds, each giving every row S/R seconds of Runs in turn, so that load from other processes
 // on a shared machine hits all rows alike. Warm: Runs back to back (the first of each round is
 // not counted). Cold: before each Run, a buffer of --evict-mb MB (larger than L2 + L3) is
@@ -52,6 +52,7 @@ struct Options {
   size_t evict_mb = 64;
   std::vector<std::string> only;
   std::string json = "runtime_bench.json";
+  std::vector<std::string> paths;  // --paths: trajcast rows with a forced kernel path too
   bool cpu_clock = false;  // --clock cpu: ratios, GFLOP/s and targets from thread CPU time
 };
 
@@ -86,6 +87,7 @@ Options Parse(int argc, char** argv) {
     else if (a == "--caches") o.caches = Split(value());
     else if (a == "--evict-mb") o.evict_mb = std::stoul(value());
     else if (a == "--only") o.only = Split(value());
+    else if (a == "--paths") o.paths = Split(value());
     else if (a == "--json") o.json = value();
     else if (a == "--clock") {
       const std::string c = value();
@@ -230,11 +232,13 @@ struct Target {
 int Main(int argc, char** argv) {
   const Options opt = Parse(argc, argv);
   std::vector<PeerEntry> entries;
-  for (auto fn : {TrajcastPeers, OnednnPeers, XnnpackPeers, OrtPeers, TorchPeers, EigenPeers})
-    for (PeerEntry& e : fn())
-      if (opt.only.empty() ||
-          std::any_of(opt.only.begin(), opt.only.end(), [&](const std::string& k) { return e.key.rfind(k, 0) == 0; }))
-        entries.push_back(std::move(e));
+  std::vector<PeerEntry> known = TrajcastPeers(opt.paths);
+  for (auto fn : {OnednnPeers, XnnpackPeers, OrtPeers, TorchPeers, EigenPeers})
+    for (PeerEntry& e : fn()) known.push_back(std::move(e));
+  for (PeerEntry& e : known)
+    if (opt.only.empty() ||
+        std::any_of(opt.only.begin(), opt.only.end(), [&](const std::string& k) { return e.key.rfind(k, 0) == 0; }))
+      entries.push_back(std::move(e));
 
   std::ostringstream head;
   const Model paper = PaperModel(3, Act::kLinear, kWeightSeed);
@@ -279,6 +283,21 @@ int Main(int argc, char** argv) {
         double ref_scale = 1.0;
         for (size_t i = 0; i < size_t{batch} * m.outputs(); ++i) ref_scale = std::max(ref_scale, std::fabs(ref[i]));
         std::vector<Live> live;
+        // Compares a row's last output with the reference; called after the first run and again
+        // after each timing pass (a peer whose state drifts across runs fails too).
+        auto check = [&](Live& l, const char* when) {
+          double max_err = 0;
+          for (size_t i = 0; i < l.out.size(); ++i) {
+            const double err = std::fabs(double{l.out[i]} - ref[i]);
+            max_err = std::isnan(err) ? INFINITY : std::max(max_err, err);
+          }
+          l.max_err = std::max(l.max_err, max_err);
+          if (max_err <= l.tol) return;
+          l.check_ok = false;
+          any_check_failed = true;
+          std::fprintf(stderr, "CHECK FAILED (%s): %s, %s, %u vehicles: max abs error %.3g > %.3g\n", when,
+                       l.peer->name().c_str(), m.name().c_str(), batch, max_err, l.tol);
+        };
         for (const PeerEntry& e : entries) {
           Live l{&e, nullptr, {}, "ok", "", 0, 0, true, {}, {}};
           if (!e.make) {
@@ -298,16 +317,7 @@ int Main(int argc, char** argv) {
               l.out.assign(size_t{batch} * m.outputs(), NAN);
               l.peer->Run(in.data(), l.out.data());
               l.tol = (l.peer->reduced_precision() ? kTolReduced : kTolFp32) * ref_scale;
-              for (size_t i = 0; i < l.out.size(); ++i) {
-                const double err = std::fabs(double{l.out[i]} - ref[i]);
-                l.max_err = std::isnan(err) ? INFINITY : std::max(l.max_err, err);
-              }
-              l.check_ok = l.max_err <= l.tol;
-              if (!l.check_ok) {
-                any_check_failed = true;
-                std::fprintf(stderr, "CHECK FAILED: %s, %s, %u vehicles: max abs error %.3g > %.3g\n",
-                             l.peer->name().c_str(), m.name().c_str(), batch, l.max_err, l.tol);
-              }
+              check(l, "first run");
             }
           } catch (const std::exception& ex) {
             l.status = "error";
@@ -349,6 +359,8 @@ int Main(int argc, char** argv) {
               }
             }
           }
+          for (Live& l : live)
+            if (l.peer) check(l, "after timing");
           // ---- rows of this case ----
           const size_t first = rows.size();
           for (Live& l : live) {

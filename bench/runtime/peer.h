@@ -44,7 +44,9 @@ struct PeerEntry {
 };
 
 // Defined in peers/*.cc; each returns its entries (possibly with `make` empty).
-std::vector<PeerEntry> TrajcastPeers();
+// trajcast: every form with the kernel path Init chooses, plus, for each name in `forced_paths`
+// ("scalar", "avx2", "avx512", "neon"), the ForecastAll rows with that path forced.
+std::vector<PeerEntry> TrajcastPeers(const std::vector<std::string>& forced_paths);
 std::vector<PeerEntry> OnednnPeers();
 std::vector<PeerEntry> XnnpackPeers();
 std::vector<PeerEntry> TorchPeers();

@@ -114,11 +114,12 @@ struct AlignedBuffer {
 
 class TrajcastPeer : public Peer {
  public:
-  TrajcastPeer(Form form, Calls calls) : form_(form), calls_(calls) {}
+  TrajcastPeer(Form form, Calls calls, KernelPath path) : form_(form), calls_(calls), path_(path) {}
 
   std::string name() const override {
-    return std::string("trajcast ") + FormName(form_) + (calls_ == Calls::kSingles ? " Forecast x N" : "") +
-           (fc_.initialized() ? std::string(" [") + fc_.kernel_path_name() + "]" : "");
+    const char* path = fc_.initialized() ? fc_.kernel_path_name() : Forecaster::KernelPathName(path_);
+    return std::string("trajcast ") + FormName(form_) + (calls_ == Calls::kSingles ? " Forecast x N" : "") + " [" +
+           path + (path_ == KernelPath::kAuto ? "" : ", forced") + "]";
   }
   bool reduced_precision() const override { return form_ == Form::kFoldedReduced; }
   bool Applies(const Model& m, uint32_t batch) const override {
@@ -137,7 +138,9 @@ class TrajcastPeer : public Peer {
     Status s = Forecaster::RequiredArenaBytes(model_.data, model_size_, batch, &need);
     if (s != Status::kOk) return std::string("RequiredArenaBytes: ") + StatusName(s);
     arena_.Reset(need);
-    s = fc_.Init(model_.data, model_size_, arena_.data, arena_.size, batch);
+    if (!Forecaster::KernelPathAvailable(path_))
+      return std::string("kernel path ") + Forecaster::KernelPathName(path_) + " not in this build or CPU";
+    s = fc_.Init(model_.data, model_size_, arena_.data, arena_.size, batch, path_);
     if (s != Status::kOk) return std::string("Init: ") + StatusName(s);
     batch_ = batch;
     outputs_ = m.outputs();
@@ -185,6 +188,7 @@ class TrajcastPeer : public Peer {
 
   Form form_;
   Calls calls_;
+  KernelPath path_;
   AlignedBuffer model_, arena_;
   size_t model_size_ = 0;
   Forecaster fc_;
@@ -194,20 +198,30 @@ class TrajcastPeer : public Peer {
   std::vector<float> block_;
 };
 
-PeerEntry Entry(const char* key, Form form, Calls calls) {
-  return {key, TrajcastPeer(form, calls).name(),
-          [form, calls] { return std::make_unique<TrajcastPeer>(form, calls); }, ""};
+PeerEntry Entry(const std::string& key, Form form, Calls calls, KernelPath path = KernelPath::kAuto) {
+  return {key, TrajcastPeer(form, calls, path).name(),
+          [form, calls, path] { return std::make_unique<TrajcastPeer>(form, calls, path); }, ""};
 }
 
 }  // namespace
 
-std::vector<PeerEntry> TrajcastPeers() {
-  return {Entry("trajcast.layers.all", Form::kLayers, Calls::kForecastAll),
-          Entry("trajcast.layers.single", Form::kLayers, Calls::kSingles),
-          Entry("trajcast.folded.all", Form::kFolded, Calls::kForecastAll),
-          Entry("trajcast.folded.single", Form::kFolded, Calls::kSingles),
-          Entry("trajcast.reduced.all", Form::kFoldedReduced, Calls::kForecastAll),
-          Entry("trajcast.reduced.single", Form::kFoldedReduced, Calls::kSingles)};
+std::vector<PeerEntry> TrajcastPeers(const std::vector<std::string>& forced_paths) {
+  std::vector<PeerEntry> out{Entry("trajcast.layers.all", Form::kLayers, Calls::kForecastAll),
+                             Entry("trajcast.layers.single", Form::kLayers, Calls::kSingles),
+                             Entry("trajcast.folded.all", Form::kFolded, Calls::kForecastAll),
+                             Entry("trajcast.folded.single", Form::kFolded, Calls::kSingles),
+                             Entry("trajcast.reduced.all", Form::kFoldedReduced, Calls::kForecastAll),
+                             Entry("trajcast.reduced.single", Form::kFoldedReduced, Calls::kSingles)};
+  for (const std::string& name : forced_paths) {
+    KernelPath path = KernelPath::kAuto;
+    for (KernelPath p : {KernelPath::kScalar, KernelPath::kAvx2, KernelPath::kAvx512, KernelPath::kNeon})
+      if (name == Forecaster::KernelPathName(p)) path = p;
+    if (path == KernelPath::kAuto) throw std::runtime_error("unknown kernel path " + name);
+    for (auto [form, key] : {std::pair{Form::kLayers, "layers"}, {Form::kFolded, "folded"},
+                             {Form::kFoldedReduced, "reduced"}})
+      out.push_back(Entry(std::string("trajcast.") + key + ".all@" + name, form, Calls::kForecastAll, path));
+  }
+  return out;
 }
 
 }  // namespace trajcast::bench
