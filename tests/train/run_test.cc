@@ -64,6 +64,8 @@ tt::TrainSettings TinySettings(const std::string& tracks, const std::string& out
   s.cnn.residual.constant_velocity = false;  // exportable until the runtime has residual_base
   s.cnn.isotropic_loss = false;
   s.cnn.weight_decay = 0;
+  s.cnn.cnn.activation = trajcast::nn::Activation::kLinear;
+  s.cnn.flip = false;
   s.paper_row = false;
   s.bootstrap = 200;
   s.cnn.cnn.filters = {4, 6};

@@ -1,9 +1,10 @@
 // trajcast train --tracks tracks.csv --out DIR [--strategy joint|independent|iterative|all] ...
 //
 // Defaults (train/run.h DefaultCnnOptions, chosen by 5-fold cross-validation on KITTI): joint
-// strategy, a small linear CNN (filters 16,32,64, dense 64) forecasting the residual on constant
-// velocity with an isotropic loss, AdamW (lr 1e-3, weight decay 1e-4, batch 16), training windows
-// at stride 5, test windows at stride beta, split by sequence; --folds K cross-validates.
+// strategy, a small ReLU CNN (filters 32,64,64, dense 64) forecasting the residual on constant
+// velocity with an isotropic loss, AdamW (lr 1e-3, weight decay 1e-3, batch 16), left-right flip
+// augmentation, training windows at stride 5, test windows at stride beta, split by sequence;
+// --folds K cross-validates.
 // --config paper: the paper's network, raw pixels, random 80/20 split, stride beta, batch 3,
 // lr 1e-4 (the flags it fixes may not be given with it).
 #include <CLI/CLI.hpp>
@@ -20,7 +21,7 @@ namespace {
 
 struct TrainOptions {
   train::TrainSettings s;
-  std::string strategy = "joint", split = "sequence", normalize = "relative", activation = "linear";
+  std::string strategy = "joint", split = "sequence", normalize = "relative", activation = "relu";
   std::string config = "default", residual = "cv", loss = "isotropic";
   std::vector<uint32_t> filters = train::DefaultCnnOptions().cnn.filters;
   std::vector<uint32_t> dense = train::DefaultCnnOptions().cnn.dense;
@@ -86,7 +87,7 @@ void SetupTrainCommand(CLI::App& app) {
   CLI::Option* loss = cmd->add_option("--loss", o->loss, "isotropic (one scale for x and y, as the pixel metric) or per-axis")
                           ->capture_default_str();
   CLI::Option* wd = cmd->add_option("--weight-decay", ts.cnn.weight_decay, "AdamW decoupled weight decay")->capture_default_str();
-  CLI::Option* flip = cmd->add_flag("--flip", ts.cnn.flip, "add left-right mirrored training windows");
+  CLI::Option* flip = cmd->add_flag("--flip,!--no-flip", ts.cnn.flip, "add left-right mirrored training windows (default on)");
   cmd->add_option("--config", o->config, "default, or paper (raw pixels, random split, batch 3, lr 1e-4)")->capture_default_str();
   cmd->add_flag("--resume", ts.resume, "continue the run in DIR from its checkpoints");
   cmd->add_flag("--overwrite", ts.overwrite, "replace a run already in DIR");

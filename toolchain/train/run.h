@@ -51,8 +51,9 @@ constexpr uint32_t kDefaultTrainStride = 5;
 // Defaults chosen by 5-fold cross-validation on the KITTI tracks (README, toolchain/train).
 inline CnnTrainOptions DefaultCnnOptions() {
   CnnTrainOptions o;
-  o.cnn.filters = {16, 32, 64};
+  o.cnn.filters = {32, 64, 64};
   o.cnn.dense = {64};
+  o.cnn.activation = nn::Activation::kRelu;
   o.batch = 16;
   o.lr = 1e-3f;
   o.epochs = 30;
@@ -60,7 +61,8 @@ inline CnnTrainOptions DefaultCnnOptions() {
   o.residual.constant_velocity = true;
   o.residual.velocity_span = 1;
   o.isotropic_loss = true;
-  o.weight_decay = 1e-4f;
+  o.weight_decay = 1e-3f;
+  o.flip = true;
   return o;
 }
 
