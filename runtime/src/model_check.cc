@@ -12,6 +12,17 @@ namespace trajcast::internal {
 namespace {
 
 namespace s = ::trajcast::schema;
+
+// The schema is the one source of these values; the runtime's enums mirror it (casts below).
+static_assert(static_cast<int>(Activation::kLinear) == static_cast<int>(s::Activation::Linear) &&
+                  static_cast<int>(Activation::kRelu) == static_cast<int>(s::Activation::Relu) &&
+                  s::Activation::MAX == s::Activation::Relu,
+              "internal::Activation mirrors schema::Activation");
+static_assert(static_cast<int>(Strategy::kJoint) == static_cast<int>(s::Strategy::Joint) &&
+                  static_cast<int>(Strategy::kIndependent) == static_cast<int>(s::Strategy::Independent) &&
+                  static_cast<int>(Strategy::kIterative) == static_cast<int>(s::Strategy::Iterative) &&
+                  s::Strategy::MAX == s::Strategy::Iterative,
+              "trajcast::Strategy mirrors schema::Strategy");
 using FloatVector = ::flatbuffers::Vector<float>;
 
 bool AllFinite(const FloatVector* v) {

@@ -17,6 +17,7 @@
 #include "toolchain/train/run.h"
 
 namespace tt = trajcast::train;
+namespace ex = trajcast::exporter;
 namespace tf = trajcast::formats;
 namespace fs = std::filesystem;
 
@@ -61,7 +62,7 @@ tt::TrainSettings TinySettings(const std::string& tracks, const std::string& out
   s.out = out;
   s.stride = 25;
   s.strategies = {tt::CnnStrategy::kJoint, tt::CnnStrategy::kIndependent, tt::CnnStrategy::kIterative};
-  s.cnn.residual.constant_velocity = false;  // exportable until the runtime has residual_base
+  s.cnn.residual.constant_velocity = false;  // the layer-form tests below; the folds test exports a residual model
   s.cnn.isotropic_loss = false;
   s.cnn.weight_decay = 0;
   s.cnn.cnn.activation = trajcast::nn::Activation::kLinear;
@@ -141,28 +142,28 @@ TEST_SUITE("train.run") {
     for (const char* s : {"joint", "independent", "iterative"}) {
       CAPTURE(s);
       const std::string model = (dir / (std::string(s) + ".tcm")).string();
-      const trajcast::exporter::ExportResult r = trajcast::exporter::ExportCheckpoint((fs::path(out) / ("cnn_" + std::string(s) + ".ckpt")).string(), model);
+      const ex::ExportResult r = ex::ExportCheckpoint((fs::path(out) / ("cnn_" + std::string(s) + ".ckpt")).string(), model);
       CHECK(r.round_trip.windows == report.at("counts").at("test").get<size_t>());
       CHECK(r.round_trip.max_abs_error < 1e-3);
       MESSAGE(std::string(s) << ": round-trip max abs error " << r.round_trip.max_abs_error << " px");
       std::ostringstream text;
-      CHECK(trajcast::exporter::InspectModel(tf::ReadFileBytes(model), text));
+      CHECK(ex::InspectModel(tf::ReadFileBytes(model), text));
       CHECK(text.str().find(std::string("strategy ") + s) != std::string::npos);
       CHECK(text.str().find("test_mse") != std::string::npos);
       // A linear model is written folded by default; --no-fold keeps the layers; fp16 folds too.
       CHECK(text.str().find("form: folded") != std::string::npos);
       CHECK(text.str().find("kernel path ") != std::string::npos);
       const std::string ckpt = (fs::path(out) / ("cnn_" + std::string(s) + ".ckpt")).string();
-      tt::ExportForm layers;
+      ex::ExportForm layers;
       layers.fold = false;
-      const tt::ExportResult rl = tt::ExportCheckpoint(ckpt, model + ".layers", 1e-3, layers);
+      const ex::ExportResult rl = ex::ExportCheckpoint(ckpt, model + ".layers", 1e-3, layers);
       CHECK(rl.round_trip.max_abs_error < 1e-3);
       std::ostringstream text_layers;
-      CHECK(tt::InspectModel(tf::ReadFileBytes(model + ".layers"), text_layers));
+      CHECK(ex::InspectModel(tf::ReadFileBytes(model + ".layers"), text_layers));
       CHECK(text_layers.str().find("form: layers") != std::string::npos);
-      tt::ExportForm half;
+      ex::ExportForm half;
       half.weights = trajcast::formats::WeightType::kFloat16;
-      const tt::ExportResult rh = tt::ExportCheckpoint(ckpt, model + ".fp16", 0.1, half);
+      const ex::ExportResult rh = ex::ExportCheckpoint(ckpt, model + ".fp16", 0.1, half);
       MESSAGE(std::string(s) << ": layer form " << rl.round_trip.max_abs_error << " px, fp16 fold "
                              << rh.round_trip.max_abs_error << " px");
       CHECK(rh.round_trip.max_abs_error < 0.1);
@@ -222,10 +223,14 @@ TEST_SUITE("train.run") {
     CHECK(report.at("crossval").at("methods").at("kalman").contains("minus_kalman") == false);
     CHECK(log.str().find("Cross-validation") != std::string::npos);
     CHECK(fs::exists(dir / "cv" / "fold1" / "cnn_joint.ckpt"));
-    // A residual model cannot be exported until the model format carries its base.
-    CHECK_THROWS_WITH_AS(tt::ExportCheckpoint((dir / "cv" / "fold1" / "cnn_joint.ckpt").string(),
-                                              (dir / "m.tcm").string()),
-                         doctest::Contains("residual"), std::runtime_error);
+    // A residual model exports with its base in the file, and the runtime (which adds the
+    // constant-velocity base itself) matches the Eigen forward pass in the round trip.
+    const auto exported = ex::ExportCheckpoint((dir / "cv" / "fold1" / "cnn_joint.ckpt").string(),
+                                                               (dir / "m.tcm").string());
+    CHECK(exported.round_trip.windows > 0);
+    CHECK(exported.round_trip.max_abs_error <= 1e-3);
+    const auto spec = trajcast::formats::ParseModelFile(exported.bytes);
+    CHECK(spec.normalization.residual_base == trajcast::formats::ResidualBase::kConstantVelocity);
     fs::remove_all(dir);
   }
 
