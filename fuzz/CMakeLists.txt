@@ -13,7 +13,7 @@ set(fuzz_targets model_loader sequence tracks_csv kitti_labels decisions_csv mod
 
 function(trajcast_fuzz_common target)
   target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR})
-  target_link_libraries(${target} PRIVATE trajcast_formats trajcast_runtime)
+  target_link_libraries(${target} PRIVATE trajcast_formats trajcast_runtime trajcast_runtime_planning)
   trajcast_set_warnings(${target})
 endfunction()
 

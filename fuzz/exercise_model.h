@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "fuzz/fuzz_support.h"
+#include "trajcast/planning.h"
 
 namespace trajcast::fuzz {
 
@@ -86,7 +87,7 @@ inline void ExerciseModel(const uint8_t* data, size_t size) {
   const Status st = Forecaster::RequiredArenaBytes(model.data(), size, 2, &needed);
   FUZZ_CHECK(IsValidStatus(st));
   uint64_t scratch = 0;
-  const Status plan_st = Forecaster::PlanScratchBytes(model.data(), size, &scratch);
+  const Status plan_st = planning::PlanScratchBytes(model.data(), size, &scratch);
   FUZZ_CHECK(IsValidStatus(plan_st));
   if (st == Status::kOk) FUZZ_CHECK(plan_st == Status::kOk);
   if (plan_st != Status::kOk) FUZZ_CHECK(st == plan_st);

@@ -15,11 +15,7 @@
 #include "toolchain/report/report.h"
 #include "toolchain/report/review_page.h"
 #include "toolchain/report/util.h"
-#if __has_include("host/plot/plot.h")
 #include "host/plot/plot.h"
-#else
-#include "host/plot/plot.h"
-#endif
 
 namespace fs = std::filesystem;
 using namespace trajcast::report;

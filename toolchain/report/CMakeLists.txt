@@ -2,10 +2,11 @@
 # nlohmann-json, the PNG chart writer; no OpenCV, no Eigen).
 find_package(nlohmann_json 3 REQUIRED)
 
-add_library(trajcast_report STATIC report.cc review_page.cc util.cc)
+add_library(trajcast_report STATIC report.cc report_inputs.cc report_sections.cc report_figures.cc report_render.cc
+            review_page.cc util.cc)
 add_library(trajcast::report ALIAS trajcast_report)
 target_include_directories(trajcast_report PUBLIC ${PROJECT_SOURCE_DIR})
-target_link_libraries(trajcast_report PUBLIC trajcast_formats PRIVATE trajcast_host nlohmann_json::nlohmann_json)
+target_link_libraries(trajcast_report PUBLIC trajcast_formats trajcast_host PRIVATE nlohmann_json::nlohmann_json)
 trajcast_set_warnings(trajcast_report)
 trajcast_host_target(trajcast_report)
 

@@ -8,6 +8,8 @@
 #include <string_view>
 #include <vector>
 
+#include "host/sha256.h"
+
 namespace trajcast::report {
 
 // The whole file; throws std::runtime_error "PATH: cannot read" when it cannot be opened.
@@ -19,8 +21,8 @@ std::string HtmlEscape(std::string_view s);
 std::string Base64(std::string_view bytes);
 // "data:<mime>;base64,..." for embedding.
 std::string DataUri(std::string_view mime, std::string_view bytes);
-// Lower-case hex SHA-256 of the bytes (FIPS 180-4).
-std::string Sha256Hex(std::string_view bytes);
+// Lower-case hex SHA-256 of the bytes: the project's one implementation (host/sha256.h).
+using host::Sha256Hex;
 
 }  // namespace trajcast::report
 

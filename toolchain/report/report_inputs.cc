@@ -1,0 +1,225 @@
+#include "toolchain/report/report_internal.h"
+
+namespace trajcast::report::internal {
+
+const std::vector<PaperRow>& MethodRows() {
+  static const std::vector<PaperRow> rows = {
+      {"decision_tree", "Decision tree", "39516.815"},
+      {"last_value", "Last value", "23511.61"},
+      {"linear_regression", "Linear regression", "19600.36"},
+      {"mean", "Mean", "7259.255"},
+      {"cnn_independent", "Independent CNN (mean of its blocks)", "3036.31 (its 5 blocks' mean)"},
+      {"cnn_independent_sum", "Independent CNN, sum of its 5 blocks (what the paper printed)", "15181.55"},
+      {"cnn_joint", "Joint CNN", "3393.64"},
+      {"cnn_iterative", "Iterative CNN (paper: not trained)", nullptr},
+      {"constant_velocity", "Constant velocity (not in the paper)", nullptr},
+      {"constant_acceleration", "Constant acceleration (not in the paper)", nullptr},
+      {"kalman", "Kalman filter, CV (not in the paper)", nullptr}};
+  return rows;
+}
+
+Json ReadJsonFile(const fs::path& p) {
+  try {
+    return Json::parse(ReadFileText(p.string()));
+  } catch (const Json::exception& e) {
+    throw std::runtime_error(p.string() + ": not valid JSON (" + e.what() + ")");
+  }
+}
+
+bool Has(const Json& j, const char* k) { return j.is_object() && j.contains(k); }
+
+void Classify(const fs::path& p, Inputs* in, std::set<fs::path>* seen) {
+  std::error_code ec;
+  const fs::path canon = fs::weakly_canonical(p, ec);
+  if (!seen->insert(ec ? p : canon).second) return;
+  const std::string name = p.filename().string();
+  const std::string ext = p.extension().string();
+  static const std::regex strip_re(R"(^(.*)_w(\d+)_t(\d+)\.png$)"), sheet_re(R"(^(.*)_w(\d+)\.png$)");
+  if (ext == ".json") {
+    if (fs::file_size(p, ec) > (64u << 20)) return;
+    Json j;
+    try {
+      j = Json::parse(ReadFileText(p.string()));
+    } catch (const Json::exception&) {
+      return;  // not ours
+    }
+    if (!j.is_object()) return;
+    if (name == "report.json" && j.value("format", std::string()) == "trajcast-report") {
+      TrainRun r;
+      r.dir = p.parent_path();
+      r.report = std::move(j);
+      const fs::path run = r.dir / "run.json";
+      r.run = fs::exists(run) ? ReadJsonFile(run) : Json::object();
+      in->train.push_back(std::move(r));
+    } else if (Has(j, "latency_us") && Has(j, "heap_allocations_after_init")) {
+      in->sims.push_back({p, std::move(j)});
+    } else if (Has(j, "failure_test") && Has(j, "mean_centre_error_px")) {
+      in->scores.push_back({p, std::move(j)});
+    } else if (Has(j, "kept") && Has(j, "dropped") && Has(j, "undecided_rule")) {
+      in->review_stats.push_back({p, std::move(j)});
+    } else if (name == "scene.json") {
+      in->scenes.push_back({p, std::move(j)});
+    } else {
+      return;
+    }
+    in->used.push_back(p.string());
+  } else if (ext == ".png") {
+    std::smatch m;
+    if (std::regex_match(name, m, strip_re)) {
+      auto& d = in->reviews[p.parent_path()];
+      d.dir = p.parent_path();
+      d.strips.push_back(p);
+    } else if (std::regex_match(name, m, sheet_re)) {
+      auto& d = in->reviews[p.parent_path()];
+      d.dir = p.parent_path();
+      d.sheets.push_back(p);
+    }
+  } else if (ext == ".csv") {
+    if ((name == "truth.csv" || name == "boxes.csv") && fs::exists(p.parent_path() / "scene.json")) return;
+    std::string head;
+    {
+      FILE* f = std::fopen(p.c_str(), "rb");
+      if (!f) return;
+      char buf[256];
+      const size_t n = std::fread(buf, 1, sizeof buf, f);
+      std::fclose(f);
+      head.assign(buf, n);
+    }
+    if (head.rfind("sequence,track_id,frame", 0) != 0) return;
+    TracksInfo t;
+    t.path = p;
+    const std::string text = ReadFileText(p.string());
+    t.sha256 = Sha256Hex(text);
+    t.file = formats::ParseTracksCsv(text, p.string());
+    std::map<std::string, std::pair<int64_t, int64_t>> span;
+    for (const auto& tr : t.file.tracks) {
+      ++t.tracks;
+      t.observations += tr.observations.size();
+      t.flagged += tr.failed ? 1 : 0;
+      if (tr.observations.size() >= 50) ++t.full;
+      if (tr.observations.empty()) continue;
+      auto it = span.find(tr.sequence);
+      const int64_t a = tr.observations.front().frame, b = tr.observations.back().frame;
+      if (it == span.end()) {
+        span[tr.sequence] = {a, b};
+      } else {
+        it->second.first = std::min(it->second.first, a);
+        it->second.second = std::max(it->second.second, b);
+      }
+    }
+    t.sequences = span.size();
+    for (const auto& [s, ab] : span) t.frames_spanned += ab.second - ab.first + 1;
+    in->tracks.push_back(std::move(t));
+    in->used.push_back(p.string());
+  } else if (ext == ".tcm") {
+    in->models.push_back(p);
+  } else if (ext == ".txt" && name.find("inspect") != std::string::npos) {
+    in->inspect_texts.push_back(p);
+    in->used.push_back(p.string());
+  } else if (name == "commands.tsv") {
+    in->command_logs.push_back(p);
+    in->used.push_back(p.string());
+  }
+}
+
+Inputs Discover(const std::vector<std::string>& paths) {
+  Inputs in;
+  std::set<fs::path> seen;
+  for (const auto& a : paths) {
+    const fs::path p(a);
+    if (!fs::exists(p)) throw std::runtime_error(a + ": no such file or directory");
+    if (fs::is_regular_file(p)) {
+      Classify(p, &in, &seen);
+      continue;
+    }
+    std::vector<fs::path> files;
+    for (auto it = fs::recursive_directory_iterator(p, fs::directory_options::skip_permission_denied);
+         it != fs::recursive_directory_iterator(); ++it) {
+      const std::string n = it->path().filename().string();
+      if (it->is_directory() && (n == "node_modules" || n == ".git" || (n.size() > 5 && n.substr(n.size() - 5) == ".ckpt"))) {
+        it.disable_recursion_pending();
+        continue;
+      }
+      if (it->is_regular_file()) files.push_back(it->path());
+    }
+    std::sort(files.begin(), files.end());
+    for (const auto& f : files) Classify(f, &in, &seen);
+  }
+  for (auto& [d, r] : in.reviews) {
+    std::sort(r.sheets.begin(), r.sheets.end());
+    std::sort(r.strips.begin(), r.strips.end());
+  }
+  std::sort(in.train.begin(), in.train.end(), [](const TrainRun& a, const TrainRun& b) { return a.dir < b.dir; });
+  return in;
+}
+
+// ---------------------------------------------------------------- formatting
+std::string Fmt(double v, int prec) {
+  if (!std::isfinite(v)) return "—";
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*f", prec, v);
+  return buf;
+}
+// Microseconds as "12.3 µs" below a millisecond, "4.56 ms" above.
+std::string Duration(double us) {
+  if (!std::isfinite(us)) return "—";
+  return us < 1000 ? Fmt(us, 1) + " \u00b5s" : Fmt(us / 1000, 2) + " ms";
+}
+std::string Int(long long v) {
+  std::string s = std::to_string(v < 0 ? -v : v), out;
+  for (size_t i = 0; i < s.size(); ++i) {
+    if (i && (s.size() - i) % 3 == 0) out += ',';
+    out += s[i];
+  }
+  return (v < 0 ? "-" : "") + out;
+}
+const Json* At(const Json& j, std::initializer_list<const char*> path) {
+  const Json* p = &j;
+  for (const char* k : path) {
+    if (!p->is_object() || !p->contains(k)) return nullptr;
+    p = &(*p)[k];
+  }
+  return p;
+}
+std::string Num(const Json& j, std::initializer_list<const char*> path, int prec, const char* missing) {
+  const Json* v = At(j, path);
+  if (!v || !v->is_number()) return missing;
+  if (v->is_number_integer() || v->is_number_unsigned()) return Int(v->get<long long>());
+  return Fmt(v->get<double>(), prec);
+}
+std::optional<double> Dbl(const Json& j, std::initializer_list<const char*> path) {
+  const Json* v = At(j, path);
+  if (!v || !v->is_number()) return std::nullopt;
+  return v->get<double>();
+}
+std::string Str(const Json& j, std::initializer_list<const char*> path, const char* missing) {
+  const Json* v = At(j, path);
+  if (!v) return missing;
+  if (v->is_string()) return v->get<std::string>();
+  return v->dump();
+}
+// A JSON value as one short cell: scalars as they are, arrays/objects compacted.
+std::string Cell(const Json& v) {
+  if (v.is_string()) return v.get<std::string>();
+  if (v.is_number_float()) {
+    const double d = v.get<double>();
+    return Fmt(d, std::fabs(d) >= 100 ? 1 : std::fabs(d) >= 1 ? 3 : 5);
+  }
+  if (v.is_null()) return "null";
+  std::string s = v.dump();
+  if (s.size() > 160) s = s.substr(0, 157) + "...";
+  return s;
+}
+
+std::string Rel(const fs::path& p, const fs::path& base) {
+  std::error_code ec;
+  const fs::path r = fs::relative(p, base, ec);
+  return ec || r.empty() ? p.string() : r.string();
+}
+
+std::string Png(const plot::Image& img) {
+  const std::vector<uint8_t> b = plot::EncodePng(img);
+  return std::string(reinterpret_cast<const char*>(b.data()), b.size());
+}
+
+}  // namespace trajcast::report::internal

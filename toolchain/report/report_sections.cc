@@ -1,0 +1,334 @@
+// The report's text sections: what ran, data, Tables 1 and 2, cross-validation.
+#include "toolchain/report/report_internal.h"
+
+namespace trajcast::report::internal {
+
+std::string Builder::RunLabel(const TrainRun& r) const {
+  std::string l = Rel(r.dir, html_dir_);
+  const std::string split = Str(r.report, {"settings", "split"}, "");
+  const std::string tracks = fs::path(Str(r.report, {"tracks", "path"}, "")).filename().string();
+  if (!tracks.empty() || !split.empty()) l += " (" + tracks + (split.empty() ? "" : ", " + split + " split") + ")";
+  return l;
+}
+
+void Builder::NotRun(Section* s, const std::string& why) {
+  s->NotRun(why);
+  summary.not_run.push_back(s->title);
+}
+
+void Builder::FileFigure(Section* s, const fs::path& p, const std::string& caption) {
+  Block b;
+  b.kind = Block::Kind::kFigure;
+  b.png = ReadFileText(p.string());
+  b.text = caption + " [" + Rel(p, html_dir_) + "]";
+  b.md_ref = Rel(p, md_dir_);
+  s->blocks.push_back(std::move(b));
+  in_.used.push_back(p.string());
+  ++summary.figures;
+}
+
+void Builder::GenFigure(Section* s, const std::string& file, std::string png, const std::string& caption) {
+  Block b;
+  b.kind = Block::Kind::kFigure;
+  b.text = caption + " (drawn by trajcast report)";
+  b.md_ref = Rel(files_dir_ / file, md_dir_);
+  generated.emplace_back(files_dir_ / file, png);
+  b.png = std::move(png);
+  s->blocks.push_back(std::move(b));
+  ++summary.figures;
+}
+
+Section Builder::Glance() {
+  Section s{"glance", "At a glance", {}};
+  std::vector<std::string> lines;
+  for (const auto& r : in_.train) {
+    const Json& m = r.report.value("methods", Json::object());
+    const std::string best = r.report.value("best_method", std::string());
+    std::string line = "Run " + r.label + ": " + Num(r.report, {"counts", "test"}, 0) + " test windows; best by MSE: " +
+                       best + " (" + Num(m, {best.c_str(), "mse"}, 1) + " px^2, ADE " + Num(m, {best.c_str(), "ade"}, 1) + " px)";
+    if (m.contains("cnn_joint")) line += "; joint CNN " + Num(m, {"cnn_joint", "mse"}, 1) + " px^2 (paper 3393.64)";
+    if (m.contains("constant_velocity")) line += "; constant velocity " + Num(m, {"constant_velocity", "mse"}, 1);
+    lines.push_back(line + ".");
+  }
+  long long tp = 0, fp = 0, fn = 0, tn = 0;
+  for (const auto& sc : in_.scores) {
+    tp += sc.j["failure_test"].value("tp", 0LL);
+    fp += sc.j["failure_test"].value("fp", 0LL);
+    fn += sc.j["failure_test"].value("fn", 0LL);
+    tn += sc.j["failure_test"].value("tn", 0LL);
+  }
+  if (!in_.scores.empty()) {
+    lines.push_back("Failure test against synthetic truth over " + std::to_string(in_.scores.size()) +
+                    " scene(s): tp " + Int(tp) + ", fp " + Int(fp) + ", fn " + Int(fn) + ", tn " + Int(tn) +
+                    "; precision " + (tp + fp ? Fmt(double(tp) / double(tp + fp), 2) : std::string("undefined")) +
+                    ", recall " + (tp + fn ? Fmt(double(tp) / double(tp + fn), 2) : std::string("undefined")) + ".");
+  }
+  for (const auto& sim : in_.sims) {
+    lines.push_back("Runtime replay " + Rel(sim.path, html_dir_) + ": " + Num(sim.j, {"frames"}, 0) + " frames, " +
+                    Num(sim.j, {"forecasts"}, 0) + " forecasts (" + Num(sim.j, {"degraded_forecasts"}, 0) +
+                    " degraded), latency median " + Duration(Dbl(sim.j, {"latency_us", "median"}).value_or(NAN)) +
+                    ", p99 " + Duration(Dbl(sim.j, {"latency_us", "p99"}).value_or(NAN)) + ", " +
+                    Num(sim.j, {"deadline_misses"}, 0) + " deadline misses, " +
+                    Num(sim.j, {"heap_allocations_after_init"}, 0) + " heap allocations after Init.");
+  }
+  if (lines.empty()) NotRun(&s, "no training run, bootstrap score or runtime replay found in the inputs");
+  for (auto& l : lines) s.Text(l);
+  return s;
+}
+
+Section Builder::WhatRan() {
+  Section s{"ran", "What ran: commands, settings, versions, data hashes", {}};
+  for (const auto& p : in_.command_logs) {
+    Table t{{"#", "command", "seconds", "exit"}, {}};
+    std::istringstream lines(ReadFileText(p.string()));
+    std::string line;
+    int n = 0;
+    while (std::getline(lines, line)) {
+      if (line.empty() || line[0] == '#') continue;
+      std::vector<std::string> f;
+      std::string cell;
+      std::istringstream ls(line);
+      while (std::getline(ls, cell, '\t')) f.push_back(cell);
+      f.resize(3);
+      t.rows.push_back({std::to_string(++n), f[0], f[1], f[2]});
+    }
+    s.Add(std::move(t), "Commands, in order (" + Rel(p, html_dir_) + "):");
+  }
+  if (in_.command_logs.empty()) s.Text("No command log (commands.tsv, written by scripts/demo) among the inputs.");
+  Table v{{"artefact", "tool version", "created (UTC)", "data SHA-256"}, {}};
+  for (const auto& r : in_.train) {
+    v.rows.push_back({"training run " + r.label, Str(r.report, {"tool_version"}), Str(r.report, {"created_utc"}),
+                      Str(r.report, {"tracks", "sha256"})});
+  }
+  for (const auto& t : in_.tracks) v.rows.push_back({"tracks " + Rel(t.path, html_dir_), "", "", t.sha256});
+  for (const auto& m : in_.models) {
+    v.rows.push_back({"model " + Rel(m, html_dir_) + " (" + Int(static_cast<long long>(fs::file_size(m))) + " bytes)", "", "",
+                      Sha256Hex(ReadFileText(m.string()))});
+  }
+  for (const auto& sim : in_.sims) {
+    v.rows.push_back({"firmware_sim " + Rel(sim.path, html_dir_), Str(sim.j, {"model", "tool_version"}, ""),
+                      Str(sim.j, {"model", "created_utc"}, ""), ""});
+  }
+  v.rows.push_back({"this report", std::string("trajcast ") + kToolVersion + ", compiler " + __VERSION__, UtcNow(), ""});
+  s.Add(std::move(v), "Versions and data hashes:");
+  for (const auto& r : in_.train) {
+    Table t{{"setting", "value"}, {}};
+    const Json* st = At(r.report, {"settings"});
+    if (st && st->is_object()) {
+      for (auto it = st->begin(); it != st->end(); ++it) t.rows.push_back({it.key(), Cell(it.value())});
+    }
+    s.Add(std::move(t), "Training settings of " + r.label + ":");
+  }
+  if (!in_.scenes.empty()) {
+    Table t{{"scene", "settings"}, {}};
+    for (const auto& sc : in_.scenes) {
+      std::string d;
+      for (const char* k : {"seed", "frames", "fps", "width", "height", "vehicles"}) {
+        const Json* x = At(sc.j, {k});
+        if (x) d += std::string(d.empty() ? "" : ", ") + k + " " + Cell(x->is_array() ? Json(x->size()) : *x);
+      }
+      t.rows.push_back({Rel(sc.path.parent_path(), html_dir_), d});
+    }
+    s.Add(std::move(t), "Synthetic scenes (trajcast synth):");
+  }
+  return s;
+}
+
+Section Builder::DataTable() {
+  Section s{"data", "Data (the paper's data counts beside ours)", {}};
+  if (in_.tracks.empty() && in_.train.empty()) {
+    NotRun(&s, "no tracks CSV or training run among the inputs");
+    return s;
+  }
+  if (!in_.tracks.empty()) {
+    Table t{{"tracks file", "sequences", "frames spanned", "tracks", ">= 50 steps", "observations", "flagged failed"}, {}};
+    for (const auto& f : in_.tracks) {
+      t.rows.push_back({Rel(f.path, html_dir_), Int(long(f.sequences)), Int(f.frames_spanned), Int(long(f.tracks)),
+                        Int(long(f.full)), Int(long(f.observations)),
+                        f.file.has_failed ? Int(long(f.flagged)) : std::string("no failed column")});
+    }
+    s.Add(std::move(t), "Tracks files (bootstrap output, KITTI import, or merged):");
+  }
+  Table t{{"quantity", "paper (Udacity, 20 fps)"}, {}};
+  for (const auto& r : in_.train) t.head.push_back(r.label);
+  auto row = [&](const std::string& q, const std::string& paper, auto f) {
+    std::vector<std::string> cells{q, paper};
+    for (const auto& r : in_.train) cells.push_back(f(r));
+    t.rows.push_back(cells);
+  };
+  row("frames", "30,000", [&](const TrainRun& r) {
+    const TracksInfo* ti = TracksOf(r);
+    return ti ? Int(ti->frames_spanned) + " (spanned by tracks)" : std::string("—");
+  });
+  row("tracks (vehicles x windows)", "—", [&](const TrainRun& r) { return Num(r.report, {"counts", "tracks"}, 0); });
+  row("gap-free runs", "—", [&](const TrainRun& r) { return Num(r.report, {"counts", "runs"}, 0); });
+  row("50-step sequences (windows)", "1,281", [&](const TrainRun& r) { return Num(r.report, {"counts", "windows"}, 0); });
+  row("train / validation / test", "1,024 / — / 257", [&](const TrainRun& r) {
+    return Num(r.report, {"counts", "train"}, 0) + " / " + Num(r.report, {"counts", "val"}, 0) + " / " +
+           Num(r.report, {"counts", "test"}, 0);
+  });
+  row("split", "random 80/20", [&](const TrainRun& r) { return Str(r.report, {"settings", "split"}); });
+  row("flagged by the failure test", "580", [&](const TrainRun& r) {
+    const TracksInfo* ti = TracksOf(r);
+    return ti && ti->file.has_failed ? Int(long(ti->flagged)) + " of " + Int(long(ti->tracks)) + " tracks" : std::string("—");
+  });
+  row("failures found by a human", "553", [&](const TrainRun&) {
+    long long n = 0;
+    bool any = false;
+    for (const auto& rs : in_.review_stats) {
+      const Json* c = At(rs.j, {"confusion"});
+      if (c) {
+        any = true;
+        n += c->value("tp", 0LL) + c->value("fn", 0LL);
+      }
+    }
+    return any ? Int(n) + " (trajcast review labels)" : std::string("not run (no review labels)");
+  });
+  row("failed tracks skipped by train", "0 (kept all)", [&](const TrainRun& r) { return Num(r.report, {"counts", "skipped_failed_tracks"}, 0); });
+  if (!in_.train.empty()) s.Add(std::move(t), "The paper's data beside each training run's:");
+  return s;
+}
+
+const TracksInfo* Builder::TracksOf(const TrainRun& r) const {
+  const std::string sha = Str(r.report, {"tracks", "sha256"}, "");
+  for (const auto& t : in_.tracks) {
+    if (t.sha256 == sha) return &t;
+  }
+  return nullptr;
+}
+
+Section Builder::Table1() {
+  Section s{"table1", "Table 1: test MSE per horizon block (px^2)", {}};
+  if (in_.train.empty()) {
+    NotRun(&s, "no training run (report.json) among the inputs");
+    return s;
+  }
+  for (const auto& r : in_.train) {
+    const Json& m = r.report.value("methods", Json::object());
+    std::vector<std::string> blocks;
+    if (const Json* b = At(r.report, {"blocks"}); b && b->is_array()) {
+      for (const auto& x : *b) blocks.push_back(Cell(x));
+    }
+    Table t{{"method"}, {}};
+    for (const auto& b : blocks) t.head.push_back(b);
+    const bool paper_blocks = blocks.size() == 5;
+    if (paper_blocks) {
+      std::vector<std::string> row{"paper: independent CNN"};
+      for (const char* v : kPaperBlockText) row.push_back(v);
+      t.rows.push_back(row);
+    }
+    for (const auto& pr : MethodRows()) {
+      if (!m.contains(pr.key)) continue;
+      std::vector<std::string> row{pr.key};
+      if (const Json* bm = At(m, {pr.key, "block_mse"}); bm && bm->is_array()) {
+        for (const auto& x : *bm) row.push_back(x.is_number() ? Fmt(x.get<double>(), 1) : "—");
+      }
+      row.resize(t.head.size(), "—");
+      t.rows.push_back(row);
+    }
+    s.Add(std::move(t), "Run " + r.label + " (" + Num(r.report, {"counts", "test"}, 0) + " test windows)" +
+                            (paper_blocks ? "; first row: the paper's independent CNN (its Table 1)." : "; block layout differs from the paper's 5 blocks."));
+  }
+  return s;
+}
+
+Section Builder::Table2() {
+  Section s{"table2", "Table 2: test MSE of every method (px^2), the paper's beside ours", {}};
+  if (in_.train.empty()) {
+    NotRun(&s, "no training run (report.json) among the inputs");
+    return s;
+  }
+  s.Text("MSE in px^2 is the mean over x, y and all future steps; ADE/FDE in px. Note: the paper's "
+         "'Independent CNN 15,181.6' is the SUM of its five block MSEs (558.3 + 1,574.4 + 2,684.4 + 4,172.1 + 6,192.5); "
+         "their mean, comparable to every other row, is 3,036.31, which would beat its joint CNN (3,393.64). "
+         "Both are shown. The paper's baseline order (mean beating last value and linear regression) is implausible "
+         "for moving vehicles; our numbers are what the data gives, not tuned towards the paper's.");
+  Table t{{"method", "paper MSE"}, {}};
+  for (const auto& r : in_.train) {
+    t.head.push_back(r.label + ": MSE");
+    t.head.push_back("ADE / FDE");
+  }
+  for (const auto& pr : MethodRows()) {
+    const std::string key = pr.key == std::string("cnn_independent_sum") ? "cnn_independent" : pr.key;
+    bool any = false;
+    for (const auto& r : in_.train) any = any || (r.report.contains("methods") && r.report["methods"].contains(key));
+    if (!any && !pr.mse) continue;
+    std::vector<std::string> row{pr.label, pr.mse ? pr.mse : "—"};
+    for (const auto& r : in_.train) {
+      const Json& m = r.report.value("methods", Json::object());
+      if (!m.contains(key)) {
+        row.push_back("not run");
+        row.push_back("");
+        continue;
+      }
+      if (pr.key == std::string("cnn_independent_sum")) {
+        row.push_back(Num(m, {"cnn_independent", "block_mse_sum"}, 1));
+        row.push_back("");
+      } else {
+        std::string mse = Num(m, {key.c_str(), "mse"}, 1);
+        if (r.report.value("best_method", std::string()) == key) mse += " (best)";
+        row.push_back(mse);
+        row.push_back(Num(m, {key.c_str(), "ade"}, 1) + " / " + Num(m, {key.c_str(), "fde"}, 1));
+      }
+    }
+    t.rows.push_back(row);
+  }
+  s.Add(std::move(t));
+  // Training cost of the CNNs.
+  Table c{{"run", "method", "epochs", "training seconds", "parameters per network"}, {}};
+  for (const auto& r : in_.train) {
+    for (const char* k : {"cnn_joint", "cnn_independent", "cnn_iterative"}) {
+      if (!At(r.report, {"methods", k, "training"})) continue;
+      c.rows.push_back({r.label, k, Num(r.report, {"methods", k, "training", "epochs_done"}, 0),
+                        Num(r.report, {"methods", k, "training", "seconds_total"}, 1),
+                        Num(r.report, {"methods", k, "training", "parameters_per_network"}, 0)});
+    }
+  }
+  if (!c.rows.empty()) s.Add(std::move(c), "CNN training (early stopping on validation; the paper trained 10,000 epochs, 28-48 h on a GTX 1080 Ti):");
+  return s;
+}
+
+Section Builder::CrossValidation() {
+  Section s{"cv", "Cross-validation (when the run has it)", {}};
+  bool any = false;
+  for (const auto& r : in_.train) {
+    for (const char* k : {"cross_validation", "folds", "cv"}) {
+      const Json* cv = At(r.report, {k});
+      if (!cv) continue;
+      any = true;
+      Table t{{"field", "value"}, {}};
+      Flatten(*cv, "", &t);
+      s.Add(std::move(t), "Run " + r.label + ", report.json \"" + k + "\":");
+    }
+    Table per{{"method", "field", "value"}, {}};
+    if (const Json* m = At(r.report, {"methods"}); m && m->is_object()) {
+      for (auto it = m->begin(); it != m->end(); ++it) {
+        for (const char* k : {"cv", "cross_validation", "folds", "interval", "ci95", "ci"}) {
+          if (!it->is_object() || !it->contains(k)) continue;
+          Table tmp{{}, {}};
+          Flatten((*it)[k], k, &tmp);
+          for (auto& row : tmp.rows) per.rows.push_back({it.key(), row[0], row[1]});
+        }
+      }
+    }
+    if (!per.rows.empty()) {
+      any = true;
+      s.Add(std::move(per), "Run " + r.label + ", per method:");
+    }
+  }
+  if (!any) NotRun(&s, "no run among the inputs has cross-validation results (trajcast train --folds)");
+  return s;
+}
+
+void Builder::Flatten(const Json& j, const std::string& prefix, Table* t) {
+  if (t->rows.size() > 400) return;
+  if (j.is_object()) {
+    for (auto it = j.begin(); it != j.end(); ++it) Flatten(it.value(), prefix.empty() ? it.key() : prefix + "." + it.key(), t);
+  } else if (j.is_array() && j.size() > 0 && j.size() <= 12 && (j[0].is_object())) {
+    for (size_t i = 0; i < j.size(); ++i) Flatten(j[i], prefix + "[" + std::to_string(i) + "]", t);
+  } else {
+    t->rows.push_back({prefix, Cell(j)});
+  }
+}
+
+}  // namespace trajcast::report::internal
