@@ -12,7 +12,7 @@ endif()
 if(TARGET trajcast_formats)
   add_executable(firmware_sim_make_test_model make_test_model.cc)
   target_include_directories(firmware_sim_make_test_model PRIVATE ${PROJECT_SOURCE_DIR})
-  target_link_libraries(firmware_sim_make_test_model PRIVATE trajcast_formats trajcast_runtime)
+  target_link_libraries(firmware_sim_make_test_model PRIVATE trajcast_formats trajcast_fold trajcast_runtime)
   trajcast_set_warnings(firmware_sim_make_test_model)
 endif()
 

@@ -1,6 +1,7 @@
 // Writes a model file with random weights for manual replays until trained models exist:
 //   firmware_sim_make_test_model paper OUT.tcm   the paper's CNN (alpha 25, beta 50, joint head)
 //   firmware_sim_make_test_model small OUT.tcm   the tests' small model (alpha 8, beta 14)
+//   ... paper-folded | paper-fp16 OUT.tcm        the paper's CNN in the exporter's folded form
 // Random weights: latency and work figures are real, accuracy figures are meaningless.
 #include <cstdio>
 #include <exception>
@@ -8,17 +9,23 @@
 
 #include "formats/atomic_file.h"
 #include "formats/model_file.h"
+#include "toolchain/export/fold.h"
 #include "tests/support/model_fixtures.h"
 
 int main(int argc, char** argv) {
-  if (argc != 3 || (std::string(argv[1]) != "paper" && std::string(argv[1]) != "small")) {
-    std::fprintf(stderr, "usage: %s paper|small OUT.tcm\n", argv[0]);
+  const std::string kind = argc == 3 ? argv[1] : "";
+  if (kind != "paper" && kind != "small" && kind != "paper-folded" && kind != "paper-fp16") {
+    std::fprintf(stderr, "usage: %s paper|paper-folded|paper-fp16|small OUT.tcm\n", argv[0]);
     return 2;
   }
   try {
-    trajcast::formats::ModelSpec spec = std::string(argv[1]) == "paper"
-                                            ? trajcast::testing::PaperJointModel()
-                                            : trajcast::testing::SmallModel(trajcast::testing::SmallModelOptions());
+    trajcast::formats::ModelSpec spec = kind == "small" ? trajcast::testing::SmallModel(trajcast::testing::SmallModelOptions())
+                                                        : trajcast::testing::PaperJointModel();
+    if (kind == "paper-folded" || kind == "paper-fp16") {
+      trajcast::exporter::FoldOptions fold;
+      if (kind == "paper-fp16") fold.weights = trajcast::formats::WeightType::kFloat16;
+      spec = trajcast::exporter::FoldModel(spec, fold);
+    }
     spec.provenance.method = std::string("random weights (firmware_sim_make_test_model ") + argv[1] + ")";
     trajcast::formats::WriteFileAtomically(argv[2], trajcast::formats::BuildModelFile(spec));
   } catch (const std::exception& e) {
