@@ -31,7 +31,7 @@ train:
   epochs: 10
   folds: 0             # > 0: `trajcast train --folds N` (checked: fails if this trajcast has no --folds)
   extra: "--no-plots"  # more train flags, e.g. "--filters 24,32,64 --dense 64"; with fewer than
-                       # 3 videos add "--split random" (the default split by sequence needs 3)
+                       # 3 videos add "--split random --stride 50" (the default split by sequence needs 3)
 
 simulate:
   fps: 20

@@ -38,7 +38,7 @@ if [[ "$what" == "review" ]]; then
 fi
 
 # report: a tiny pipeline run (small network, few epochs), then the report of all of it.
-"$bin" train --tracks tracks.csv --out run --strategy all --split random --epochs 2 --filters 8,8 --dense 8 \
+"$bin" train --tracks tracks.csv --out run --strategy all --split random --stride 50 --epochs 2 --filters 8,8 --dense 8 \
     --no-progress > train.txt
 "$bin" export --checkpoint run/cnn_joint.ckpt --out model.tcm > model.inspect.txt
 "$bin" inspect model.tcm >> model.inspect.txt

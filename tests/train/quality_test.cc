@@ -18,6 +18,7 @@
 #include "toolchain/train/dataset.h"
 #include "toolchain/train/stats.h"
 #include "toolchain/train/windows.h"
+#include "tests/support/sklearn.h"
 
 namespace tt = trajcast::train;
 
@@ -57,32 +58,9 @@ std::vector<tt::Window> Windows(int sequences, int per_sequence, uint32_t seed) 
   return out;
 }
 
-bool HaveSklearn() { return std::system("/usr/bin/python3 -c 'import sklearn' > /dev/null 2>&1") == 0; }
-
-void WriteCsv(const std::string& path, const tt::MatrixD& m) {
-  std::ofstream o(path);
-  o.precision(17);
-  for (Eigen::Index r = 0; r < m.rows(); ++r) {
-    for (Eigen::Index c = 0; c < m.cols(); ++c) o << (c ? "," : "") << m(r, c);
-    o << "\n";
-  }
-}
-
-tt::MatrixD ReadCsv(const std::string& path) {
-  std::ifstream in(path);
-  std::vector<std::vector<double>> rows;
-  for (std::string line; std::getline(in, line);) {
-    std::stringstream ss(line);
-    std::vector<double> row;
-    for (std::string cell; std::getline(ss, cell, ',');) row.push_back(std::stod(cell));
-    rows.push_back(row);
-  }
-  tt::MatrixD m(static_cast<Eigen::Index>(rows.size()), rows.empty() ? 0 : static_cast<Eigen::Index>(rows[0].size()));
-  for (size_t r = 0; r < rows.size(); ++r) {
-    for (size_t c = 0; c < rows[r].size(); ++c) m(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c)) = rows[r][c];
-  }
-  return m;
-}
+using trajcast::testing::HaveSklearn;
+using trajcast::testing::ReadCsv;
+using trajcast::testing::WriteCsv;
 
 }  // namespace
 

@@ -354,13 +354,5 @@ Section Builder::InputsList() {
   return s;
 }
 
-std::string Builder::UtcNow() {
-  const std::time_t t = std::time(nullptr);
-  std::tm tm{};
-  gmtime_r(&t, &tm);
-  char buf[32];
-  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return buf;
-}
 
 }  // namespace trajcast::report::internal

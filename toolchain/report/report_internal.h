@@ -23,6 +23,7 @@
 #include "formats/atomic_file.h"
 #include "formats/tracks_csv.h"
 #include "toolchain/report/util.h"
+#include "host/clock.h"
 #include "host/version.h"
 #include "host/plot/plot.h"
 
@@ -202,7 +203,6 @@ class Builder {
 
   Section InputsList();
 
-  static std::string UtcNow();
 
   const ReportOptions& o_;
   Inputs in_;

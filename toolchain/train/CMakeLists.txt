@@ -6,7 +6,7 @@ add_library(trajcast_train STATIC
 add_library(trajcast::train ALIAS trajcast_train)
 target_include_directories(trajcast_train PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(trajcast_train PUBLIC trajcast_nn trajcast_formats trajcast_runtime Eigen3::Eigen
-                      nlohmann_json::nlohmann_json PRIVATE trajcast_host)
+                      nlohmann_json::nlohmann_json trajcast_host)
 trajcast_set_warnings(trajcast_train)
 trajcast_host_target(trajcast_train)
 # GCC 12 reports a false -Wuninitialized inside its AVX-512 intrinsics when Eigen's dense solvers

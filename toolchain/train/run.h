@@ -40,6 +40,7 @@
 #include <string>
 #include <vector>
 
+#include "host/clock.h"
 #include "toolchain/train/cnn_model.h"
 #include "toolchain/train/metrics.h"
 #include "toolchain/train/windows.h"
@@ -112,7 +113,7 @@ const std::vector<std::string>& MethodOrder();
 
 nlohmann::json MetricsToJson(const Metrics& m);
 
-std::string UtcNow();  // ISO 8601
+using host::UtcNow;  // ISO 8601 (host/clock.h)
 
 }  // namespace trajcast::train
 

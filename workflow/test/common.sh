@@ -35,7 +35,7 @@ train:
   strategy: joint
   epochs: 2
   folds: 0
-  extra: "--no-plots --filters 8,16 --dense 16 --seed 1 --split random"  # 2 scenes: too few to split by sequence
+  extra: "--no-plots --filters 8,16 --dense 16 --seed 1 --split random --stride 50"  # 2 scenes: too few to split by sequence (random: non-overlapping windows)
 simulate:
   fps: 20
   extra: ""
