@@ -1,6 +1,9 @@
 // Which kernel set runs: compiled-in sets (CMake TRAJCAST_RUNTIME_KERNELS) and, on x86-64 builds
 // with TRAJCAST_KERNELS_CPU_QUERY, what the CPU reports. __builtin_cpu_supports reads libgcc's
 // __cpu_model (filled by libgcc's constructor; __builtin_cpu_init makes sure): no libc call.
+// F16C is read with the CPUID instruction itself (<cpuid.h>, inline): clang 14's
+// __builtin_cpu_supports does not know it. (AVX being usable, checked above it, covers the OS
+// side: F16C works on the same YMM state.)
 #include "kernels/select.h"
 
 #include "kernels/reference/reference.h"
@@ -13,17 +16,28 @@
 #define TRAJCAST_KERNELS_DEFAULT 0  // 0: the best available; else a fixed KernelPath value
 #endif
 
+#if TRAJCAST_KERNELS_CPU_QUERY && (defined(__x86_64__) || defined(__i386__))
+#include <cpuid.h>
+#endif
+
 namespace trajcast::internal {
 namespace {
+
+#if TRAJCAST_KERNELS_CPU_QUERY && (defined(__x86_64__) || defined(__i386__))
+bool CpuHasF16c() {
+  unsigned eax = 0, ebx = 0, ecx = 0, edx = 0;
+  return __get_cpuid(1, &eax, &ebx, &ecx, &edx) != 0 && (ecx & bit_F16C) != 0;
+}
+#endif
 
 [[maybe_unused]] bool CpuRuns(KernelPath path) {
 #if TRAJCAST_KERNELS_CPU_QUERY && (defined(__x86_64__) || defined(__i386__))
   __builtin_cpu_init();
   switch (path) {
     case KernelPath::kAvx2:
-      return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") && __builtin_cpu_supports("f16c");
+      return __builtin_cpu_supports("avx2") && __builtin_cpu_supports("fma") && CpuHasF16c();
     case KernelPath::kAvx512:
-      return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("fma") && __builtin_cpu_supports("f16c");
+      return __builtin_cpu_supports("avx512f") && __builtin_cpu_supports("fma") && CpuHasF16c();
     default:
       return true;
   }
