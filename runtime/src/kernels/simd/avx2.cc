@@ -4,8 +4,13 @@
 #if TRAJCAST_HAVE_AVX2
 #include <immintrin.h>
 
+// GCC takes the target for everything below; clang 14 ignores "GCC target" and needs its own form.
+#if defined(__clang__)
+#pragma clang attribute push(__attribute__((target("avx2,fma,f16c"))), apply_to = function)
+#else
 #pragma GCC push_options
 #pragma GCC target("avx2,fma,f16c")
+#endif
 
 namespace trajcast::internal::avx2 {
 namespace {
@@ -36,5 +41,9 @@ const KernelSet& Kernels() {
 
 }  // namespace trajcast::internal::avx2
 
+#if defined(__clang__)
+#pragma clang attribute pop
+#else
 #pragma GCC pop_options
+#endif
 #endif  // TRAJCAST_HAVE_AVX2

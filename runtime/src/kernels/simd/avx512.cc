@@ -6,8 +6,13 @@
 #if TRAJCAST_HAVE_AVX512
 #include <immintrin.h>
 
+// GCC takes the target for everything below; clang 14 ignores "GCC target" and needs its own form.
+#if defined(__clang__)
+#pragma clang attribute push(__attribute__((target("avx512f,fma,f16c"))), apply_to = function)
+#else
 #pragma GCC push_options
 #pragma GCC target("avx512f,fma,f16c")
+#endif
 // GCC 12's avx512fintrin.h reads its own _mm512_undefined_* placeholders (GCC bug 105593): a false
 // "uninitialized" warning from the system header, not from this code.
 #pragma GCC diagnostic push
@@ -40,5 +45,9 @@ const KernelSet& Kernels() {
 }  // namespace trajcast::internal::avx512
 
 #pragma GCC diagnostic pop
+#if defined(__clang__)
+#pragma clang attribute pop
+#else
 #pragma GCC pop_options
+#endif
 #endif  // TRAJCAST_HAVE_AVX512
