@@ -21,6 +21,7 @@
 #include <vector>
 
 #include "fuzz/fuzz_support.h"
+#include "trajcast/planning.h"
 #include "trajcast_model_fuzz_generated.h"
 
 extern "C" size_t LLVMFuzzerMutate(uint8_t* data, size_t size, size_t max_size);
@@ -585,7 +586,7 @@ void CorruptRaw(Rng& r, std::vector<uint8_t>& bytes) {
 void FixScratch(fs::ModelT& m, const std::vector<uint8_t>& packed) {
   trajcast::fuzz::ExactBuffer aligned(packed.data(), packed.size(), trajcast::kModelAlignment);
   uint64_t planned = 0;
-  if (trajcast::Forecaster::PlanScratchBytes(aligned.data(), aligned.size(), &planned) == trajcast::Status::kOk) {
+  if (trajcast::planning::PlanScratchBytes(aligned.data(), aligned.size(), &planned) == trajcast::Status::kOk) {
     m.scratch_arena_bytes = planned;
   }
 }
