@@ -56,7 +56,10 @@ typedef enum tc_status {
   TC_OUT_OF_ORDER_FRAME = 20,   /* frame not after the vehicle's last frame; not stored */
   TC_OUTPUT_TOO_SMALL = 21,     /* output buffer cannot hold the forecast */
   TC_NON_FINITE_OUTPUT = 22,    /* the forecast overflowed (inputs far outside any training range) */
-  TC_KERNEL_UNAVAILABLE = 23    /* requested kernel path not compiled in, or this CPU lacks it */
+  TC_KERNEL_UNAVAILABLE = 23,   /* requested kernel path not compiled in, or this CPU lacks it */
+  /* Not a status: makes tc_status 32 bits wide on ABIs with short enums (arm-none-eabi), so that
+   * tc_forecast_entry has the C++ ForecastEntry's layout on every target. */
+  TC_STATUS_FORCE_INT32 = 0x7fffffff
 } tc_status;
 
 /* Kernel paths (same values as trajcast::KernelPath). TC_KERNELS_AUTO picks the fastest one this
