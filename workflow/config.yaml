@@ -3,7 +3,7 @@
 # directory (`--directory`, default: where it is started).
 
 # The CLI: a path, or a name on PATH.
-trajcast: build/default/toolchain/trajcast
+trajcast: build/default/toolchain/cli/trajcast
 # Every result lands here: shards/, logs/, tracks.csv, train/, model.tcm, sim_report.json, summary.*
 out: results
 
