@@ -22,6 +22,10 @@ static_assert(static_cast<int>(Strategy::kJoint) == Int(sc::Strategy::Joint) &&
                   static_cast<int>(Strategy::kIterative) == Int(sc::Strategy::Iterative) &&
                   sc::Strategy::MAX == sc::Strategy::Iterative,
               "trajcast::Strategy mirrors the schema's");
+static_assert(static_cast<int>(WeightLayout::kPlain) == static_cast<int>(sc::WeightLayout::Plain) &&
+                  static_cast<int>(WeightLayout::kBlocked16) == static_cast<int>(sc::WeightLayout::Blocked16) &&
+                  sc::WeightLayout::MAX == sc::WeightLayout::Blocked16,
+              "formats::WeightLayout mirrors the schema's");
 
 const char* ActivationName(Activation a) { return a == Activation::kRelu ? "relu" : "linear"; }
 
@@ -90,7 +94,8 @@ std::vector<uint8_t> Serialize(const ModelSpec& spec, uint64_t scratch_bytes) {
           }
           auto bias = b.CreateVector(l.bias);
           auto op = s::CreateFoldedConvPool(b, l.steps, l.in, l.out, l.window, l.window_left, steps,
-                                            static_cast<s::WeightType>(l.weight_type), w32, w16, bias);
+                                            static_cast<s::WeightType>(l.weight_type), w32, w16, bias,
+                                            static_cast<s::WeightLayout>(l.weight_layout));
           layers.push_back(s::CreateLayer(b, s::LayerOp::FoldedConvPool, op.Union()));
           break;
         }
@@ -190,6 +195,7 @@ ModelSpec ParseModelFile(const std::vector<uint8_t>& bytes) {
             ls.weights = Floats(f->kernels());
             if (f->kernels_f16()) ls.weights_f16.assign(f->kernels_f16()->begin(), f->kernels_f16()->end());
             ls.bias = Floats(f->bias());
+            ls.weight_layout = static_cast<WeightLayout>(f->weight_layout());
           } else {
             throw std::runtime_error("model file holds a layer type this tool does not know");
           }

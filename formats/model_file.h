@@ -4,6 +4,7 @@
 #define TRAJCAST_FORMATS_MODEL_FILE_H_
 
 #include <array>
+#include <cstddef>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -23,6 +24,7 @@ enum class LayerKind { kConv1D, kDense, kGlobalMaxPool1D, kFoldedConvPool };
 // the names below; none declares its own.
 enum class Activation : uint8_t { kLinear = 0, kRelu = 1 };
 enum class WeightType : uint8_t { kFloat32 = 0, kFloat16 = 1 };
+enum class WeightLayout : uint8_t { kPlain = 0, kBlocked16 = 1 };  // schema 1.2
 enum class ResidualBase : uint8_t { kNone = 0, kConstantVelocity = 1 };
 
 const char* ActivationName(Activation a);  // "linear", "relu"
@@ -45,7 +47,19 @@ struct LayerSpec {
   std::vector<uint32_t> kernel_of_step;  // [steps]
   WeightType weight_type = WeightType::kFloat32;
   std::vector<uint16_t> weights_f16;     // Float16: same layout as weights, binary16 bits
+  // Schema 1.2: the order of weights / weights_f16. Blocked16 is
+  // [out / 16][num_kernels][window][in][16] (out % 16 == 0), see FoldedWeightIndex.
+  WeightLayout weight_layout = WeightLayout::kPlain;
 };
+
+// Index in a FoldedConvPool's weights of kernel k, tap d, input channel i, output channel c, in
+// either layout (num_kernels = bias.size() / out).
+inline size_t FoldedWeightIndex(WeightLayout layout, size_t num_kernels, size_t window, size_t in, size_t out,
+                                size_t k, size_t d, size_t i, size_t c) {
+  const size_t row = (k * window + d) * in + i;
+  if (layout == WeightLayout::kPlain) return row * out + c;
+  return ((c / 16) * num_kernels * window * in + row) * 16 + c % 16;
+}
 
 struct NetworkSpec {
   uint32_t first_step = 0;

@@ -23,6 +23,10 @@ static_assert(static_cast<int>(Strategy::kJoint) == static_cast<int>(s::Strategy
                   static_cast<int>(Strategy::kIterative) == static_cast<int>(s::Strategy::Iterative) &&
                   s::Strategy::MAX == s::Strategy::Iterative,
               "trajcast::Strategy mirrors schema::Strategy");
+static_assert(static_cast<int>(WeightLayout::kPlain) == static_cast<int>(s::WeightLayout::Plain) &&
+                  static_cast<int>(WeightLayout::kBlocked16) == static_cast<int>(s::WeightLayout::Blocked16) &&
+                  s::WeightLayout::MAX == s::WeightLayout::Blocked16,
+              "internal::WeightLayout mirrors schema::WeightLayout");
 using FloatVector = ::flatbuffers::Vector<float>;
 
 bool AllFinite(const FloatVector* v) {
@@ -71,6 +75,14 @@ Status CheckFolded(const s::FoldedConvPool* f, uint32_t alpha) {
   if (num_kernels > alpha) return Status::kModelBadShape;  // at most one kernel per position
   for (uint32_t k : *ks) {
     if (k >= num_kernels) return Status::kModelBadShape;
+  }
+  switch (f->weight_layout()) {  // schema 1.2
+    case s::WeightLayout::Plain: break;
+    case s::WeightLayout::Blocked16:
+      if (f->out_channels() % kLayoutBlock != 0) return Status::kModelBadShape;
+      break;
+    default:
+      return Status::kModelUnsupported;
   }
   const uint64_t count = uint64_t{num_kernels} * f->window() * f->in_channels() * f->out_channels();
   if (!AllFinite(bias)) return Status::kModelNonFinite;
@@ -306,6 +318,8 @@ void BuildPlan(const uint8_t* model, const ModelSizes& sizes, Plan* plan, Networ
         lp.weights = f->kernels() ? f->kernels()->data() : nullptr;
         lp.weights_f16 = f->kernels_f16() ? f->kernels_f16()->data() : nullptr;
         lp.bias = f->bias()->data();
+        lp.num_kernels = f->bias()->size() / lp.out;
+        lp.layout = static_cast<WeightLayout>(f->weight_layout());
         lp.multiply_adds = PrepareFolded(m->alpha(), lp.in, lp.out, lp.window, lp.window_left).multiply_adds;
       } else {
         lp.kind = OpKind::kGlobalMaxPool1D;

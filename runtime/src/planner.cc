@@ -46,7 +46,11 @@ void BindKernels(const KernelSet& set, Plan* plan, LayerPlan* layers) {
         l.global_max_pool = set.global_max_pool;
         break;
       case OpKind::kFoldedConvPool:
-        l.folded = l.weights_f16 != nullptr ? set.folded_f16 : set.folded_f32;
+        if (l.layout == WeightLayout::kBlocked16) {
+          l.folded = l.weights_f16 != nullptr ? set.folded_f16_blocked : set.folded_f32_blocked;
+        } else {
+          l.folded = l.weights_f16 != nullptr ? set.folded_f16 : set.folded_f32;
+        }
         break;
     }
   }

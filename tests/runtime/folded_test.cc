@@ -25,6 +25,7 @@ using trajcast::exporter::FoldOptions;
 using trajcast::formats::BuildModelFile;
 using trajcast::formats::LayerKind;
 using trajcast::formats::ModelSpec;
+using trajcast::formats::WeightLayout;
 using trajcast::formats::WeightType;
 using trajcast::testing::AlignedBytes;
 using trajcast::testing::Arena;
@@ -112,6 +113,7 @@ TEST_SUITE("runtime.folded") {
     CHECK(f.window == 15u);
     CHECK(f.window_left == 7u);
     CHECK(f.bias.size() / f.out == 15u);
+    CHECK(f.weight_layout == WeightLayout::kBlocked16);  // 1024 channels: the exporter's default holds
     for (uint32_t t = 7; t <= 17; ++t) CHECK(f.kernel_of_step[t] == f.kernel_of_step[7]);
     CHECK(folded.networks[0].layers[1].kind == LayerKind::kDense);
     CHECK(folded.networks[0].layers[1].in == 1024u);
@@ -150,6 +152,34 @@ TEST_SUITE("runtime.folded") {
       CHECK(rig.f.last_work().multiply_adds == (25u * 15 - 2 * 28) * 2 * 1024 + 1024u * 50);
       CHECK(rig.f.last_work().kernel_calls == 2u);
     }
+  }
+
+  TEST_CASE("the blocked and the plain weight layouts forecast the same bits, fp32 and fp16, on every kernel path") {
+    const ModelSpec spec = Paper();
+    const auto past = Past(25, 700, 300, 2.5, 1.0);
+    for (WeightType wt : {WeightType::kFloat32, WeightType::kFloat16}) {
+      CAPTURE(int(wt));
+      FoldOptions blocked_o, plain_o;
+      blocked_o.weights = plain_o.weights = wt;
+      plain_o.layout = WeightLayout::kPlain;
+      const ModelSpec blocked = FoldModel(spec, blocked_o), plain = FoldModel(spec, plain_o);
+      REQUIRE(blocked.networks[0].layers[0].weight_layout == WeightLayout::kBlocked16);
+      REQUIRE(plain.networks[0].layers[0].weight_layout == WeightLayout::kPlain);
+      // The same numbers in another order, and the same float64 reference.
+      if (wt == WeightType::kFloat32) CHECK(blocked.networks[0].layers[0].weights != plain.networks[0].layers[0].weights);
+      CHECK(RefForecast(blocked, past) == RefForecast(plain, past));
+      for (KernelPath path : Paths()) {
+        CAPTURE(Forecaster::KernelPathName(path));
+        Rig b(blocked, 1, path), p(plain, 1, path);
+        const auto out_b = b.Run(past), out_p = p.Run(past);
+        CHECK(out_b == out_p);  // each sum runs in the same order in both layouts
+        CHECK(MaxRel(out_b, RefForecast(spec, past)) < (wt == WeightType::kFloat32 ? 1e-5 : 1e-3));
+      }
+    }
+    // A width that is not a multiple of 16 is stored plain (the exporter's fallback).
+    SmallModelOptions o;
+    o.activation = trajcast::formats::Activation::kLinear;  // filters 4, 6
+    CHECK(FoldModel(SmallModel(o)).networks[0].layers[0].weight_layout == WeightLayout::kPlain);
   }
 
   TEST_CASE("fp16 folded weights stay within 1e-3 relative of the float64 reference, on every kernel path") {
@@ -375,6 +405,12 @@ TEST_SUITE("runtime.folded") {
     bad = FoldModel(SmallModel(o), h);
     bad.networks[0].layers[0].weights_f16[2] = 0x7c00;  // +inf
     CHECK(status(bad) == Status::kModelNonFinite);
+    bad = good;  // 6 channels cannot be blocked by 16
+    REQUIRE(bad.networks[0].layers[0].weight_layout == WeightLayout::kPlain);
+    bad.networks[0].layers[0].weight_layout = WeightLayout::kBlocked16;
+    CHECK(status(bad) == Status::kModelBadShape);
+    bad.networks[0].layers[0].weight_layout = static_cast<WeightLayout>(7);  // a layout this runtime does not know
+    CHECK(status(bad) == Status::kModelUnsupported);
     bad = good;  // a folded op after the pool position
     bad.networks[0].layers.push_back(bad.networks[0].layers[0]);
     CHECK(status(bad) == Status::kModelBadShape);

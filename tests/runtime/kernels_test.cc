@@ -201,23 +201,11 @@ TEST_SUITE("runtime.kernels") {
     }
   }
 
-  TEST_CASE("the folded op matches its double formula for fp32 and fp16 weights on every path") {
-    // steps 11, window 5 (2 left), 3 distinct kernels, 2 input channels, 83 output channels
-    // (4-vector blocks, single vectors and a scalar tail).
-    const uint32_t steps = 11, window = 5, left = 2, cin = 2, cout = 83, nk = 3;
-    const std::vector<float> w = RandomVector(size_t{nk} * window * cin * cout, 21);
-    const std::vector<float> bias = RandomVector(size_t{nk} * cout, 22);
-    std::vector<uint16_t> w16(w.size());
-    std::vector<float> w16f(w.size());
-    for (size_t i = 0; i < w.size(); ++i) {
-      // binary16 of w[i], truncated toward zero (any half will do: the check uses its exact value)
-      uint32_t bits;
-      std::memcpy(&bits, &w[i], 4);
-      const uint32_t exp = (bits >> 23) & 0xffu;
-      w16[i] = exp < 113 ? uint16_t((bits >> 16) & 0x8000u)
-                         : uint16_t(((bits >> 16) & 0x8000u) | ((exp - 112u) << 10) | ((bits >> 13) & 0x3ffu));
-      w16f[i] = in::HalfToFloat(w16[i]);
-    }
+  TEST_CASE("the folded op matches its double formula for fp32 and fp16 weights, plain and blocked, on every path") {
+    // steps 11, window 5 (2 left), 3 distinct kernels, 2 input channels. Plain: 83 output channels
+    // (4-vector blocks, single vectors and a scalar tail); blocked by 16: 80 (4-vector blocks and
+    // single vectors on every set, 16-channel blocks straddling a 64-channel reference block).
+    const uint32_t steps = 11, window = 5, left = 2, cin = 2, nk = 3;
     std::vector<uint32_t> kos(steps, 1);
     kos[0] = 0;
     kos[1] = 2;
@@ -225,39 +213,84 @@ TEST_SUITE("runtime.kernels") {
     const uint32_t batch = 3;
     const size_t stride = steps * cin + 4;
     const std::vector<float> x = RandomVector(batch * stride, 23);
-    for (const in::KernelSet* set : Sets()) {
-      CAPTURE(set->name);
-      for (bool half : {false, true}) {
-        CAPTURE(half);
-        const std::vector<float>& wf = half ? w16f : w;
-        const in::FoldedParams p{steps, cin, cout, window, left, kos.data(), half ? nullptr : w.data(),
-                                 half ? w16.data() : nullptr, bias.data()};
-        std::vector<float> y(batch * size_t{cout}, -999.0f);
-        (half ? set->folded_f16 : set->folded_f32)(p, batch, x.data(), stride, y.data(), cout);
-        double worst = 0;
-        for (uint32_t b = 0; b < batch; ++b) {
-          for (uint32_t c = 0; c < cout; ++c) {
-            double m = -1e300;
-            for (int64_t t = 0; t < steps; ++t) {
-              const uint32_t k = kos[size_t(t)];
-              double acc = bias[k * cout + c];
-              for (int64_t d = 0; d < window; ++d) {
-                const int64_t u = t - left + d;
-                if (u < 0 || u >= steps) continue;
-                for (uint32_t i = 0; i < cin; ++i) {
-                  acc += double(wf[((k * window + size_t(d)) * cin + i) * cout + c]) * x[b * stride + size_t(u) * cin + i];
-                }
-              }
-              m = std::max(m, acc);
+    for (const auto layout : {trajcast::formats::WeightLayout::kPlain, trajcast::formats::WeightLayout::kBlocked16}) {
+      const bool blocked = layout == trajcast::formats::WeightLayout::kBlocked16;
+      CAPTURE(blocked);
+      const uint32_t cout = blocked ? 80 : 83;
+      // w, w16f: plain order, what the check reads; stored32, stored16: the kernels' layout.
+      const std::vector<float> w = RandomVector(size_t{nk} * window * cin * cout, 21);
+      const std::vector<float> bias = RandomVector(size_t{nk} * cout, 22);
+      std::vector<uint16_t> w16(w.size());
+      std::vector<float> w16f(w.size());
+      for (size_t i = 0; i < w.size(); ++i) {
+        // binary16 of w[i], truncated toward zero (any half will do: the check uses its exact value)
+        uint32_t bits;
+        std::memcpy(&bits, &w[i], 4);
+        const uint32_t exp = (bits >> 23) & 0xffu;
+        w16[i] = exp < 113 ? uint16_t((bits >> 16) & 0x8000u)
+                           : uint16_t(((bits >> 16) & 0x8000u) | ((exp - 112u) << 10) | ((bits >> 13) & 0x3ffu));
+        w16f[i] = in::HalfToFloat(w16[i]);
+      }
+      std::vector<float> stored32(w.size());
+      std::vector<uint16_t> stored16(w.size());
+      for (size_t k = 0; k < nk; ++k)
+        for (size_t d = 0; d < window; ++d)
+          for (size_t i = 0; i < cin; ++i)
+            for (size_t c = 0; c < cout; ++c) {
+              const size_t from = ((k * window + d) * cin + i) * cout + c;
+              const size_t to = trajcast::formats::FoldedWeightIndex(layout, nk, window, cin, cout, k, d, i, c);
+              stored32[to] = w[from];
+              stored16[to] = w16[from];
             }
-            worst = std::max(worst, std::abs(m - y[b * cout + c]));
+      if (blocked) CHECK(stored32 != w);  // the layouts differ
+      for (const in::KernelSet* set : Sets()) {
+        CAPTURE(set->name);
+        for (bool half : {false, true}) {
+          CAPTURE(half);
+          const std::vector<float>& wf = half ? w16f : w;
+          const in::FoldedParams p{steps,
+                                   cin,
+                                   cout,
+                                   window,
+                                   left,
+                                   kos.data(),
+                                   half ? nullptr : stored32.data(),
+                                   half ? stored16.data() : nullptr,
+                                   bias.data(),
+                                   nk,
+                                   blocked ? in::WeightLayout::kBlocked16 : in::WeightLayout::kPlain};
+          const in::FoldedFn fn = blocked ? (half ? set->folded_f16_blocked : set->folded_f32_blocked)
+                                          : (half ? set->folded_f16 : set->folded_f32);
+          std::vector<float> y(batch * size_t{cout}, -999.0f);
+          fn(p, batch, x.data(), stride, y.data(), cout);
+          // One vehicle alone gives the same bits as inside the batch (the determinism rule).
+          std::vector<float> y1(cout, -999.0f);
+          fn(p, 1, x.data() + stride, stride, y1.data(), cout);
+          CHECK(std::memcmp(y1.data(), y.data() + cout, cout * sizeof(float)) == 0);
+          double worst = 0;
+          for (uint32_t b = 0; b < batch; ++b) {
+            for (uint32_t c = 0; c < cout; ++c) {
+              double m = -1e300;
+              for (int64_t t = 0; t < steps; ++t) {
+                const uint32_t k = kos[size_t(t)];
+                double acc = bias[k * cout + c];
+                for (int64_t d = 0; d < window; ++d) {
+                  const int64_t u = t - left + d;
+                  if (u < 0 || u >= steps) continue;
+                  for (uint32_t i = 0; i < cin; ++i) {
+                    acc += double(wf[((k * window + size_t(d)) * cin + i) * cout + c]) * x[b * stride + size_t(u) * cin + i];
+                  }
+                }
+                m = std::max(m, acc);
+              }
+              worst = std::max(worst, std::abs(m - y[b * cout + c]));
+            }
           }
+          CHECK(worst < 1e-5);
         }
-        CHECK(worst < 1e-5);
       }
     }
-    CHECK(in::PrepareFolded(steps, cin, cout, window, left).multiply_adds ==
-          in::ValidTaps(steps, window, left) * cin * cout);
+    CHECK(in::PrepareFolded(steps, cin, 83, window, left).multiply_adds == in::ValidTaps(steps, window, left) * cin * 83);
     CHECK(in::ValidTaps(11, 5, 2) == 11u * 5 - 6);  // 3 taps missing at each end
   }
 

@@ -96,7 +96,8 @@ inline formats::ModelSpec PaperJointModel(uint32_t seed = 7) {
 
 // ---- double-precision reference -------------------------------------------------------------
 
-// The folded op straight from the schema's formula (weights as stored, fp16 decoded exactly).
+// The folded op straight from the schema's formula (weights as stored in either layout, fp16
+// decoded exactly).
 inline std::vector<double> RefFolded(const formats::LayerSpec& l, const std::vector<double>& x) {
   auto weight = [&](size_t i) -> double {
     if (l.weight_type == formats::WeightType::kFloat32) return l.weights[i];
@@ -114,7 +115,11 @@ inline std::vector<double> RefFolded(const formats::LayerSpec& l, const std::vec
       for (long d = 0; d < R; ++d) {
         const long u = t - left + d;
         if (u < 0 || u >= T) continue;
-        for (size_t i = 0; i < l.in; ++i) acc += weight(((k * size_t(R) + size_t(d)) * l.in + i) * l.out + c) * x[size_t(u) * l.in + i];
+        for (size_t i = 0; i < l.in; ++i) {
+          acc += weight(formats::FoldedWeightIndex(l.weight_layout, l.bias.size() / l.out, size_t(R), l.in, l.out, k,
+                                                   size_t(d), i, c)) *
+                 x[size_t(u) * l.in + i];
+        }
       }
       y[c] = std::max(y[c], acc);
     }

@@ -16,12 +16,14 @@ struct ExportOptions {
   double tolerance = 1e-3;
   bool no_fold = false;
   std::string weights = "fp32";
+  std::string layout = "blocked16";
 };
 
 void RunExport(const ExportOptions& o) {
   exporter::ExportForm form;
   form.fold = !o.no_fold;
   form.weights = o.weights == "fp16" ? formats::WeightType::kFloat16 : formats::WeightType::kFloat32;
+  form.layout = o.layout == "plain" ? formats::WeightLayout::kPlain : formats::WeightLayout::kBlocked16;
   const exporter::ExportResult r = exporter::ExportCheckpoint(o.checkpoint, o.out, o.tolerance, form);
   std::printf("wrote %s (%zu bytes)\nround trip: runtime vs Eigen forward on %zu test windows: max abs error "
               "%.3g px (limit %.3g px), arena %zu bytes for 1 vehicle: OK\n",
@@ -44,6 +46,10 @@ void SetupExportCommand(CLI::App& app) {
                 "keep the layers; by default a linear model is written in the exact folded form (schema 1.1)");
   cmd->add_option("--weights", opt->weights, "folded weights precision: fp32, or fp16 (half the bytes)")
       ->capture_default_str()->check(CLI::IsMember({"fp32", "fp16"}));
+  cmd->add_option("--weights-layout", opt->layout,
+                  "folded weights order: blocked16 (16-channel blocks, what the SIMD kernels stream; plain when the "
+                  "width is not a multiple of 16), or plain (what a schema 1.1 runtime reads)")
+      ->capture_default_str()->check(CLI::IsMember({"blocked16", "plain"}));
   cmd->callback([opt, cmd] {
     if (opt->weights == "fp16" && cmd->count("--tolerance") == 0) opt->tolerance = 0.1;
     RunExport(*opt);

@@ -109,6 +109,7 @@ ExportResult ExportCheckpoint(const std::string& checkpoint, const std::string& 
   if (form.fold && exporter::CanFold(spec)) {
     exporter::FoldOptions fo;
     fo.weights = form.weights;
+    fo.layout = form.layout;
     spec = exporter::FoldModel(spec, fo);
   } else if (form.weights != formats::WeightType::kFloat32) {
     throw std::runtime_error(checkpoint + ": reduced-precision weights need the folded form (a linear model, no --no-fold)");
@@ -178,7 +179,8 @@ bool InspectModel(const std::vector<uint8_t>& bytes, std::ostream& out) {
         case formats::LayerKind::kFoldedConvPool:
           out << "FoldedConvPool " << l.in << " -> " << l.out << ", " << l.steps << " positions, window " << l.window
               << " (" << l.window_left << " left), " << (l.out ? l.bias.size() / l.out : 0) << " distinct kernels, "
-              << (l.weight_type == formats::WeightType::kFloat16 ? "fp16" : "fp32") << " weights";
+              << (l.weight_type == formats::WeightType::kFloat16 ? "fp16" : "fp32") << " weights, "
+              << (l.weight_layout == formats::WeightLayout::kBlocked16 ? "blocked by 16 channels" : "plain layout");
           break;
       }
       if (l.kind != formats::LayerKind::kGlobalMaxPool1D && l.kind != formats::LayerKind::kFoldedConvPool) {

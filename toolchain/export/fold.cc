@@ -102,13 +102,16 @@ Folded FoldConvs(const NetworkSpec& net, uint32_t steps, const FoldOptions& o) {
     if (k == rep.size()) rep.push_back(t);
     fc.kernel_of_step.push_back(k);
   }
-  // [num_kernels][R][2][C], channel innermost (the order the kernels read).
+  // Plain [num_kernels][R][2][C] or Blocked16 [C/16][num_kernels][R][2][16]: the order the kernels read.
+  fc.weight_layout = o.layout == formats::WeightLayout::kBlocked16 && C % 16 == 0 ? formats::WeightLayout::kBlocked16
+                                                                                 : formats::WeightLayout::kPlain;
   std::vector<double> w(rep.size() * size_t(R) * 2 * C);
   for (size_t k = 0; k < rep.size(); ++k)
     for (int64_t d = 0; d < R; ++d)
       for (size_t j = 0; j < 2; ++j)
         for (size_t c = 0; c < C; ++c)
-          w[((k * size_t(R) + size_t(d)) * 2 + j) * C + c] = cur.a[((size_t(rep[k]) * C + c) * size_t(R) + size_t(d)) * 2 + j];
+          w[formats::FoldedWeightIndex(fc.weight_layout, rep.size(), size_t(R), 2, C, k, size_t(d), j, c)] =
+              cur.a[((size_t(rep[k]) * C + c) * size_t(R) + size_t(d)) * 2 + j];
   for (size_t k = 0; k < rep.size(); ++k)
     for (size_t c = 0; c < C; ++c) fc.bias.push_back(float(cur.b[size_t(rep[k]) * C + c]));
   if (o.weights == formats::WeightType::kFloat16) {

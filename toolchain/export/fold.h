@@ -21,6 +21,10 @@ struct FoldOptions {
   // Storage of the folded conv kernels: Float32, or Float16 (reduced precision, half the bytes;
   // error measured in tests/export/fold_test.cc and documented in the README).
   formats::WeightType weights = formats::WeightType::kFloat32;
+  // Order of the folded kernels (schema 1.2): Blocked16, the order the SIMD kernels stream them
+  // ([C/16][num_kernels][window][2][16]), or Plain ([num_kernels][window][2][C]). Blocked16 needs
+  // C % 16 == 0; FoldModel stores Plain otherwise.
+  formats::WeightLayout layout = formats::WeightLayout::kBlocked16;
   // Fold a Dense chain whose activations are all linear into one Dense (else it is kept).
   bool fold_dense = true;
 };

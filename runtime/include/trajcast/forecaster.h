@@ -35,9 +35,10 @@ enum class Strategy : uint8_t { kJoint = 0, kIndependent = 1, kIterative = 2 };
 enum class KernelPath : uint8_t { kAuto = 0, kScalar = 1, kAvx2 = 2, kAvx512 = 3, kNeon = 4 };
 
 // Version of the model schema this runtime reads (schemas/trajcast_model.fbs). Minor 1 added the
-// folded network form (FoldedConvPool) and the constant-velocity residual base.
+// folded network form (FoldedConvPool) and the constant-velocity residual base; minor 2 the
+// folded kernels' blocked layout (FoldedConvPool.weight_layout).
 inline constexpr uint16_t kSchemaMajor = 1;
-inline constexpr uint16_t kSchemaMinor = 1;
+inline constexpr uint16_t kSchemaMinor = 2;
 
 // Limits checked at Init; they bound every loop.
 inline constexpr uint32_t kMaxAlpha = 256;

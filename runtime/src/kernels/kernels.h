@@ -6,7 +6,8 @@
 // Kernels compute; they do not count. The work counter comes from the plan (each op's prepare
 // step, ops.h). Loop bounds depend on shapes only, never on values. Inputs and outputs never
 // overlap. Batched kernels take `batch` vehicles, vehicle b's data at in + b * in_stride floats.
-// Weights are read in place from the model bytes, in the layout the schema stores.
+// Weights are read in place from the model bytes, in the layout the schema stores (the folded op:
+// plain or blocked by 16 output channels, one kernel per layout, bound at Init).
 #ifndef TRAJCAST_RUNTIME_KERNELS_KERNELS_H_
 #define TRAJCAST_RUNTIME_KERNELS_KERNELS_H_
 
@@ -35,6 +36,11 @@ struct DenseParams {
   const float* bias;     // [out]
 };
 
+// The order of the folded weights (schema WeightLayout): kPlain [num_kernels][R][Cin][C];
+// kBlocked16 [C / 16][num_kernels][R][Cin][16] (C % 16 == 0), each 16-channel block contiguous.
+enum class WeightLayout : uint8_t { kPlain = 0, kBlocked16 = 1 };
+inline constexpr uint32_t kLayoutBlock = 16;
+
 // The folded Conv1D* -> GlobalMaxPool1D chain (schema FoldedConvPool):
 //   y[t][c] = bias[k][c] + sum_{d, i} W[k][d][i][c] * x[t - window_left + d][i], k = kernel_of_step[t]
 //   out[c] = max_t y[t][c]; taps outside [0, steps) are skipped.
@@ -48,6 +54,8 @@ struct FoldedParams {
   const float* kernels;            // [num_kernels][R][Cin][C] (Float32 files), else null
   const uint16_t* kernels_f16;     // the same in binary16 (Float16 files), else null
   const float* bias;               // [num_kernels][C]
+  uint32_t num_kernels;            // bias has num_kernels x C floats
+  WeightLayout layout;             // the order of kernels / kernels_f16
 };
 
 // input [T][Cin] -> output [T][Cout].
@@ -66,8 +74,10 @@ struct KernelSet {
   Conv1DFn conv1d;
   DenseFn dense;
   GlobalMaxPoolFn global_max_pool;
-  FoldedFn folded_f32;
+  FoldedFn folded_f32;          // WeightLayout::kPlain
   FoldedFn folded_f16;
+  FoldedFn folded_f32_blocked;  // WeightLayout::kBlocked16
+  FoldedFn folded_f16_blocked;
   uint32_t vector_floats;  // floats per SIMD register (1 for scalar): layers narrower go scalar
 };
 

@@ -6,15 +6,19 @@ namespace {
 float Weight(const float* w, size_t i) { return w[i]; }
 float Weight(const uint16_t* w, size_t i) { return HalfToFloat(w[i]); }
 
-// Channels in blocks of kBlock with the accumulators on the stack: the weights are read in storage
-// order (channel innermost), as the SIMD sets read them.
+// Channels in blocks of kBlock with the accumulators on the stack, read 16 channels (one block of
+// the blocked layout) at a time: in both layouts a row's 16 channels are consecutive, plain rows
+// are C apart, blocked rows 16 apart inside their block. The sums run in the same order in both.
 constexpr size_t kBlock = 64;
 
-template <typename W>
+template <WeightLayout L, typename W>
 void Folded(const FoldedParams& p, const W* weights, uint32_t batch, const float* input, size_t in_stride,
             float* output, size_t out_stride) {
   const int64_t steps = p.steps, window = p.window, left = p.window_left;
   const size_t cin = p.in_channels, channels = p.out_channels;
+  const bool plain = L == WeightLayout::kPlain;
+  const size_t stride = plain ? channels : kLayoutBlock;
+  const size_t block = size_t{p.num_kernels} * p.window * cin * kLayoutBlock;
   for (uint32_t b = 0; b < batch; ++b) {
     const float* x = input + b * in_stride;
     float* y = output + b * out_stride;
@@ -29,9 +33,14 @@ void Folded(const FoldedParams& p, const W* weights, uint32_t batch, const float
         for (int64_t d = d_begin; d < d_end; ++d) {
           const float* xr = x + static_cast<size_t>(t - left + d) * cin;
           for (size_t i = 0; i < cin; ++i) {
-            const W* w = weights + ((k * static_cast<size_t>(window) + static_cast<size_t>(d)) * cin + i) * channels + c0;
+            const size_t row = (k * static_cast<size_t>(window) + static_cast<size_t>(d)) * cin + i;
             const float xs = xr[i];
-            for (size_t c = 0; c < cb; ++c) acc[c] += Weight(w, c) * xs;
+            for (size_t g = 0; g < cb; g += kLayoutBlock) {
+              const size_t c = c0 + g;
+              const W* w = weights + row * stride + (plain ? c : (c / kLayoutBlock) * block);
+              const size_t gn = cb - g < kLayoutBlock ? cb - g : kLayoutBlock;
+              for (size_t j = 0; j < gn; ++j) acc[g + j] += Weight(w, j) * xs;
+            }
           }
         }
         for (size_t c = 0; c < cb; ++c) {
@@ -46,12 +55,22 @@ void Folded(const FoldedParams& p, const W* weights, uint32_t batch, const float
 
 void FoldedF32(const FoldedParams& p, uint32_t batch, const float* input, size_t in_stride, float* output,
                size_t out_stride) {
-  Folded(p, p.kernels, batch, input, in_stride, output, out_stride);
+  Folded<WeightLayout::kPlain>(p, p.kernels, batch, input, in_stride, output, out_stride);
 }
 
 void FoldedF16(const FoldedParams& p, uint32_t batch, const float* input, size_t in_stride, float* output,
                size_t out_stride) {
-  Folded(p, p.kernels_f16, batch, input, in_stride, output, out_stride);
+  Folded<WeightLayout::kPlain>(p, p.kernels_f16, batch, input, in_stride, output, out_stride);
+}
+
+void FoldedF32Blocked(const FoldedParams& p, uint32_t batch, const float* input, size_t in_stride, float* output,
+                      size_t out_stride) {
+  Folded<WeightLayout::kBlocked16>(p, p.kernels, batch, input, in_stride, output, out_stride);
+}
+
+void FoldedF16Blocked(const FoldedParams& p, uint32_t batch, const float* input, size_t in_stride, float* output,
+                      size_t out_stride) {
+  Folded<WeightLayout::kBlocked16>(p, p.kernels_f16, batch, input, in_stride, output, out_stride);
 }
 
 }  // namespace trajcast::internal::reference

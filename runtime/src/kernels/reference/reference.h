@@ -15,6 +15,11 @@ void FoldedF32(const FoldedParams& p, uint32_t batch, const float* input, size_t
                size_t out_stride);
 void FoldedF16(const FoldedParams& p, uint32_t batch, const float* input, size_t in_stride, float* output,
                size_t out_stride);
+// The same over WeightLayout::kBlocked16 weights (C % 16 == 0).
+void FoldedF32Blocked(const FoldedParams& p, uint32_t batch, const float* input, size_t in_stride, float* output,
+                      size_t out_stride);
+void FoldedF16Blocked(const FoldedParams& p, uint32_t batch, const float* input, size_t in_stride, float* output,
+                      size_t out_stride);
 
 inline float Activate(Activation a, float v) { return (a == Activation::kRelu && v < 0.0f) ? 0.0f : v; }
 
