@@ -67,7 +67,8 @@ std::vector<uint8_t> Serialize(const ModelSpec& spec, uint64_t scratch_bytes) {
         case LayerKind::kConv1D: {
           auto w = b.CreateVector(l.weights);
           auto bias = b.CreateVector(l.bias);
-          auto op = s::CreateConv1D(b, l.in, l.out, l.kernel_size, act, w, bias);
+          auto op = s::CreateConv1D(b, l.in, l.out, l.kernel_size, act, w, bias,
+                                    static_cast<s::WeightLayout>(l.weight_layout));
           layers.push_back(s::CreateLayer(b, s::LayerOp::Conv1D, op.Union()));
           break;
         }
@@ -174,6 +175,7 @@ ModelSpec ParseModelFile(const std::vector<uint8_t>& bytes) {
             ls.activation = static_cast<Activation>(c->activation());
             ls.weights = Floats(c->weights());
             ls.bias = Floats(c->bias());
+            ls.weight_layout = static_cast<WeightLayout>(c->weight_layout());
           } else if (const auto* d = l->op_as_Dense()) {
             ls.kind = LayerKind::kDense;
             ls.in = d->in_features();

@@ -47,10 +47,17 @@ struct LayerSpec {
   std::vector<uint32_t> kernel_of_step;  // [steps]
   WeightType weight_type = WeightType::kFloat32;
   std::vector<uint16_t> weights_f16;     // Float16: same layout as weights, binary16 bits
-  // Schema 1.2: the order of weights / weights_f16. Blocked16 is
-  // [out / 16][num_kernels][window][in][16] (out % 16 == 0), see FoldedWeightIndex.
+  // Schema 1.2 (Conv1D and FoldedConvPool): the order of weights / weights_f16. Blocked16 is
+  // Conv1D [out / 16][kernel][in][16], FoldedConvPool [out / 16][num_kernels][window][in][16]
+  // (out % 16 == 0), see ConvWeightIndex and FoldedWeightIndex.
   WeightLayout weight_layout = WeightLayout::kPlain;
 };
+
+// Index in a Conv1D's weights of output channel o, tap k, input channel i, in either layout.
+inline size_t ConvWeightIndex(WeightLayout layout, size_t kernel, size_t in, size_t o, size_t k, size_t i) {
+  if (layout == WeightLayout::kPlain) return (o * kernel + k) * in + i;
+  return (((o / 16) * kernel + k) * in + i) * 16 + o % 16;
+}
 
 // Index in a FoldedConvPool's weights of kernel k, tap d, input channel i, output channel c, in
 // either layout (num_kernels = bias.size() / out).

@@ -27,7 +27,7 @@ const float* RunNetwork(const Plan& plan, const NetworkPlan& net, uint32_t batch
     const LayerPlan& l = plan.layers[net.first_layer + i];
     switch (l.kind) {
       case OpKind::kConv1D: {
-        const internal::Conv1DParams p{steps, l.in, l.out, l.kernel_size, l.activation, l.weights, l.bias};
+        const internal::Conv1DParams p{steps, l.in, l.out, l.kernel_size, l.activation, l.weights, l.bias, l.layout};
         for (uint32_t v = 0; v < batch; ++v) l.conv1d(p, cur + v * stride, next + v * stride);
         break;
       }

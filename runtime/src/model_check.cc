@@ -62,6 +62,15 @@ bool AllFiniteHalf(const ::flatbuffers::Vector<uint16_t>* v) {
   return true;
 }
 
+// Schema 1.2: a weight layout this runtime reads; Blocked16 needs whole 16-channel blocks.
+Status CheckLayout(s::WeightLayout layout, uint32_t out_channels) {
+  switch (layout) {
+    case s::WeightLayout::Plain: return Status::kOk;
+    case s::WeightLayout::Blocked16: return out_channels % kLayoutBlock == 0 ? Status::kOk : Status::kModelBadShape;
+    default: return Status::kModelUnsupported;
+  }
+}
+
 // FoldedConvPool (schema 1.1): shapes, index ranges, weight counts and finiteness.
 Status CheckFolded(const s::FoldedConvPool* f, uint32_t alpha) {
   if (f->steps() != alpha || f->in_channels() != 2) return Status::kModelBadShape;
@@ -76,14 +85,7 @@ Status CheckFolded(const s::FoldedConvPool* f, uint32_t alpha) {
   for (uint32_t k : *ks) {
     if (k >= num_kernels) return Status::kModelBadShape;
   }
-  switch (f->weight_layout()) {  // schema 1.2
-    case s::WeightLayout::Plain: break;
-    case s::WeightLayout::Blocked16:
-      if (f->out_channels() % kLayoutBlock != 0) return Status::kModelBadShape;
-      break;
-    default:
-      return Status::kModelUnsupported;
-  }
+  TRAJCAST_RETURN_IF_ERROR(CheckLayout(f->weight_layout(), f->out_channels()));
   const uint64_t count = uint64_t{num_kernels} * f->window() * f->in_channels() * f->out_channels();
   if (!AllFinite(bias)) return Status::kModelNonFinite;
   switch (f->weight_type()) {
@@ -125,6 +127,7 @@ Status CheckNetwork(const s::Network* net, uint32_t alpha, size_t* activation_fl
         if (c->out_channels() > kMaxChannels || c->kernel_size() > kMaxKernelSize) return Status::kModelTooLarge;
         TRAJCAST_RETURN_IF_ERROR(CheckActivation(c->activation()));
         const uint64_t count = static_cast<uint64_t>(c->out_channels()) * c->kernel_size() * c->in_channels();
+        TRAJCAST_RETURN_IF_ERROR(CheckLayout(c->weight_layout(), c->out_channels()));
         TRAJCAST_RETURN_IF_ERROR(CheckWeights(c->weights(), c->bias(), count, c->out_channels()));
         width = c->out_channels();
         const size_t floats = PrepareConv1D(alpha, c->in_channels(), width, c->kernel_size()).output_floats;
@@ -298,6 +301,7 @@ void BuildPlan(const uint8_t* model, const ModelSizes& sizes, Plan* plan, Networ
         lp.in = c->in_channels();
         lp.out = c->out_channels();
         lp.kernel_size = c->kernel_size();
+        lp.layout = static_cast<WeightLayout>(c->weight_layout());
         lp.weights = c->weights()->data();
         lp.bias = c->bias()->data();
         lp.multiply_adds = PrepareConv1D(m->alpha(), lp.in, lp.out, lp.kernel_size).multiply_adds;

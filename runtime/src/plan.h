@@ -40,7 +40,7 @@ struct LayerPlan {
   const uint32_t* kernel_of_step;
   const uint16_t* weights_f16;  // Float16 files
   uint32_t num_kernels;
-  WeightLayout layout;          // of weights / weights_f16
+  WeightLayout layout;          // of weights / weights_f16 (Conv1D and FoldedConvPool)
   uint64_t multiply_adds;       // per vehicle, from the op's prepare step
   // Bound at Init from the chosen kernel set (one of them, by kind).
   Conv1DFn conv1d;

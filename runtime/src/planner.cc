@@ -36,8 +36,12 @@ void BindKernels(const KernelSet& set, Plan* plan, LayerPlan* layers) {
     l.global_max_pool = nullptr;
     l.folded = nullptr;
     switch (l.kind) {
-      case OpKind::kConv1D:  // a dot product over K x Cin: too short for a vector goes scalar
-        l.conv1d = (l.in * l.kernel_size >= set.vector_floats ? set : scalar).conv1d;
+      case OpKind::kConv1D:  // plain: a dot product over K x Cin; too short for a vector goes scalar
+        if (l.layout == WeightLayout::kBlocked16) {  // vectors over output channels: any Cin
+          l.conv1d = set.conv1d_blocked;
+        } else {
+          l.conv1d = (l.in * l.kernel_size >= set.vector_floats ? set : scalar).conv1d;
+        }
         break;
       case OpKind::kDense:
         l.dense = (l.in >= set.vector_floats ? set : scalar).dense;

@@ -239,6 +239,40 @@ TEST_SUITE("runtime.folded") {
     CHECK(rig.f.info().batch_capacity == 1u);
   }
 
+  TEST_CASE("a ReLU paper model with its convs blocked by 16 forecasts like the plain layers, on every kernel path") {
+    ModelSpec plain = Paper();
+    auto& layers = plain.networks[0].layers;
+    for (size_t i = 0; i + 1 < layers.size(); ++i) layers[i].activation = trajcast::formats::Activation::kRelu;  // linear head
+    ModelSpec blocked = plain;
+    trajcast::exporter::PackConvLayers(&blocked);
+    // 24 channels stay plain, 32..1024 are blocked.
+    CHECK(blocked.networks[0].layers[0].weight_layout == WeightLayout::kPlain);
+    for (size_t i = 1; i < 7; ++i) CHECK(blocked.networks[0].layers[i].weight_layout == WeightLayout::kBlocked16);
+    ModelSpec back = blocked;
+    trajcast::exporter::PackConvLayers(&back, WeightLayout::kPlain);
+    CHECK(back.networks[0].layers[3].weights == plain.networks[0].layers[3].weights);
+    const auto past = Past(25, 500, 420, -3.0, 2.0);
+    const auto ref = RefForecast(plain, past);
+    CHECK(RefForecast(blocked, past) == ref);
+    Rig scalar_plain(plain, 1, KernelPath::kScalar);
+    const double plain_err = MaxAbs(scalar_plain.Run(past), ref);
+    for (KernelPath path : Paths()) {
+      CAPTURE(Forecaster::KernelPathName(path));
+      Rig rig(blocked, 1, path);
+      CHECK_FALSE(rig.f.info().folded);
+      const double err = MaxAbs(rig.Run(past), ref);
+      MESSAGE(std::string(Forecaster::KernelPathName(path)) << " ReLU layers, blocked convs: max abs error vs float64 "
+              << err << " px (scalar plain layers " << plain_err << ")");
+      CHECK(err <= std::max(10 * plain_err, 1e-3));
+    }
+    // A blocked conv whose width is not a multiple of 16 is refused at Init.
+    ModelSpec bad = blocked;
+    bad.networks[0].layers[0].weight_layout = WeightLayout::kBlocked16;
+    AlignedBytes m(BuildModelFile(bad, 0));
+    size_t need = 0;
+    CHECK(Forecaster::RequiredArenaBytes(m.data(), m.size, 1, &need) == Status::kModelBadShape);
+  }
+
   TEST_CASE("a linear conv stack with a ReLU dense chain folds the convs and keeps the dense layers") {
     SmallModelOptions o;
     o.activation = trajcast::formats::Activation::kLinear;

@@ -43,7 +43,9 @@ std::vector<const in::KernelSet*> Sets() {
   return sets;
 }
 
-void CheckConv(const in::KernelSet& set, uint32_t steps, uint32_t cin, uint32_t cout, uint32_t kernel, Activation act) {
+// blocked: the weights handed to set.conv1d_blocked in WeightLayout::kBlocked16 (cout % 16 == 0).
+void CheckConv(const in::KernelSet& set, uint32_t steps, uint32_t cin, uint32_t cout, uint32_t kernel, Activation act,
+               bool blocked = false) {
   LayerSpec l;
   l.kind = LayerKind::kConv1D;
   l.in = cin;
@@ -56,10 +58,22 @@ void CheckConv(const in::KernelSet& set, uint32_t steps, uint32_t cin, uint32_t 
   const std::vector<double> xd(x.begin(), x.end());
   const std::vector<double> expect = trajcast::testing::RefConv1D(l, xd, steps);
   std::vector<float> y(size_t{steps} * cout, -999.0f);
-  const in::Conv1DParams p{steps, cin, cout, kernel,
+  std::vector<float> packed(l.weights.size());
+  for (size_t o = 0; o < cout; ++o)
+    for (size_t k = 0; k < kernel; ++k)
+      for (size_t i = 0; i < cin; ++i) {
+        const auto layout = blocked ? trajcast::formats::WeightLayout::kBlocked16 : trajcast::formats::WeightLayout::kPlain;
+        packed[trajcast::formats::ConvWeightIndex(layout, kernel, cin, o, k, i)] = l.weights[(o * kernel + k) * cin + i];
+      }
+  const in::Conv1DParams p{steps,
+                           cin,
+                           cout,
+                           kernel,
                            act == Activation::kRelu ? in::Activation::kRelu : in::Activation::kLinear,
-                           l.weights.data(), l.bias.data()};
-  set.conv1d(p, x.data(), y.data());
+                           packed.data(),
+                           l.bias.data(),
+                           blocked ? in::WeightLayout::kBlocked16 : in::WeightLayout::kPlain};
+  (blocked ? set.conv1d_blocked : set.conv1d)(p, x.data(), y.data());
   const uint64_t macs = in::PrepareConv1D(steps, cin, cout, kernel).multiply_adds;
   double worst = 0;
   for (size_t i = 0; i < y.size(); ++i) worst = std::max(worst, std::abs(double(y[i]) - expect[i]));
@@ -98,6 +112,24 @@ TEST_SUITE("runtime.kernels") {
     }
   }
 
+  TEST_CASE("conv1d over weights blocked by 16 output channels matches the double reference on every path") {
+    for (const in::KernelSet* set : Sets()) {
+      CAPTURE(set->name);
+      for (uint32_t k : {1u, 2u, 3u, 4u, 5u, 7u}) {
+        CAPTURE(k);
+        CheckConv(*set, 25, 2, 32, k, Activation::kRelu, true);
+        CheckConv(*set, 25, 24, 64, k, Activation::kLinear, true);
+        CheckConv(*set, 25, 67, 80, k, Activation::kRelu, true);  // a 4-vector group and single vectors
+        CheckConv(*set, 11, 128, 16, k, Activation::kLinear, true);
+        CheckConv(*set, 7, 5, 48, k, Activation::kRelu, true);  // interior shorter than a tile, or one tile
+        for (uint32_t steps : {1u, 2u, 3u}) {  // shorter than the kernel
+          CAPTURE(steps);
+          CheckConv(*set, steps, 3, 16, k, Activation::kLinear, true);
+        }
+      }
+    }
+  }
+
   TEST_CASE("conv1d handles even kernels with the extra tap on the right, as PyTorch 'same', on every path") {
     for (const in::KernelSet* set : Sets()) {
       CAPTURE(set->name);
@@ -128,7 +160,7 @@ TEST_SUITE("runtime.kernels") {
     // y[0] = 10*1 + 100*2 + 0.5, y[1] = 1 + 20 + 300 + 0.5, y[2] = 2 + 30 + 0.5.
     const float w[] = {1, 10, 100}, b[] = {0.5f}, x[] = {1, 2, 3};
     float y[3];
-    ref::Conv1D(in::Conv1DParams{3, 1, 1, 3, in::Activation::kLinear, w, b}, x, y);
+    ref::Conv1D(in::Conv1DParams{3, 1, 1, 3, in::Activation::kLinear, w, b, in::WeightLayout::kPlain}, x, y);
     CHECK(in::PrepareConv1D(3, 1, 1, 3).multiply_adds == 7u);  // 2 + 3 + 2 taps
     CHECK(y[0] == doctest::Approx(210.5));
     CHECK(y[1] == doctest::Approx(321.5));

@@ -145,7 +145,15 @@ inline std::vector<double> RefNetwork(const formats::NetworkSpec& n, std::vector
     r.out = l.out;
     r.kernel = l.kernel_size;
     r.relu = l.activation == formats::Activation::kRelu;
-    r.weights = tensors.emplace_back(l.weights.begin(), l.weights.end()).data();
+    std::vector<double>& w = tensors.emplace_back(l.weights.begin(), l.weights.end());
+    if (l.kind == formats::LayerKind::kConv1D && l.weight_layout != formats::WeightLayout::kPlain) {
+      for (size_t o = 0; o < l.out; ++o)  // back to the plain order the shared reference reads
+        for (size_t k = 0; k < l.kernel_size; ++k)
+          for (size_t i = 0; i < l.in; ++i)
+            w[(o * l.kernel_size + k) * l.in + i] =
+                l.weights[formats::ConvWeightIndex(l.weight_layout, l.kernel_size, l.in, o, k, i)];
+    }
+    r.weights = w.data();
     r.bias = tensors.emplace_back(l.bias.begin(), l.bias.end()).data();
     layers.push_back(r);
   }

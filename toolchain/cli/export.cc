@@ -47,7 +47,7 @@ void SetupExportCommand(CLI::App& app) {
   cmd->add_option("--weights", opt->weights, "folded weights precision: fp32, or fp16 (half the bytes)")
       ->capture_default_str()->check(CLI::IsMember({"fp32", "fp16"}));
   cmd->add_option("--weights-layout", opt->layout,
-                  "folded weights order: blocked16 (16-channel blocks, what the SIMD kernels stream; plain when the "
+                  "folded and Conv1D weights order: blocked16 (16-channel blocks, what the SIMD kernels stream; plain when the "
                   "width is not a multiple of 16), or plain (what a schema 1.1 runtime reads)")
       ->capture_default_str()->check(CLI::IsMember({"blocked16", "plain"}));
   cmd->callback([opt, cmd] {

@@ -114,6 +114,7 @@ ExportResult ExportCheckpoint(const std::string& checkpoint, const std::string& 
   } else if (form.weights != formats::WeightType::kFloat32) {
     throw std::runtime_error(checkpoint + ": reduced-precision weights need the folded form (a linear model, no --no-fold)");
   }
+  exporter::PackConvLayers(&spec, form.layout);  // the layers that stay (ReLU models, --no-fold)
   ExportResult r;
   r.bytes = formats::BuildModelFile(spec);
   if (!h.contains("test_past")) throw std::runtime_error(checkpoint + ": holds no test windows to check the export on");
@@ -168,7 +169,8 @@ bool InspectModel(const std::vector<uint8_t>& bytes, std::ostream& out) {
       out << "  ";
       switch (l.kind) {
         case formats::LayerKind::kConv1D:
-          out << "Conv1D " << l.in << " -> " << l.out << ", kernel " << l.kernel_size;
+          out << "Conv1D " << l.in << " -> " << l.out << ", kernel " << l.kernel_size
+              << (l.weight_layout == formats::WeightLayout::kBlocked16 ? ", blocked by 16 channels" : "");
           break;
         case formats::LayerKind::kDense:
           out << "Dense " << l.in << " -> " << l.out;

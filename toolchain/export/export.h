@@ -41,8 +41,8 @@ ExportResult ExportCheckpoint(const std::string& checkpoint, const std::string& 
 struct ExportForm {
   bool fold = true;
   formats::WeightType weights = formats::WeightType::kFloat32;
-  // Folded kernels' order (schema 1.2): Blocked16 when the width allows (what the SIMD kernels
-  // stream), or Plain (what a 1.1 runtime reads).
+  // Weight order of the folded kernels and of the Conv1D layers kept (schema 1.2): Blocked16 when
+  // the width allows (what the SIMD kernels stream), or Plain (what a 1.1 runtime reads).
   formats::WeightLayout layout = formats::WeightLayout::kBlocked16;
 };
 ExportResult ExportCheckpoint(const std::string& checkpoint, const std::string& out, double tolerance,

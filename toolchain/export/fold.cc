@@ -4,6 +4,7 @@
 #include <cstring>
 #include <stdexcept>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace trajcast::exporter {
@@ -197,6 +198,25 @@ formats::ModelSpec FoldModel(const formats::ModelSpec& spec, const FoldOptions& 
     net.layers = std::move(layers);
   }
   return out;
+}
+
+void PackConvLayers(formats::ModelSpec* spec, formats::WeightLayout layout) {
+  for (NetworkSpec& net : spec->networks) {
+    for (LayerSpec& l : net.layers) {
+      if (l.kind != LayerKind::kConv1D) continue;
+      const formats::WeightLayout to =
+          layout == formats::WeightLayout::kBlocked16 && l.out % 16 == 0 ? layout : formats::WeightLayout::kPlain;
+      if (to == l.weight_layout) continue;
+      std::vector<float> w(l.weights.size());
+      for (size_t o = 0; o < l.out; ++o)
+        for (size_t k = 0; k < l.kernel_size; ++k)
+          for (size_t i = 0; i < l.in; ++i)
+            w[formats::ConvWeightIndex(to, l.kernel_size, l.in, o, k, i)] =
+                l.weights[formats::ConvWeightIndex(l.weight_layout, l.kernel_size, l.in, o, k, i)];
+      l.weights = std::move(w);
+      l.weight_layout = to;
+    }
+  }
 }
 
 uint16_t FloatToHalf(float f) {

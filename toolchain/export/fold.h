@@ -39,6 +39,11 @@ bool CanFold(const formats::ModelSpec& spec);
 // schema_minor becomes kSchemaMinor. Throws std::runtime_error when a Float16 weight overflows.
 formats::ModelSpec FoldModel(const formats::ModelSpec& spec, const FoldOptions& options = {});
 
+// Every plain Conv1D of the model (the layer form) stored in `layout` (schema 1.2): Blocked16
+// ([out/16][kernel][in][16], what the runtime's outer-product conv kernels stream) where
+// out % 16 == 0, the rest left plain; Plain turns blocked layers back. Same numbers, other order.
+void PackConvLayers(formats::ModelSpec* spec, formats::WeightLayout layout = formats::WeightLayout::kBlocked16);
+
 // IEEE 754 binary16 bits of f, rounded to nearest even (overflow gives infinity).
 uint16_t FloatToHalf(float f);
 

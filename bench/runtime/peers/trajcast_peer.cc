@@ -64,14 +64,20 @@ formats::ModelSpec Spec(const Model& m) {
   return spec;
 }
 
-// ---- The model bytes of each form: the layers as trained, or the exporter's exact folding
-// (toolchain/export/fold.h, FoldModel) with fp32 or fp16 folded kernels.
+// ---- The model bytes of each form, as `trajcast export` writes them: the layers as trained (the
+// convs blocked by 16, PackConvLayers), or the exporter's exact folding (toolchain/export/fold.h,
+// FoldModel) with fp32 or fp16 folded kernels (blocked by 16).
 std::string ModelBytes(const Model& m, Form form, std::vector<uint8_t>* bytes) {
   try {
     switch (form) {
-      case Form::kLayers:
-        *bytes = formats::BuildModelFile(Spec(m));
+      case Form::kLayers: {
+        formats::ModelSpec spec = Spec(m);
+#ifdef TRAJCAST_BENCH_HAVE_FOLD
+        exporter::PackConvLayers(&spec);  // what `trajcast export` writes: convs blocked by 16 where they can be
+#endif
+        *bytes = formats::BuildModelFile(spec);
         return "";
+      }
       case Form::kFolded:
       case Form::kFoldedReduced: {
 #ifdef TRAJCAST_BENCH_HAVE_FOLD

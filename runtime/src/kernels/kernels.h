@@ -18,14 +18,21 @@ namespace trajcast::internal {
 
 enum class Activation : uint8_t { kLinear = 0, kRelu = 1 };
 
+// The order of a weight tensor (schema WeightLayout): kPlain as stated at each op; kBlocked16
+// output channels in blocks of 16, each block contiguous (C % 16 == 0): Conv1D
+// [Cout / 16][K][Cin][16], folded [C / 16][num_kernels][R][Cin][16].
+enum class WeightLayout : uint8_t { kPlain = 0, kBlocked16 = 1 };
+inline constexpr uint32_t kLayoutBlock = 16;
+
 struct Conv1DParams {
   uint32_t steps;         // T
   uint32_t in_channels;   // Cin
   uint32_t out_channels;  // Cout
   uint32_t kernel_size;   // K; zero 'same' padding, pad_left = (K - 1) / 2, stride 1
   Activation activation;
-  const float* weights;   // [Cout][K][Cin]
+  const float* weights;   // [Cout][K][Cin] (kPlain) or [Cout / 16][K][Cin][16] (kBlocked16)
   const float* bias;      // [Cout]
+  WeightLayout layout;
 };
 
 struct DenseParams {
@@ -36,10 +43,6 @@ struct DenseParams {
   const float* bias;     // [out]
 };
 
-// The order of the folded weights (schema WeightLayout): kPlain [num_kernels][R][Cin][C];
-// kBlocked16 [C / 16][num_kernels][R][Cin][16] (C % 16 == 0), each 16-channel block contiguous.
-enum class WeightLayout : uint8_t { kPlain = 0, kBlocked16 = 1 };
-inline constexpr uint32_t kLayoutBlock = 16;
 
 // The folded Conv1D* -> GlobalMaxPool1D chain (schema FoldedConvPool):
 //   y[t][c] = bias[k][c] + sum_{d, i} W[k][d][i][c] * x[t - window_left + d][i], k = kernel_of_step[t]
@@ -71,7 +74,8 @@ using FoldedFn = void (*)(const FoldedParams& p, uint32_t batch, const float* in
 
 struct KernelSet {
   const char* name;
-  Conv1DFn conv1d;
+  Conv1DFn conv1d;          // WeightLayout::kPlain
+  Conv1DFn conv1d_blocked;  // WeightLayout::kBlocked16
   DenseFn dense;
   GlobalMaxPoolFn global_max_pool;
   FoldedFn folded_f32;          // WeightLayout::kPlain

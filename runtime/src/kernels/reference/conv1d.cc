@@ -23,4 +23,31 @@ void Conv1D(const Conv1DParams& p, const float* input, float* output) {
   }
 }
 
+void Conv1DBlocked(const Conv1DParams& p, const float* input, float* output) {
+  // [Cout / 16][K][Cin][16]: per position, a 16-channel block's sums over (k, i) in that order,
+  // each weight row 16 consecutive floats.
+  const int64_t steps = p.steps, k_size = p.kernel_size;
+  const int64_t pad_left = (k_size - 1) / 2;
+  const size_t cin = p.in_channels;
+  for (int64_t t = 0; t < steps; ++t) {
+    const int64_t k_begin = pad_left - t > 0 ? pad_left - t : 0;
+    const int64_t k_end_raw = steps - t + pad_left;
+    const int64_t k_end = k_end_raw < k_size ? k_end_raw : k_size;
+    float* out = output + t * p.out_channels;
+    for (uint32_t o0 = 0; o0 < p.out_channels; o0 += kLayoutBlock) {
+      const float* wb = p.weights + static_cast<size_t>(o0) * static_cast<size_t>(k_size) * cin;
+      float acc[kLayoutBlock];
+      for (uint32_t j = 0; j < kLayoutBlock; ++j) acc[j] = p.bias[o0 + j];
+      for (int64_t k = k_begin; k < k_end; ++k) {
+        const float* x = input + (t + k - pad_left) * static_cast<int64_t>(cin);
+        for (size_t i = 0; i < cin; ++i) {
+          const float* w = wb + (static_cast<size_t>(k) * cin + i) * kLayoutBlock;
+          for (uint32_t j = 0; j < kLayoutBlock; ++j) acc[j] += w[j] * x[i];
+        }
+      }
+      for (uint32_t j = 0; j < kLayoutBlock; ++j) out[o0 + j] = Activate(p.activation, acc[j]);
+    }
+  }
+}
+
 }  // namespace trajcast::internal::reference

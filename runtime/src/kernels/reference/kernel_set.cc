@@ -4,8 +4,8 @@ namespace trajcast::internal::reference {
 
 const KernelSet& Kernels() {
   // Constant-initialised: no guard variable, no dynamic initialisation.
-  static constexpr KernelSet kSet{"scalar", &Conv1D, &Dense, &GlobalMaxPool, &FoldedF32, &FoldedF16,
-                                  &FoldedF32Blocked, &FoldedF16Blocked, 1};
+  static constexpr KernelSet kSet{"scalar", &Conv1D, &Conv1DBlocked, &Dense, &GlobalMaxPool,
+                                  &FoldedF32, &FoldedF16, &FoldedF32Blocked, &FoldedF16Blocked, 1};
   return kSet;
 }
 

@@ -35,8 +35,8 @@ inline float HSum(V v) {
 }  // namespace
 
 const KernelSet& Kernels() {
-  static constexpr KernelSet kSet{"avx2", &Conv1D, &Dense, &GlobalMaxPool, &FoldedF32, &FoldedF16,
-                                  &FoldedF32Blocked, &FoldedF16Blocked, kW};
+  static constexpr KernelSet kSet{"avx2", &Conv1D, &Conv1DBlocked, &Dense, &GlobalMaxPool,
+                                  &FoldedF32, &FoldedF16, &FoldedF32Blocked, &FoldedF16Blocked, kW};
   return kSet;
 }
 

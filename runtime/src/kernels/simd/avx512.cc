@@ -38,8 +38,8 @@ inline float HSum(V v) { return _mm512_reduce_add_ps(v); }
 }  // namespace
 
 const KernelSet& Kernels() {
-  static constexpr KernelSet kSet{"avx512", &Conv1D, &Dense, &GlobalMaxPool, &FoldedF32, &FoldedF16,
-                                  &FoldedF32Blocked, &FoldedF16Blocked, kW};
+  static constexpr KernelSet kSet{"avx512", &Conv1D, &Conv1DBlocked, &Dense, &GlobalMaxPool,
+                                  &FoldedF32, &FoldedF16, &FoldedF32Blocked, &FoldedF16Blocked, kW};
   return kSet;
 }
 

@@ -20,18 +20,8 @@ struct FoldedRows {
   size_t Col(size_t c) const { return L == WeightLayout::kPlain ? c : (c / kLayoutBlock) * block + c % kLayoutBlock; }
 };
 
-// Blocked layout: a block's rows for the kernels still to come follow the current ones in memory.
-// When a position starts a kernel the block has not used yet, the next kernel's rows are fetched
-// ahead (a hint only: it changes no value). The plain layout's rows are C apart; no hint there.
-template <WeightLayout L, int NV, typename Wt>
-inline void PrefetchNextKernel(const Wt* const* wc, size_t k, size_t rows_per_kernel, size_t stride) {
-  if (L != WeightLayout::kBlocked16) return;
-  constexpr size_t kLine = 64 / sizeof(Wt);  // elements per cache line
-  const size_t begin = (k + 1) * rows_per_kernel * stride, end = begin + rows_per_kernel * stride;
-  TRAJCAST_UNROLL
-  for (int v = 0; v < NV; ++v)
-    for (size_t e = begin; e < end; e += kLine) __builtin_prefetch(wc[v] + e, 0, 3);
-}
+// No software prefetch: the blocked layout's 16-channel blocks are consecutive streams the hardware
+// prefetchers follow (a prefetch of the next kernel's rows measured no faster, warm, on Zen 5).
 
 // Channels [c0, c0 + NV * kW) of the folded op for every vehicle: the block's kernels (num_kernels
 // x R x Cin x NV*kW floats) are read once per vehicle and stay in L1/L2 across the batch.
@@ -55,9 +45,6 @@ inline void FoldedBlock(const FoldedParams& p, const Wt* weights, uint32_t c0, u
     int64_t t = 0;
     while (t < steps) {
       const size_t k = p.kernel_of_step[t];
-      if (b == 0 && (t == 0 || p.kernel_of_step[t - 1] != k) && k + 1 < p.num_kernels) {
-        PrefetchNextKernel<L, NV>(wc, k, per_kernel, stride);
-      }
       const int64_t d_begin = left - t > 0 ? left - t : 0;
       const int64_t d_end = steps - t + left < window ? steps - t + left : window;
       // Two neighbouring positions with the same kernel and the whole window inside (the
@@ -129,9 +116,6 @@ inline void FoldedPairBlock(const FoldedParams& p, const Wt* weights, uint32_t c
   for (int v = 0; v < NV; ++v) m0[v] = m1[v] = Zero();
   for (int64_t t = 0; t < steps; ++t) {
     const size_t k = p.kernel_of_step[t];
-    if ((t == 0 || p.kernel_of_step[t - 1] != k) && k + 1 < p.num_kernels) {
-      PrefetchNextKernel<L, NV>(wc, k, per_kernel, stride);
-    }
     const int64_t d_begin = left - t > 0 ? left - t : 0;
     const int64_t d_end = steps - t + left < window ? steps - t + left : window;
     V a0[NV], a1[NV];

@@ -23,8 +23,8 @@ inline float HSum(V v) { return vaddvq_f32(v); }
 }  // namespace
 
 const KernelSet& Kernels() {
-  static constexpr KernelSet kSet{"neon", &Conv1D, &Dense, &GlobalMaxPool, &FoldedF32, &FoldedF16,
-                                  &FoldedF32Blocked, &FoldedF16Blocked, kW};
+  static constexpr KernelSet kSet{"neon", &Conv1D, &Conv1DBlocked, &Dense, &GlobalMaxPool,
+                                  &FoldedF32, &FoldedF16, &FoldedF32Blocked, &FoldedF16Blocked, kW};
   return kSet;
 }
 

@@ -141,5 +141,6 @@ void GlobalMaxPool(uint32_t steps, uint32_t channels, const float* input, float*
   }
 }
 
-// The folded op (FoldedConvPool), both weight layouts.
+// Conv1D over blocked weights (outer product), and the folded op (FoldedConvPool) in both layouts.
+#include "kernels/simd/conv_blocked_impl.inc"
 #include "kernels/simd/folded_impl.inc"
