@@ -23,6 +23,7 @@ inline V LoadHalf(const uint16_t* p) { return _mm256_cvtph_ps(_mm_loadu_si128(re
 inline V Set1(float x) { return _mm256_set1_ps(x); }
 inline V Fma(V a, V b, V c) { return _mm256_fmadd_ps(a, b, c); }
 inline V Max(V a, V b) { return _mm256_max_ps(a, b); }
+inline V Add(V a, V b) { return _mm256_add_ps(a, b); }
 inline void Store(float* p, V v) { _mm256_storeu_ps(p, v); }
 inline float HSum(V v) {
   const __m128 s = _mm_add_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps(v, 1));

@@ -30,6 +30,7 @@ inline V LoadHalf(const uint16_t* p) { return _mm512_cvtph_ps(_mm256_loadu_si256
 inline V Set1(float x) { return _mm512_set1_ps(x); }
 inline V Fma(V a, V b, V c) { return _mm512_fmadd_ps(a, b, c); }
 inline V Max(V a, V b) { return _mm512_max_ps(a, b); }
+inline V Add(V a, V b) { return _mm512_add_ps(a, b); }
 inline void Store(float* p, V v) { _mm512_storeu_ps(p, v); }
 inline float HSum(V v) { return _mm512_reduce_add_ps(v); }
 

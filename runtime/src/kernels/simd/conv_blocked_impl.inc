@@ -1,5 +1,5 @@
 // Conv1D over WeightLayout::kBlocked16 weights ([Cout / 16][K][Cin][16]) as an outer product,
-// included by simd_impl.inc (V, kW, Zero, Load, Set1, Fma, Max, Store, Act, TRAJCAST_UNROLL).
+// included by simd_impl.inc (V, kW, Zero, Load, Set1, Fma, Max, Add, Store, TRAJCAST_UNROLL).
 // A tile is NV weight vectors (NV * kW output channels) x TB positions of accumulators: per
 // (k, i) the NV vectors are loaded once and each position's input x[t + k - pad][i] is
 // broadcast once, NV * TB independent FMAs for NV + TB loads, no horizontal sums. Every output's
@@ -55,6 +55,50 @@ inline void ConvTile(const Conv1DParams& p, uint32_t o0, int64_t t0, int64_t kb,
   }
 }
 
+// One edge position (its own tap range), channels [o0, o0 + NV * kW): NV chains alone would
+// leave the FMA units waiting on their latency, so even and odd input channels accumulate apart
+// (2 x NV chains) and are added at the end. An edge position always takes this path, so its
+// result does not depend on anything but the model and the input.
+template <int NV>
+inline void ConvEdge(const Conv1DParams& p, uint32_t o0, int64_t t, int64_t kb, int64_t ke, const float* input,
+                     float* output) {
+  const size_t cin = p.in_channels, k_size = p.kernel_size;
+  const int64_t pad = (static_cast<int64_t>(k_size) - 1) / 2;
+  const float* wc[NV];
+  V a0[NV], a1[NV];
+  TRAJCAST_UNROLL
+  for (int v = 0; v < NV; ++v) {
+    const size_t o = o0 + static_cast<size_t>(v) * kW;
+    wc[v] = p.weights + (o / kLayoutBlock) * k_size * cin * kLayoutBlock + o % kLayoutBlock;
+    a0[v] = Load(p.bias + o);
+    a1[v] = Zero();
+  }
+  for (int64_t k = kb; k < ke; ++k) {
+    const float* x = input + static_cast<size_t>(t + k - pad) * cin;
+    const size_t row = static_cast<size_t>(k) * cin;
+    size_t i = 0;
+    for (; i + 2 <= cin; i += 2) {
+      const V x0 = Set1(x[i]), x1 = Set1(x[i + 1]);
+      TRAJCAST_UNROLL
+      for (int v = 0; v < NV; ++v) {
+        a0[v] = Fma(Load(wc[v] + (row + i) * kLayoutBlock), x0, a0[v]);
+        a1[v] = Fma(Load(wc[v] + (row + i + 1) * kLayoutBlock), x1, a1[v]);
+      }
+    }
+    if (i < cin) {
+      const V x0 = Set1(x[i]);
+      TRAJCAST_UNROLL
+      for (int v = 0; v < NV; ++v) a0[v] = Fma(Load(wc[v] + (row + i) * kLayoutBlock), x0, a0[v]);
+    }
+  }
+  const bool relu = p.activation == Activation::kRelu;
+  TRAJCAST_UNROLL
+  for (int v = 0; v < NV; ++v) {
+    const V sum = Add(a0[v], a1[v]);
+    Store(output + static_cast<size_t>(t) * p.out_channels + o0 + v * kW, relu ? Max(sum, Zero()) : sum);
+  }
+}
+
 // Every position for channels [o0, o0 + NV * kW): edge positions one at a time with their own
 // tap range, the interior in tiles of kConvTB (the last tile overlapping the one before when the
 // interior is not a whole number of tiles: recomputed positions get the same values).
@@ -67,7 +111,7 @@ inline void ConvBlockedRows(const Conv1DParams& p, uint32_t o0, const float* inp
   auto single = [&](int64_t t) {
     const int64_t kb = pad - t > 0 ? pad - t : 0;
     const int64_t ke = steps - t + pad < k_size ? steps - t + pad : k_size;
-    ConvTile<NV, 1>(p, o0, t, kb, ke, input, output);
+    ConvEdge<NV>(p, o0, t, kb, ke, input, output);
   };
   for (int64_t t = 0; t < lo; ++t) single(t);
   int64_t t = lo;

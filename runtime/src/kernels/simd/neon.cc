@@ -15,6 +15,7 @@ inline V LoadHalf(const uint16_t* p) { return vcvt_f32_f16(vreinterpret_f16_u16(
 inline V Set1(float x) { return vdupq_n_f32(x); }
 inline V Fma(V a, V b, V c) { return vfmaq_f32(c, a, b); }
 inline V Max(V a, V b) { return vmaxq_f32(a, b); }
+inline V Add(V a, V b) { return vaddq_f32(a, b); }
 inline void Store(float* p, V v) { vst1q_f32(p, v); }
 inline float HSum(V v) { return vaddvq_f32(v); }
 
