@@ -2,6 +2,7 @@
 
 #include <CLI/CLI.hpp>
 #include <cstdio>
+#include <map>
 #include <stdexcept>
 
 #include "formats/kitti_labels.h"
@@ -40,6 +41,10 @@ void AddSimulateOptions(CLI::App& app, CommandLine& cl) {
       ->capture_default_str();
   app.add_flag("!--no-degraded-mode", cl.sim.degraded_mode,
                "always run the network, even when the frame's budget is spent");
+  app.add_option("--forecast", cl.sim.batch,
+                 "batch: one ForecastAll per frame for the ready vehicles (weights read once per group of the "
+                 "model's batch capacity); single: one Forecast per vehicle (default: batch)")
+      ->transform(CLI::CheckedTransformer(std::map<std::string, bool>{{"batch", true}, {"single", false}}));
   app.add_option("--warmup", cl.sim.warmup_forecasts, "timed warm-up forecasts (degraded-mode cost estimate)")
       ->check(CLI::Range(1u, 10000u))
       ->capture_default_str();
@@ -111,11 +116,13 @@ void RunSimulate(const CommandLine& cl) {
 
   if (!cl.quiet) {
     std::printf(
-        "firmware_sim: %u frames, %llu forecasts (%llu degraded), latency median %.1f us, p99 %.1f us, max %.1f us, "
-        "%llu deadline misses (deadline %.0f us), heap allocations after init %llu, ADE %.2f px, FDE %.2f px -> %s\n",
+        "firmware_sim: %u frames, %llu forecasts (%llu degraded, %s mode), frame latency median %.1f us, p99 %.1f us, "
+        "max %.1f us, per forecast median %.2f us, %llu deadline misses (deadline %.0f us per frame), heap "
+        "allocations after init %llu, ADE %.2f px, FDE %.2f px -> %s\n",
         result.frames, static_cast<unsigned long long>(result.forecasts),
-        static_cast<unsigned long long>(result.degraded_forecasts), result.latency.median, result.latency.p99,
-        result.latency.max, static_cast<unsigned long long>(result.deadline_misses), result.deadline_us,
+        static_cast<unsigned long long>(result.degraded_forecasts), result.batch ? "batch" : "single",
+        result.latency.median, result.latency.p99, result.latency.max, result.forecast_latency.median,
+        static_cast<unsigned long long>(result.deadline_misses), result.deadline_us,
         static_cast<unsigned long long>(result.heap_allocations_after_init), result.all.ade, result.all.fde,
         cl.report.c_str());
   }

@@ -17,6 +17,10 @@ json Means(const ErrorMeans& m) {
               {"fde_forecasts", m.fde_count}};
 }
 
+json Latency(const LatencyStats& l) {
+  return json{{"median", l.median}, {"p99", l.p99}, {"p999", l.p999}, {"max", l.max}, {"mean", l.mean}, {"min", l.min}};
+}
+
 // Only the statuses that occurred, by their stable names.
 json Statuses(const StatusCounts& counts) {
   json out = json::object();
@@ -44,8 +48,7 @@ json ReportJson(const SimResult& r, const Feed& feed, const ReportInputs& in) {
   j["deadline_us"] = r.deadline_us;
   j["deadline_misses"] = r.deadline_misses;
   j["degraded_forecasts"] = r.degraded_forecasts;
-  j["latency_us"] = {{"median", r.latency.median}, {"p99", r.latency.p99}, {"p999", r.latency.p999},
-                     {"max", r.latency.max},       {"mean", r.latency.mean}, {"min", r.latency.min}};
+  j["latency_us"] = Latency(r.latency);
   j["work_per_forecast"] = {{"multiply_adds", r.work_per_forecast.multiply_adds},
                             {"kernel_calls", r.work_per_forecast.kernel_calls},
                             {"network_calls", r.work_per_forecast.network_calls},
@@ -74,7 +77,8 @@ json ReportJson(const SimResult& r, const Feed& feed, const ReportInputs& in) {
                    {"every", r.every},
                    {"evict_after", r.evict_after},
                    {"realtime", r.realtime},
-                   {"degraded_mode", r.degraded_mode}};
+                   {"degraded_mode", r.degraded_mode},
+                   {"forecast_mode", r.batch ? "batch" : "single"}};
   j["kernel_path"] = r.kernel_path;
   j["network_form"] = r.model.folded ? "folded" : "layers";
   j["arena"] = {{"bytes", r.arena_bytes}, {"required_bytes", r.arena_required_bytes},
@@ -82,8 +86,12 @@ json ReportJson(const SimResult& r, const Feed& feed, const ReportInputs& in) {
   j["heap"] = {{"allocations_after_init", r.heap_allocations_after_init},
                {"counter_verified", r.allocation_counter_verified},
                {"method", r.allocation_counter_method}};
+  j["forecast_latency_us"] = Latency(r.forecast_latency);
+  j["batch_capacity"] = r.model.batch_capacity;
   j["timing"] = {{"late_frames", r.late_frames},
                  {"forecast_cost_estimate_us", r.forecast_cost_estimate_us},
+                 {"batch_cost_estimate_us", r.batch_cost_estimate_us},
+                 {"batch_fallback_frames", r.batch_fallback_frames},
                  {"worst_frame",
                   {{"index", r.worst.index},
                    {"sequence", feed.sequences.at(r.worst.sequence)},
@@ -95,6 +103,8 @@ json ReportJson(const SimResult& r, const Feed& feed, const ReportInputs& in) {
                  {"histogram", {{"bin_edges_us", r.histogram.edges_us}, {"counts", r.histogram.counts}}}};
   j["counts"] = {{"observations", r.observations},
                  {"network_forecasts", r.network_forecasts},
+                 {"network_calls", r.network_calls},
+                 {"batch_unrequested_forecasts", r.batch_unrequested_forecasts},
                  {"degraded_forecasts", r.degraded_forecasts},
                  {"unscored_forecasts", r.unscored_forecasts},
                  {"refused_observations", r.refused_observations},

@@ -7,6 +7,7 @@
 #include <limits>
 #include <thread>
 
+#include "firmware_sim/replay_state.h"
 #include "host/alloc_counter.h"
 #include "formats/model_file.h"
 #include "trajcast/extrapolate.h"
@@ -22,77 +23,7 @@ using host::AllocationsBetween;
 using host::CurrentAllocations;
 using Clock = std::chrono::steady_clock;
 constexpr uint32_t kWarmupVehicle = std::numeric_limits<uint32_t>::max();
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-size_t StatusIndex(Status s) {
-  const auto v = static_cast<size_t>(static_cast<int32_t>(s));
-  return v < kStatusSlots ? v : kStatusSlots - 1;
-}
-
-// One forecast waiting for its future.
-struct Pending {
-  uint32_t origin = 0;
-  bool degraded = false;
-  uint32_t scored = 0;
-  double error_sum = 0, cv_error_sum = 0;
-  double final_error = kNaN, cv_final_error = kNaN;
-  std::bitset<kMaxHorizon> done;
-};
-
-// The simulator's own state of one tracked vehicle (what an ECU integration keeps anyway for a
-// fallback forecast), plus its FIFO of pending forecasts.
-struct Slot {
-  bool active = false;
-  bool leaving = false;  // evicted in this frame's timed part, finalised in the untimed part
-  uint32_t vehicle = 0;
-  uint32_t last_frame = 0;    // stamp of the last accepted observation
-  uint32_t accepted_in = 0;   // replay frame in which it arrived
-  uint32_t run = 0;  // consecutive accepted observations, as the runtime counts them
-  float last_x = 0, last_y = 0, prev_x = 0, prev_y = 0;
-  uint32_t head = 0, count = 0;  // pending ring
-};
-
-struct Accumulator {
-  double ade_sum = 0, fde_sum = 0;
-  uint64_t ade_n = 0, fde_n = 0;
-  void Add(double ade, double fde) {
-    ade_sum += ade, ++ade_n;
-    if (!std::isnan(fde)) fde_sum += fde, ++fde_n;
-  }
-  ErrorMeans Means() const {
-    ErrorMeans m;
-    m.ade_count = ade_n, m.fde_count = fde_n;
-    m.ade = ade_n ? ade_sum / static_cast<double>(ade_n) : kNaN;
-    m.fde = fde_n ? fde_sum / static_cast<double>(fde_n) : kNaN;
-    return m;
-  }
-};
-
-struct FrameForecast {
-  uint32_t slot = 0;
-  bool degraded = false;
-};
-
-void ConstantVelocity(const Slot& s, uint32_t horizon, float* out) {
-  ExtrapolateConstantVelocity(s.last_x, s.last_y, s.prev_x, s.prev_y, 1, horizon, out);
-}
-
-double NearestRank(const std::vector<double>& sorted, double p) {
-  const double n = static_cast<double>(sorted.size());
-  size_t idx = static_cast<size_t>(std::ceil(p * n));
-  idx = idx == 0 ? 0 : idx - 1;
-  return sorted[std::min(idx, sorted.size() - 1)];
-}
-
-// Aligned, exactly sized arena (the ECU's static arena: one block, allocated before Init).
-struct Arena {
-  explicit Arena(size_t bytes) : storage(bytes + 64) {
-    const auto addr = reinterpret_cast<uintptr_t>(storage.data());
-    data = storage.data() + ((64 - addr % 64) % 64);
-  }
-  std::vector<uint8_t> storage;
-  uint8_t* data = nullptr;
-};
+using namespace replay;  // NOLINT: the replay's own pieces (replay_state.h)
 
 // The replay's state and its per-frame steps. Every buffer is sized in the constructor, before
 // Forecaster::Init, so that nothing in a frame allocates (the simulator holds itself to the
@@ -105,7 +36,9 @@ class Replay {
         ring_((horizon + 2 + options.every - 1) / options.every + 1), slots_(capacity_), free_slots_(capacity_),
         free_count_(capacity_), slot_of_(feed.vehicles.size(), -1), pending_(size_t{capacity_} * ring_),
         predictions_(pending_.size() * out_floats_), cv_predictions_(pending_.size() * out_floats_),
-        frame_out_(size_t{capacity_} * out_floats_), frame_forecasts_(capacity_),
+        frame_out_(size_t{capacity_} * out_floats_), frame_forecasts_(capacity_), entries_(capacity_),
+        batch_out_(size_t{capacity_} * out_floats_), group_cost_ns_(size_t{capacity_} + 1, 0),
+        warmup_ns_(std::max<uint32_t>(options.warmup_forecasts, 1) + 1, 0), network_ns_(feed.frames.size(), 0), network_vehicles_(feed.frames.size(), 0),
         latency_ns_(feed.frames.size(), 0), forecasts_in_frame_(feed.frames.size(), 0),
         degraded_in_frame_(feed.frames.size(), 0), refused_once_(feed.vehicles.size(), 0),
         vehicle_acc_(feed.vehicles.size()) {
@@ -116,25 +49,47 @@ class Replay {
     r_.vehicles.resize(feed.vehicles.size());
   }
 
-  // Cost of one forecast (the degraded mode's estimate) and the work every forecast must match.
-  // The first forecast is cold (page faults on the weights, empty caches) and is not timed.
+  // The degraded mode's cost estimates and the work every forecast must match. The first call of
+  // each kind is cold (page faults on the weights, empty caches) and is not timed. Batch mode
+  // also times ForecastAll with 1 .. batch ready warm-up vehicles (one estimate per group size).
   Status WarmUp(Forecaster& fc) {
-    Status st = Status::kOk;
-    for (uint32_t i = 0; i < alpha_ && st == Status::kOk; ++i) {
-      st = fc.Observe(kWarmupVehicle, i, 100.0f + 2.0f * static_cast<float>(i), 50.0f);
-    }
+    batch_ = options_.batch ? std::max<uint32_t>(1, std::min(fc.info().batch_capacity, capacity_)) : 1;
     const uint32_t n = std::max<uint32_t>(options_.warmup_forecasts, 1) + 1;
-    for (uint32_t i = 0; i < n && st == Status::kOk; ++i) {
-      const auto t0 = Clock::now();
-      st = fc.Forecast(kWarmupVehicle, frame_out_.data(), out_floats_);
-      const int64_t ns = std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - t0).count();
-      if (i > 0) estimate_ns_ = std::max(estimate_ns_, ns);
+    Status st = Status::kOk;
+    for (uint32_t g = 1; g <= batch_ && st == Status::kOk; ++g) {
+      const uint32_t id = kWarmupVehicle - (g - 1);
+      for (uint32_t i = 0; i < alpha_ && st == Status::kOk; ++i) {
+        st = fc.Observe(id, i, 100.0f + 2.0f * static_cast<float>(i) + static_cast<float>(g), 50.0f);
+      }
+      for (uint32_t i = 0; g == 1 && i < n && st == Status::kOk; ++i) {
+        const auto t0 = Clock::now();
+        st = fc.Forecast(id, frame_out_.data(), out_floats_);
+        warmup_ns_[i] = std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - t0).count();
+        expected_work_ = fc.last_work();
+      }
+      if (g == 1) estimate_ns_ = MedianOfTimed();
+      for (uint32_t i = 0; options_.batch && i < n && st == Status::kOk; ++i) {
+        size_t count = 0;
+        const auto t0 = Clock::now();
+        st = fc.ForecastAll(entries_.data(), entries_.size(), batch_out_.data(), batch_out_.size(), &count);
+        warmup_ns_[i] = std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - t0).count();
+        for (size_t k = 0; k < count && st == Status::kOk; ++k) st = entries_[k].status;
+        if (st == Status::kOk && count != g) st = Status::kInvalidArgument;  // the warm-up vehicles only
+      }
+      if (options_.batch) group_cost_ns_[g] = MedianOfTimed();
+      group_cost_ns_[g] = std::max(group_cost_ns_[g], group_cost_ns_[g - 1]);  // never cheaper for more
     }
-    expected_work_ = fc.last_work();
-    if (st == Status::kOk) st = fc.Remove(kWarmupVehicle);
+    for (uint32_t g = 1; g <= batch_ && st == Status::kOk; ++g) st = fc.Remove(kWarmupVehicle - (g - 1));
     r_.forecast_cost_estimate_us = static_cast<double>(estimate_ns_) / 1e3;
     r_.work_per_forecast = expected_work_;
     return st;
+  }
+
+  // The median of the timed warm-up calls (warmup_ns_[0] is the untimed cold one): the maximum
+  // would make one preempted call on a shared machine degrade the whole replay.
+  int64_t MedianOfTimed() {
+    std::sort(warmup_ns_.begin() + 1, warmup_ns_.end());
+    return warmup_ns_[1 + (warmup_ns_.size() - 2) / 2];
   }
 
   void Run(Forecaster& fc) {
@@ -152,13 +107,22 @@ class Replay {
       ObserveArrivals(fc, arrivals, frame.observation_count, frame_index);
       const uint32_t tracked = EvictSilent(fc, frame_index);
       uint32_t n_forecasts = 0, n_degraded = 0;
-      if (frame_index % options_.every == 0) ForecastReady(fc, frame_index, t0, budget_ns, &n_forecasts, &n_degraded);
+      network_ns_now_ = 0, network_vehicles_now_ = 0;
+      if (frame_index % options_.every == 0) {
+        if (options_.batch) {
+          ForecastBatch(fc, frame_index, t0, budget_ns, &n_forecasts, &n_degraded);
+        } else {
+          ForecastReady(fc, frame_index, t0, budget_ns, true, &n_forecasts, &n_degraded);
+        }
+      }
       const int64_t ns = std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - t0).count();
       // ===== end of the timed part =====
 
       latency_ns_[f] = ns;
       if (ns > budget_ns) ++r_.deadline_misses;
       forecasts_in_frame_[f] = n_forecasts;
+      network_ns_[f] = network_ns_now_;
+      network_vehicles_[f] = network_vehicles_now_;
       degraded_in_frame_[f] = n_degraded;
       r_.vehicles_max = std::max(r_.vehicles_max, tracked);
       r_.observations += frame.observation_count;
@@ -179,16 +143,16 @@ class Replay {
     r_.mirror_mismatches = mirror_mismatches_;
     r_.frame_latency_us.resize(num_frames);
     for (size_t f = 0; f < num_frames; ++f) r_.frame_latency_us[f] = static_cast<double>(latency_ns_[f]) / 1e3;
-    std::vector<double> sorted = r_.frame_latency_us;
-    std::sort(sorted.begin(), sorted.end());
-    r_.latency.median = NearestRank(sorted, 0.5);
-    r_.latency.p99 = NearestRank(sorted, 0.99);
-    r_.latency.p999 = NearestRank(sorted, 0.999);
-    r_.latency.max = sorted.back();
-    r_.latency.min = sorted.front();
-    double sum = 0;
-    for (double v : sorted) sum += v;
-    r_.latency.mean = sum / static_cast<double>(sorted.size());
+    r_.latency = Stats(r_.frame_latency_us);
+    std::vector<double> per_forecast;
+    for (size_t f = 0; f < num_frames; ++f) {
+      if (network_vehicles_[f] == 0) continue;
+      per_forecast.push_back(static_cast<double>(network_ns_[f]) / 1e3 / static_cast<double>(network_vehicles_[f]));
+    }
+    r_.forecast_latency = Stats(per_forecast);
+    for (uint32_t g = 1; options_.batch && g <= batch_; ++g) {
+      r_.batch_cost_estimate_us.push_back(static_cast<double>(group_cost_ns_[g]) / 1e3);
+    }
 
     const uint32_t bins = std::max<uint32_t>(options_.histogram_bins, 1);
     const double width = r_.latency.max > 0 ? r_.latency.max / bins : 1.0;
@@ -293,7 +257,7 @@ class Replay {
   // degradation is shared fairly; once the budget cannot hold one more network forecast, the
   // rest of the frame degrades to constant velocity.
   void ForecastReady(Forecaster& fc, uint32_t frame_index, Clock::time_point t0, int64_t budget_ns,
-                     uint32_t* n_forecasts, uint32_t* n_degraded) {
+                     bool check_mirror, uint32_t* n_forecasts, uint32_t* n_degraded) {
     const uint32_t start = rotate_++ % capacity_;
     bool degrade = false;
     for (uint32_t j = 0; j < capacity_; ++j) {
@@ -301,7 +265,7 @@ class Replay {
       const Slot& slot = slots_[si];
       if (!slot.active) continue;
       const bool ready = fc.IsReady(slot.vehicle);
-      if (ready != (slot.run >= alpha_)) ++mirror_mismatches_;
+      if (check_mirror && ready != (slot.run >= alpha_)) ++mirror_mismatches_;
       // Only vehicles seen in this frame: a forecast continues from the last observation, so
       // an unseen vehicle's previous forecast still stands.
       if (!ready || slot.accepted_in != frame_index) continue;
@@ -311,7 +275,11 @@ class Replay {
       }
       float* out = frame_out_.data() + static_cast<size_t>(*n_forecasts) * out_floats_;
       if (!degrade) {
+        const auto n0 = Clock::now();
         const Status s = fc.Forecast(slot.vehicle, out, out_floats_);
+        network_ns_now_ += std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - n0).count();
+        ++network_vehicles_now_;
+        ++r_.network_calls;
         if (s != Status::kOk) {
           ++r_.forecast_status[StatusIndex(s)];
           continue;
@@ -326,6 +294,65 @@ class Replay {
         ++*n_degraded;
       }
       frame_forecasts_[(*n_forecasts)++] = FrameForecast{si, degrade};
+    }
+  }
+
+  // Batch mode: one ForecastAll for every ready vehicle when its estimated cost fits the frame's
+  // budget; the outputs of vehicles seen in this frame are kept, the others discarded (counted).
+  // When it does not fit, single mode with per-vehicle degradation.
+  void ForecastBatch(Forecaster& fc, uint32_t frame_index, Clock::time_point t0, int64_t budget_ns,
+                     uint32_t* n_forecasts, uint32_t* n_degraded) {
+    uint32_t wanted = 0;
+    for (const Slot& slot : slots_) {
+      if (!slot.active) continue;
+      const bool ready = fc.IsReady(slot.vehicle);
+      if (ready != (slot.run >= alpha_)) ++mirror_mismatches_;
+      if (ready && slot.accepted_in == frame_index) ++wanted;
+    }
+    if (wanted == 0) return;
+    const uint32_t ready = fc.ready_count();
+    if (options_.degraded_mode) {
+      const int64_t elapsed = std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - t0).count();
+      const int64_t cost = static_cast<int64_t>(ready / batch_) * group_cost_ns_[batch_] + group_cost_ns_[ready % batch_];
+      if (elapsed + cost > budget_ns) {
+        ++r_.batch_fallback_frames;
+        ForecastReady(fc, frame_index, t0, budget_ns, false, n_forecasts, n_degraded);
+        return;
+      }
+    }
+    size_t count = 0;
+    const auto n0 = Clock::now();
+    const Status st = fc.ForecastAll(entries_.data(), entries_.size(), batch_out_.data(), batch_out_.size(), &count);
+    network_ns_now_ += std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - n0).count();
+    network_vehicles_now_ += static_cast<uint32_t>(count);
+    ++r_.network_calls;
+    if (st != Status::kOk) {  // the buffers hold max_vehicles forecasts: should not happen
+      ++r_.forecast_status[StatusIndex(st)];
+      return;
+    }
+    const Work& w = fc.last_work();
+    if (w.multiply_adds != expected_work_.multiply_adds * count || w.kernel_calls != expected_work_.kernel_calls * count ||
+        w.network_calls != expected_work_.network_calls * count) {
+      r_.work_constant = false;
+    }
+    for (size_t k = 0; k < count; ++k) {
+      const ForecastEntry& e = entries_[k];
+      if (e.status != Status::kOk) {
+        ++r_.forecast_status[StatusIndex(e.status)];
+        continue;
+      }
+      const int32_t si = e.vehicle_id < slot_of_.size() ? slot_of_[e.vehicle_id] : -1;
+      if (si < 0) {  // the runtime forecast a vehicle the simulator does not track
+        ++mirror_mismatches_;
+        continue;
+      }
+      if (slots_[static_cast<size_t>(si)].accepted_in != frame_index) {
+        ++r_.batch_unrequested_forecasts;
+        continue;
+      }
+      std::copy_n(batch_out_.data() + e.output_offset, out_floats_,
+                  frame_out_.data() + static_cast<size_t>(*n_forecasts) * out_floats_);
+      frame_forecasts_[(*n_forecasts)++] = FrameForecast{static_cast<uint32_t>(si), false};
     }
   }
 
@@ -442,6 +469,15 @@ class Replay {
   std::vector<float> predictions_, cv_predictions_;  // [capacity][ring][horizon][2]
   std::vector<float> frame_out_;                     // [capacity][horizon][2], this frame's forecasts
   std::vector<FrameForecast> frame_forecasts_;
+  std::vector<ForecastEntry> entries_;  // [capacity], ForecastAll's answers
+  std::vector<float> batch_out_;        // [capacity][horizon][2], ForecastAll's outputs
+  std::vector<int64_t> group_cost_ns_;  // [g]: estimated cost of a ForecastAll of g ready vehicles
+  std::vector<int64_t> warmup_ns_;      // one group size's timed warm-up calls
+  std::vector<int64_t> network_ns_;     // per frame: time inside Forecast / ForecastAll
+  std::vector<uint32_t> network_vehicles_;  // per frame: vehicles those calls ran for
+  int64_t network_ns_now_ = 0;
+  uint32_t network_vehicles_now_ = 0;
+  uint32_t batch_ = 1;  // ForecastAll's group size (the model's batch_capacity, at most capacity)
   std::vector<Status> statuses_;  // this frame's Observe answers
   std::vector<int64_t> latency_ns_;
   std::vector<uint32_t> forecasts_in_frame_, degraded_in_frame_;
@@ -474,6 +510,7 @@ SimResult Simulate(const uint8_t* model, size_t model_size, const Feed& feed, co
   r.deadline_us = options.deadline_us > 0 ? options.deadline_us : 1e6 / options.fps;
   r.realtime = options.realtime;
   r.degraded_mode = options.degraded_mode;
+  r.batch = options.batch;
   r.injected = feed.injected;
   r.allocation_counter_method = AllocationCounterMethod();
   r.allocation_counter_verified = AllocationCounterSelfTest();

@@ -14,13 +14,24 @@
 //     old is removed (Forecaster::Remove) and counted; its slot is free from now on.
 //  3. Every `every` frames (f % every == 0): each ready vehicle (IsReady: alpha consecutive
 //     observations) with an observation accepted in this frame gets a forecast (an unseen
-//     vehicle keeps its previous one), visiting vehicles from a start that rotates by one each
-//     frame. Degraded mode: before each network forecast the simulator checks that the time
-//     spent in this frame plus the cost of one forecast (the largest of `warmup_forecasts` timed
-//     warm-up forecasts, after one untimed cold one) still fits the deadline; if not, this
+//     vehicle keeps its previous one).
+//     Batch mode (the default): one Forecaster::ForecastAll for the frame, which runs every
+//     ready vehicle in groups of the model's batch_capacity, so the weights are read once per
+//     group, not once per vehicle. ForecastAll also runs ready vehicles not seen in this frame
+//     (they are still ready until their next observation or eviction): their outputs are
+//     discarded and counted (batch_unrequested_forecasts), their time is in the frame's.
+//     Degraded mode: before the call the simulator checks that the time spent in this frame plus
+//     the estimated cost of a ForecastAll of that many ready vehicles (per group size, the
+//     median of `warmup_forecasts` timed warm-up calls after an untimed one; full groups plus
+//     the last partial one) fits the deadline; if it does not, the
+//     frame falls back to single mode (below) and counts a batch_fallback_frame.
+//     Single mode (and the fallback): one Forecast per vehicle, visiting vehicles from a start
+//     that rotates by one each frame; before each network forecast the simulator checks that the
+//     time spent in this frame plus the cost of one forecast (the median of `warmup_forecasts`
+//     timed warm-up forecasts, after one untimed cold one) still fits the deadline; if not, this
 //     vehicle and every remaining one get a constant-velocity forecast (last position + k * last
-//     displacement) instead, flagged degraded and counted. A frame whose compute time exceeds
-//     the deadline is a deadline miss.
+//     displacement) instead, flagged degraded and counted per vehicle. A frame whose compute time
+//     exceeds the deadline is a deadline miss (the deadline applies per frame).
 //  4. (not timed) Scoring and bookkeeping, then, on the last frame of a sequence, every vehicle
 //     is removed (the next sequence is another recording).
 // With realtime, frame f starts no earlier than start + f / fps (sleep_until); a frame that starts
@@ -65,6 +76,7 @@ struct SimOptions {
   uint32_t evict_after = 10;       // frames without an accepted observation before removal
   bool degraded_mode = true;       // false: always run the network, however late
   uint32_t warmup_forecasts = 8;   // timed forecasts before the replay (cost estimate)
+  bool batch = true;               // one ForecastAll per frame; false: one Forecast per vehicle
   uint32_t histogram_bins = 40;
 };
 
@@ -116,7 +128,7 @@ struct SimResult {
   ModelInfo model;
   uint32_t max_vehicles = 0, every = 0, evict_after = 0;
   double fps = 0, deadline_us = 0;
-  bool realtime = false, degraded_mode = true;
+  bool realtime = false, degraded_mode = true, batch = true;
   uint64_t arena_bytes = 0, arena_required_bytes = 0, arena_used_bytes = 0;
   std::string kernel_path;  // the runtime's kernel path ("avx512", "scalar", ...)
 
@@ -129,10 +141,17 @@ struct SimResult {
 
   // time
   uint64_t deadline_misses = 0, late_frames = 0;
-  LatencyStats latency;
+  LatencyStats latency;  // per frame: observe + evict + forecast of one replay frame
+  // Per network forecast: in each frame that ran the network, the time spent inside Forecast /
+  // ForecastAll divided by the vehicles those calls ran for (discarded batch outputs included).
+  LatencyStats forecast_latency;
+  uint64_t network_calls = 0;  // Forecast + ForecastAll calls of the replay
   HistogramBins histogram;
   WorstFrame worst;
   double forecast_cost_estimate_us = 0;  // degraded-mode estimate from the warm-up
+  std::vector<double> batch_cost_estimate_us;  // [g-1]: a ForecastAll of g ready vehicles (batch mode)
+  uint64_t batch_unrequested_forecasts = 0;    // ForecastAll outputs for vehicles not seen this frame
+  uint64_t batch_fallback_frames = 0;          // frames whose batch did not fit: single mode
   std::vector<double> frame_latency_us;  // every frame, replay order
   Work work_per_forecast;
   bool work_constant = true;  // every forecast reported the same work
