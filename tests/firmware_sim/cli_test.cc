@@ -122,7 +122,7 @@ TEST_SUITE("firmware_sim.cli") {
   TEST_CASE("bad flags are usage errors: exit 2 and no report") {
     Inputs in("bad_flags");
     for (const std::string& extra : std::vector<std::string>{" --drop 1.5", " --nan -0.1", " --every 0", " --max-vehicles 0", " --fps 0", " --deadline-us -3",
-          " --no-such-flag", " --kitti " + in.tracks, " --histogram-bins 0", " --burst -1"}) {
+          " --no-such-flag", " --kitti " + in.tracks, " --histogram-bins 0", " --burst -1", " --forecast all"}) {
       const Outcome o = RunTool(in.dir, in.Base() + extra);
       CHECK_MESSAGE(o.exit_code == 2, extra);
       CHECK_MESSAGE(!o.err.empty(), extra);
