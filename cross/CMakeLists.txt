@@ -23,11 +23,29 @@ if(TRAJCAST_CROSS STREQUAL "host")
   set(golden ${CMAKE_CURRENT_BINARY_DIR}/golden_data.cc)
   add_custom_command(OUTPUT ${golden} COMMAND trajcast_make_golden ${golden} DEPENDS trajcast_make_golden
                      COMMENT "golden forecasts: float64 reference and x86-64 float32 outputs")
+  # The paper's CNN folded with fp16 kernels, for the Cortex-M7 image (paper_fp16.tcm and this
+  # host's forecast of it in paper_m7_data.cc, beside golden_data.cc).
+  if(NOT TARGET trajcast_fold)
+    add_subdirectory(${root}/toolchain/export ${PROJECT_BINARY_DIR}/toolchain/export)
+  endif()
+  add_executable(trajcast_make_paper_m7 make_paper_m7.cc)
+  target_include_directories(trajcast_make_paper_m7 PRIVATE ${root})
+  target_link_libraries(trajcast_make_paper_m7 PRIVATE trajcast_formats trajcast_fold trajcast_runtime)
+  trajcast_set_warnings(trajcast_make_paper_m7)
+  set(paper_tcm ${CMAKE_CURRENT_BINARY_DIR}/paper_fp16.tcm)
+  set(paper_data ${CMAKE_CURRENT_BINARY_DIR}/paper_m7_data.cc)
+  add_custom_command(OUTPUT ${paper_tcm} ${paper_data} COMMAND trajcast_make_paper_m7 ${paper_tcm} ${paper_data}
+                     DEPENDS trajcast_make_paper_m7
+                     COMMENT "the folded fp16 paper model and its x86-64 forecast, for the Cortex-M7")
+  add_custom_target(cross_paper_m7_data ALL DEPENDS ${paper_tcm} ${paper_data})
+  # The instruction counter for qemu-system-arm (a TCG plugin; qemu 7.2's plugin API).
+  add_library(trajcast_qemu_insn_count MODULE qemu_insn_count.c)
 elseif(TRAJCAST_CROSS STREQUAL "aarch64" OR TRAJCAST_CROSS STREQUAL "cortex-m7")
   if(NOT EXISTS "${TRAJCAST_GOLDEN_DATA}")
     message(FATAL_ERROR "TRAJCAST_GOLDEN_DATA must name the host configuration's golden_data.cc")
   endif()
   set(golden ${TRAJCAST_GOLDEN_DATA})
+  get_filename_component(host_cross_dir ${TRAJCAST_GOLDEN_DATA} DIRECTORY)
 else()
   message(FATAL_ERROR "TRAJCAST_CROSS must be host, aarch64 or cortex-m7")
 endif()
@@ -69,6 +87,22 @@ if(TRAJCAST_CROSS STREQUAL "cortex-m7")
   target_link_options(trajcast_m7_tests PRIVATE -T${CMAKE_CURRENT_SOURCE_DIR}/cortex-m7/mps2_an500.ld
                       -Wl,-Map=${CMAKE_CURRENT_BINARY_DIR}/trajcast_m7_tests.map)
   set_target_properties(trajcast_m7_tests PROPERTIES SUFFIX .elf LINK_DEPENDS
+                        ${CMAKE_CURRENT_SOURCE_DIR}/cortex-m7/mps2_an500.ld)
+  # The paper's CNN, folded fp16, linked into flash (the host configuration wrote the files).
+  set(paper_tcm ${host_cross_dir}/paper_fp16.tcm)
+  set(paper_data ${host_cross_dir}/paper_m7_data.cc)
+  if(NOT EXISTS ${paper_tcm} OR NOT EXISTS ${paper_data})
+    message(FATAL_ERROR "${paper_tcm} and ${paper_data} must exist: build the host configuration first")
+  endif()
+  add_executable(trajcast_m7_paper cortex-m7/startup.cc cortex-m7/paper_main.cc cortex-m7/paper_model.cc ${paper_data})
+  target_include_directories(trajcast_m7_paper PRIVATE ${root})
+  target_link_libraries(trajcast_m7_paper PRIVATE trajcast_runtime)
+  target_compile_options(trajcast_m7_paper PRIVATE -Os -fno-threadsafe-statics)
+  set_source_files_properties(cortex-m7/paper_model.cc PROPERTIES OBJECT_DEPENDS ${paper_tcm}
+                              COMPILE_DEFINITIONS TRAJCAST_PAPER_MODEL_PATH="${paper_tcm}")
+  target_link_options(trajcast_m7_paper PRIVATE -T${CMAKE_CURRENT_SOURCE_DIR}/cortex-m7/mps2_an500.ld
+                      -Wl,-Map=${CMAKE_CURRENT_BINARY_DIR}/trajcast_m7_paper.map)
+  set_target_properties(trajcast_m7_paper PROPERTIES SUFFIX .elf LINK_DEPENDS
                         ${CMAKE_CURRENT_SOURCE_DIR}/cortex-m7/mps2_an500.ld)
   add_executable(trajcast_m7_fail_control cortex-m7/startup.cc cortex-m7/fail_control.cc)
   target_include_directories(trajcast_m7_fail_control PRIVATE ${root})
