@@ -164,13 +164,60 @@ bool Counted(const AllocationCounts& before) { return CurrentAllocations().total
 
 bool AllocationCounterSelfTest() {
   bool ok = true;
+  // Each entry point on its own: a counter that misses one would "prove" zero allocations for
+  // code that uses it.
   AllocationCounts before = CurrentAllocations();
   g_sink = new int(7);
   ok = ok && Counted(before);
   delete static_cast<int*>(g_sink);
 
   before = CurrentAllocations();
+  g_sink = new int[16];
+  ok = ok && Counted(before);
+  delete[] static_cast<int*>(g_sink);
+
+  before = CurrentAllocations();
+  g_sink = ::operator new(40);
+  ok = ok && Counted(before);
+  ::operator delete(g_sink);
+
+  before = CurrentAllocations();
+  g_sink = ::operator new(64, std::align_val_t(64));
+  ok = ok && Counted(before);
+  ::operator delete(g_sink, std::align_val_t(64));
+
+  before = CurrentAllocations();
+  g_sink = ::operator new[](48, std::nothrow);
+  ok = ok && Counted(before);
+  ::operator delete[](g_sink);
+
+  before = CurrentAllocations();
   g_sink = std::malloc(24);
+  ok = ok && Counted(before);
+  std::free(g_sink);
+
+  before = CurrentAllocations();
+  g_sink = std::calloc(3, 8);
+  ok = ok && Counted(before);
+  before = CurrentAllocations();
+  g_sink = std::realloc(g_sink, 4096);
+  ok = ok && Counted(before);
+  std::free(g_sink);
+
+  before = CurrentAllocations();
+  g_sink = std::aligned_alloc(64, 128);
+  ok = ok && Counted(before);
+  std::free(g_sink);
+
+  before = CurrentAllocations();
+  void* p = nullptr;
+  ok = ok && posix_memalign(&p, 64, 128) == 0;
+  g_sink = p;
+  ok = ok && Counted(before);
+  std::free(g_sink);
+
+  before = CurrentAllocations();
+  g_sink = ::memalign(64, 128);
   ok = ok && Counted(before);
   std::free(g_sink);
 

@@ -38,8 +38,9 @@ inline uint64_t AllocationsBetween(const AllocationCounts& before, const Allocat
 // "operator new replacement + glibc malloc interposition" or "sanitizer malloc hook".
 const char* AllocationCounterMethod();
 
-// Positive control: performs one operator new, one malloc, one libc-internal allocation
-// (strdup) and one std::vector growth, and returns true when every one of them was counted.
+// Positive control: one allocation through each entry point (new, new[], ::operator new, aligned
+// and nothrow operator new[], malloc, calloc, realloc, aligned_alloc, posix_memalign, memalign,
+// strdup's libc-internal malloc, a std::vector growth); true when every one of them was counted.
 // Without it, a counter that silently counts nothing would "prove" zero allocations.
 bool AllocationCounterSelfTest();
 

@@ -14,8 +14,8 @@ set_source_files_properties(header_trajcast_h.c PROPERTIES LANGUAGE C)
 trajcast_set_warnings(runtime_header_check)
 add_dependencies(runtime_tests runtime_header_check)
 
-# No heap, exceptions, RTTI or iostream in the runtime's objects; the positive control proves the
-# check fires.
+# No heap, exceptions, RTTI, iostream, threads or clocks in the runtime's objects; the positive
+# control references every forbidden symbol and the check must find each one.
 add_library(purity_positive_control STATIC purity_positive_control.cc)
 add_test(NAME runtime.symbols.no_heap_exceptions_rtti_iostream
          COMMAND ${CMAKE_COMMAND} -DNM=${CMAKE_NM} -DLIB=$<TARGET_FILE:trajcast_runtime> -DEXPECT=clean
@@ -37,7 +37,13 @@ add_test(NAME runtime.install.find_package_consumer
                  "-DCXX_FLAGS=${CMAKE_CXX_FLAGS}" "-DLINK_FLAGS=${CMAKE_EXE_LINKER_FLAGS}"
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/install_test.cmake)
 set_tests_properties(runtime.install.find_package_consumer PROPERTIES LABELS runtime RUN_SERIAL ON)
-# ... and that source check fires on a file that uses new, throw and iostream.
+# ... and that source check fires on each construct it forbids (one fixture file per construct,
+# every file must be flagged), and passes what only looks like the heap (placement new, text).
 add_test(NAME runtime.sources.positive_control_is_flagged
-         COMMAND ${CMAKE_COMMAND} -DDIR=${CMAKE_CURRENT_SOURCE_DIR}/purity_fixture -P ${CMAKE_CURRENT_SOURCE_DIR}/check_sources.cmake)
-set_tests_properties(runtime.sources.positive_control_is_flagged PROPERTIES WILL_FAIL ON LABELS runtime)
+         COMMAND ${CMAKE_COMMAND} -DDIR=${CMAKE_CURRENT_SOURCE_DIR}/purity_fixture -DEACH=ON
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/check_sources.cmake)
+add_test(NAME runtime.sources.negative_control_passes
+         COMMAND ${CMAKE_COMMAND} -DDIR=${CMAKE_CURRENT_SOURCE_DIR}/purity_fixture_clean
+                 -P ${CMAKE_CURRENT_SOURCE_DIR}/check_sources.cmake)
+set_tests_properties(runtime.sources.positive_control_is_flagged runtime.sources.negative_control_passes
+                     PROPERTIES LABELS runtime)

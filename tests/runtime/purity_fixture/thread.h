@@ -1,0 +1,2 @@
+// Source-check fixture (check_sources.cmake -DEACH=ON): a forbidden header in C.
+#include <thread>
