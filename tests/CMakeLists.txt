@@ -2,8 +2,13 @@
 find_package(doctest REQUIRED)
 include(doctest)
 
+# The real data of the tests that need it (they skip when it is absent: tests/support/shared_data.h).
+set(TRAJCAST_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
+    "The shared data (KITTI labels, videos, detectors) of the tests that need it")
+
 # trajcast_add_test_suite(name SOURCES a.cc ... [LIBS lib ...] [LABELS l ...] [SERIAL])
 # SERIAL: the suite's cases run alone (they start threads of their own and time-share badly).
+# A case that calls TRAJCAST_SKIP (tests/support/skip.h) exits 77 and CTest reports it skipped.
 function(trajcast_add_test_suite name)
   cmake_parse_arguments(ARG "SERIAL" "" "SOURCES;LIBS;LABELS" ${ARGN})
   set(serial OFF)
@@ -15,10 +20,10 @@ function(trajcast_add_test_suite name)
   target_link_libraries(${name} PRIVATE doctest::doctest ${ARG_LIBS})
   target_compile_definitions(${name} PRIVATE
     TRAJCAST_SOURCE_DIR="${PROJECT_SOURCE_DIR}" TRAJCAST_BINARY_DIR="${PROJECT_BINARY_DIR}"
-    TRAJCAST_SHARED_DATA_DIR="${PROJECT_SOURCE_DIR}/../shared/data")
+    TRAJCAST_SHARED_DATA_DIR="${TRAJCAST_SHARED_DATA_DIR}")
   trajcast_set_warnings(${name})
   doctest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} TEST_PREFIX "${name}: "
-                         PROPERTIES LABELS "${ARG_LABELS}" RUN_SERIAL ${serial})
+                         PROPERTIES LABELS "${ARG_LABELS}" RUN_SERIAL ${serial} SKIP_RETURN_CODE 77)
 endfunction()
 
 add_subdirectory(runtime)
@@ -40,3 +45,20 @@ add_test(NAME tests.case_names_are_ctest_safe
 add_test(NAME tests.case_name_check_fires_on_a_semicolon
          COMMAND ${CMAKE_COMMAND} -DDIR=${CMAKE_CURRENT_SOURCE_DIR}/support/name_fixture -P ${CMAKE_CURRENT_SOURCE_DIR}/check_test_names.cmake)
 set_tests_properties(tests.case_name_check_fires_on_a_semicolon PROPERTIES WILL_FAIL ON)
+
+# Skips are reported as skipped (tests/support/skip.h): the exit codes of doctest_main.cc, and
+# scripts/check-skips (run by scripts/test after ctest) on three JUnit fixtures: a skip whose
+# requirement is absent passes; one whose requirement is present, or one that names none, fails.
+add_executable(skip_fixture support/doctest_main.cc support/skip_fixture/skip_fixture.cc)
+target_include_directories(skip_fixture PRIVATE ${PROJECT_SOURCE_DIR})
+target_link_libraries(skip_fixture PRIVATE doctest::doctest)
+trajcast_set_warnings(skip_fixture)
+add_test(NAME tests.skip_exits_77_and_names_its_requirement
+         COMMAND ${CMAKE_COMMAND} -DEXE=$<TARGET_FILE:skip_fixture> -P ${CMAKE_CURRENT_SOURCE_DIR}/check_skip_exit.cmake)
+set(skip_fixture_dir ${CMAKE_CURRENT_SOURCE_DIR}/support/skip_fixture)
+foreach(what absent present unnamed)
+  add_test(NAME tests.check_skips.${what}
+           COMMAND ${PROJECT_SOURCE_DIR}/scripts/check-skips ${PROJECT_BINARY_DIR} --junit ${skip_fixture_dir}/${what}.xml
+                   --source-dir ${PROJECT_SOURCE_DIR} --data-dir ${skip_fixture_dir})
+endforeach()
+set_tests_properties(tests.check_skips.present tests.check_skips.unnamed PROPERTIES WILL_FAIL ON)

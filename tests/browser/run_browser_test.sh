@@ -1,15 +1,16 @@
 #!/usr/bin/env bash
 # CTest driver of the browser tests (label "browser"). Exits 77 (CTest: skipped, not passed) when
-# Chromium, Node.js or puppeteer-core is missing: `scripts/deps --browser` installs them.
+# Chromium, Node.js or puppeteer-core is missing: `scripts/deps --browser` installs them. The
+# "SKIPPED (needs browser)" line is what scripts/check-skips looks for (tests/support/skip.h).
 # Usage: run_browser_test.sh review|report TRAJCAST FIRMWARE_SIM WORK_DIR
 set -euo pipefail
 what="$1" bin="$2" sim="$3" work="$4"
 here="$(cd "$(dirname "$0")" && pwd)"
 chromium="${CHROMIUM:-/usr/bin/chromium}"
-if [[ ! -x "$chromium" ]]; then echo "SKIP: no Chromium at $chromium (scripts/deps --browser)"; exit 77; fi
-if ! command -v node >/dev/null; then echo "SKIP: no node (scripts/deps --browser)"; exit 77; fi
+if [[ ! -x "$chromium" ]]; then echo "SKIPPED (needs browser): no Chromium at $chromium (scripts/deps --browser)"; exit 77; fi
+if ! command -v node >/dev/null; then echo "SKIPPED (needs browser): no node (scripts/deps --browser)"; exit 77; fi
 if [[ ! -d "$here/node_modules/puppeteer-core" ]]; then
-  echo "SKIP: puppeteer-core is not installed in $here (scripts/deps --browser)"; exit 77
+  echo "SKIPPED (needs browser): puppeteer-core is not installed in $here (scripts/deps --browser)"; exit 77
 fi
 rm -rf "$work"
 mkdir -p "$work"

@@ -15,6 +15,8 @@
 #include <string>
 #include <vector>
 
+#include "tests/support/skip.h"
+
 #include "toolchain/nn/cnn.h"
 
 namespace trajcast::nn {
@@ -77,8 +79,7 @@ TEST_SUITE("nn.torch") {
   TEST_CASE("forward, gradients and Adam steps agree with PyTorch on the same weights") {
     const char* python = "/usr/bin/python3";
     if (!fs::exists(python)) {
-      MESSAGE("skipped: " << python << " not found");
-      return;
+      TRAJCAST_SKIP("torch", python << " not found");
     }
     std::vector<Case> cases;
     {
@@ -158,9 +159,8 @@ TEST_SUITE("nn.torch") {
     std::stringstream log_text;
     log_text << std::ifstream(log).rdbuf();
     if (WIFEXITED(status) && WEXITSTATUS(status) == 3) {
-      MESSAGE("skipped: " << python << " cannot import torch (" << log_text.str() << ")");
       fs::remove_all(root);
-      return;
+      TRAJCAST_SKIP("torch", python << " cannot import torch (" << log_text.str() << ")");
     }
     REQUIRE_MESSAGE(status == 0, "torch_reference.py failed: " << log_text.str());
     MESSAGE(log_text.str());

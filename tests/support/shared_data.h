@@ -8,6 +8,8 @@
 #include <filesystem>
 #include <string>
 
+#include "tests/support/skip.h"
+
 namespace trajcast::testing {
 
 // Absolute path of a file under ../shared/data, or "" when it is not on this machine.
@@ -18,12 +20,13 @@ inline std::string SharedDataPath(const std::string& relative) {
 
 }  // namespace trajcast::testing
 
-// Skips the rest of the test case, with a message, when a shared data file is missing.
+// Skips the rest of the test case (reported as skipped: tests/support/skip.h) when a shared data
+// file is missing.
 #define TRAJCAST_REQUIRE_SHARED_DATA(var, relative)                                          \
   const std::string var = ::trajcast::testing::SharedDataPath(relative);                   \
   if (var.empty()) {                                                                        \
-    MESSAGE("skipped: ../shared/data/" << relative << " is not on this machine");           \
-    return;                                                                                 \
+    TRAJCAST_SKIP(std::string("data:") + (relative),                                        \
+                  "../shared/data/" << relative << " is not on this machine");              \
   }
 
 #endif  // TRAJCAST_TESTS_SUPPORT_SHARED_DATA_H_

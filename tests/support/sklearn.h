@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "tests/support/skip.h"
 #include "toolchain/train/dataset.h"
 
 namespace trajcast::testing {

@@ -161,8 +161,7 @@ TEST_SUITE("train.baselines") {
 
   TEST_CASE("linear regression and the decision tree agree with scikit-learn on the same data") {
     if (!HaveSklearn()) {
-      MESSAGE("skipped: /usr/bin/python3 has no sklearn (apt-get install python3-sklearn)");
-      return;
+      TRAJCAST_SKIP("sklearn", "/usr/bin/python3 has no sklearn (apt-get install python3-sklearn)");
     }
     std::mt19937 rng(11);
     std::normal_distribution<float> n(0, 1);

@@ -240,8 +240,7 @@ TEST_SUITE("train.strong_baselines") {
 
   TEST_CASE("ridge regression agrees with scikit-learn's Ridge on the same data and penalty") {
     if (!HaveSklearn()) {
-      MESSAGE("skipped: /usr/bin/python3 has no sklearn (apt-get install python3-sklearn)");
-      return;
+      TRAJCAST_SKIP("sklearn", "/usr/bin/python3 has no sklearn (apt-get install python3-sklearn)");
     }
     std::mt19937 rng(12);
     std::normal_distribution<double> n(0, 1);
