@@ -27,6 +27,13 @@ if(TRAJCAST_CCACHE AND TRAJCAST_CCACHE_PROGRAM AND NOT CMAKE_CXX_COMPILER_LAUNCH
   set(CMAKE_CXX_COMPILER_LAUNCHER ${TRAJCAST_CCACHE_PROGRAM})
 endif()
 
+# A sanitizer build (the asan-ubsan and fuzz presets): tests that cannot run under a sanitizer
+# (valgrind) are not registered, and the sanitizer's test environment is in CMakePresets.json.
+set(TRAJCAST_SANITIZED OFF)
+if(CMAKE_CXX_FLAGS MATCHES "-fsanitize=")
+  set(TRAJCAST_SANITIZED ON)
+endif()
+
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(TrajcastWarnings)
 

@@ -25,3 +25,17 @@ if(TARGET trajcast AND TARGET trajcast_firmware_sim)
                    -P ${CMAKE_CURRENT_SOURCE_DIR}/trajcast_simulate.cmake)
   set_tests_properties(firmware_sim.trajcast_simulate_runs_the_same_simulator PROPERTIES LABELS firmware_sim)
 endif()
+
+# firmware_sim under valgrind memcheck on a short replay (valgrind_replay.sh; label valgrind,
+# skipped when valgrind is missing). Not in sanitizer builds: ASan and valgrind do not mix.
+# valgrind_positive_control must fail under the same memcheck options (the check can fire).
+if(TARGET firmware_sim AND TARGET firmware_sim_make_test_model AND NOT TRAJCAST_SANITIZED)
+  add_executable(valgrind_positive_control valgrind_positive_control.cc)
+  trajcast_set_warnings(valgrind_positive_control)
+  add_test(NAME firmware_sim.valgrind_memcheck_short_replay
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/valgrind_replay.sh $<TARGET_FILE:firmware_sim>
+                   $<TARGET_FILE:firmware_sim_make_test_model> $<TARGET_FILE:valgrind_positive_control>
+                   ${CMAKE_CURRENT_BINARY_DIR}/valgrind_work)
+  set_tests_properties(firmware_sim.valgrind_memcheck_short_replay PROPERTIES
+                       LABELS "firmware_sim;valgrind" SKIP_RETURN_CODE 77 TIMEOUT 900)
+endif()
