@@ -1,6 +1,7 @@
 #include "firmware_sim/cli.h"
 
 #include <CLI/CLI.hpp>
+#include <cmath>
 #include <cstdio>
 #include <stdexcept>
 
@@ -14,6 +15,31 @@
 
 namespace trajcast::firmware_sim {
 
+namespace {
+// CLI11's PositiveNumber and NonNegativeNumber state their range as "0.000000 to 1.797...e308"
+// written out in full (300 digits); these say it in words.
+CLI::Validator Positive() {
+  return CLI::Validator(
+      [](std::string& s) {
+        double v = 0;
+        if (!CLI::detail::lexical_cast(s, v)) return "'" + s + "' is not a number";
+        if (!(v > 0) || !std::isfinite(v)) return "must be a positive number, got " + s;
+        return std::string();
+      },
+      "POSITIVE", "positive");
+}
+CLI::Validator NonNegative() {
+  return CLI::Validator(
+      [](std::string& s) {
+        double v = 0;
+        if (!CLI::detail::lexical_cast(s, v)) return "'" + s + "' is not a number";
+        if (!(v >= 0) || !std::isfinite(v)) return "must be zero or a positive number, got " + s;
+        return std::string();
+      },
+      "NONNEGATIVE", "non-negative");
+}
+}  // namespace
+
 void AddSimulateOptions(CLI::App& app, CommandLine& cl) {
   app.add_option("--model", cl.model, "model file (.tcm) exported by `trajcast export`")->required();
   CLI::Option_group* input = app.add_option_group("input", "the tracks to replay (exactly one)");
@@ -22,10 +48,10 @@ void AddSimulateOptions(CLI::App& app, CommandLine& cl) {
   input->require_option(1);
   app.add_option("--report", cl.report, "report.json to write (atomically)")->required();
   app.add_option("--fps", cl.sim.fps, "frame rate of the tracks; --realtime paces at it; default deadline 1e6/fps")
-      ->check(CLI::PositiveNumber)
+      ->check(Positive())
       ->capture_default_str();
   app.add_option("--deadline-us", cl.sim.deadline_us, "per-frame compute budget in microseconds (default: 1e6/fps)")
-      ->check(CLI::PositiveNumber);
+      ->check(Positive());
   app.add_option("--max-vehicles", cl.sim.max_vehicles, "runtime capacity (vehicles tracked at once)")
       ->check(CLI::Range(1u, 4096u))
       ->capture_default_str();
@@ -59,7 +85,7 @@ void AddSimulateOptions(CLI::App& app, CommandLine& cl) {
       ->check(CLI::Range(0.0, 1.0));
   app.add_option("--burst", cl.faults.burst, "N extra vehicles appearing at once")->check(CLI::Range(0u, 1u << 20));
   app.add_option("--burst-frame", cl.faults.burst_frame, "replay frame of the burst (default: the middle)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(NonNegative());
   app.add_option("--burst-length", cl.faults.burst_length, "frames each burst vehicle lives")
       ->check(CLI::Range(1u, 1u << 20))
       ->capture_default_str();

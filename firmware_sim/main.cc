@@ -3,6 +3,7 @@
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <exception>
+#include <string>
 
 #include "firmware_sim/cli.h"
 
@@ -10,6 +11,10 @@ int main(int argc, char** argv) {
   CLI::App app{"firmware_sim: replay tracks through the trajcast runtime under a per-frame deadline"};
   trajcast::firmware_sim::CommandLine cl;
   trajcast::firmware_sim::AddSimulateOptions(app, cl);
+  // A usage error is one line: the problem, and where the flags are listed.
+  app.failure_message([](const CLI::App*, const CLI::Error& e) {
+    return std::string("firmware_sim: error: ") + e.what() + " (--help lists the flags)\n";
+  });
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -18,6 +18,10 @@ enum Column { kSequence, kTrackId, kFrame, kCx, kCy, kW, kH, kScore, kClass, kFa
 constexpr const char* kColumnNames[kNumColumns] = {"sequence", "track_id", "frame", "cx", "cy", "w", "h",
                                                    "score", "class", "failed", "kl_positive", "kl_negative"};
 constexpr int kRequired = 7;
+// Pixel coordinates and box sizes beyond a million pixels are no camera's; such a value is a
+// corrupt or unit-confused file (metres in 1e-6, a missing decimal point), and refusing it here
+// keeps it from poisoning normalisation statistics and error figures downstream.
+constexpr float kMaxPixels = 1e6f;
 
 }  // namespace
 
@@ -38,6 +42,13 @@ TracksFile ParseTracksCsv(const std::string& text, const std::string& name) {
     o.w = csv.Float(kW);
     o.h = csv.Float(kH);
     if (o.w < 0 || o.h < 0) csv.Fail("box size must not be negative");
+    for (const Column c : {kCx, kCy, kW, kH}) {
+      const float v = c == kCx ? o.cx : c == kCy ? o.cy : c == kW ? o.w : o.h;
+      if (std::fabs(v) > kMaxPixels) {
+        csv.Fail(std::string("column '") + kColumnNames[c] + "': '" + std::string(csv.Field(c)) +
+                 "' is beyond +-1e6 pixels (not an image coordinate)");
+      }
+    }
     if (csv.Has(kScore)) o.score = csv.Float(kScore);
     std::string cls = csv.Has(kClass) ? std::string(csv.Field(kClass)) : std::string();
     bool failed = false;

@@ -4,7 +4,7 @@
 //
 // - sequence: the recording (video name, KITTI sequence "0001"); text without commas.
 // - track_id: integer, unique within a sequence. frame: integer index in the source's frame rate.
-// - cx, cy, w, h: box centre and size in pixels (finite; w, h >= 0).
+// - cx, cy, w, h: box centre and size in pixels (finite, |v| <= 1e6; w, h >= 0).
 // - score: detector confidence; class: e.g. "car"; failed: 0/1, the per-track tracking-failure
 //   flag (same on every row of a track); kl_positive, kl_negative: the failure test's divergences.
 // The header row is required; optional columns may be absent or in any order after the required

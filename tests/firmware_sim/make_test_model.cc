@@ -2,6 +2,7 @@
 //   firmware_sim_make_test_model paper OUT.tcm   the paper's CNN (alpha 25, beta 50, joint head)
 //   firmware_sim_make_test_model small OUT.tcm   the tests' small model (alpha 8, beta 14)
 //   ... paper-folded | paper-fp16 OUT.tcm        the paper's CNN in the exporter's folded form
+//   ... small-schema9 OUT.tcm                    the small model stamped schema 9.0 (for refusals)
 // Random weights: latency and work figures are real, accuracy figures are meaningless.
 #include <cstdio>
 #include <exception>
@@ -14,12 +15,13 @@
 
 int main(int argc, char** argv) {
   const std::string kind = argc == 3 ? argv[1] : "";
-  if (kind != "paper" && kind != "small" && kind != "paper-folded" && kind != "paper-fp16") {
-    std::fprintf(stderr, "usage: %s paper|paper-folded|paper-fp16|small OUT.tcm\n", argv[0]);
+  if (kind != "paper" && kind != "small" && kind != "paper-folded" && kind != "paper-fp16" && kind != "small-schema9") {
+    std::fprintf(stderr, "usage: %s paper|paper-folded|paper-fp16|small|small-schema9 OUT.tcm\n", argv[0]);
     return 2;
   }
   try {
-    trajcast::formats::ModelSpec spec = kind == "small" ? trajcast::testing::SmallModel(trajcast::testing::SmallModelOptions())
+    const bool small = kind == "small" || kind == "small-schema9";
+    trajcast::formats::ModelSpec spec = small ? trajcast::testing::SmallModel(trajcast::testing::SmallModelOptions())
                                                         : trajcast::testing::PaperJointModel();
     if (kind == "paper-folded" || kind == "paper-fp16") {
       trajcast::exporter::FoldOptions fold;
@@ -27,6 +29,13 @@ int main(int argc, char** argv) {
       spec = trajcast::exporter::FoldModel(spec, fold);
     }
     spec.provenance.method = std::string("random weights (firmware_sim_make_test_model ") + argv[1] + ")";
+    if (kind == "small-schema9") {  // a valid file in every other respect: the planner's scratch size
+      const uint64_t scratch = trajcast::formats::ParseModelFile(trajcast::formats::BuildModelFile(spec)).scratch_arena_bytes;
+      spec.schema_major = 9;
+      spec.schema_minor = 0;
+      trajcast::formats::WriteFileAtomically(argv[2], trajcast::formats::BuildModelFile(spec, scratch));
+      return 0;
+    }
     trajcast::formats::WriteFileAtomically(argv[2], trajcast::formats::BuildModelFile(spec));
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: %s\n", e.what());

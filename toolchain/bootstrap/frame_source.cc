@@ -1,10 +1,13 @@
 #include "toolchain/bootstrap/frame_source.h"
 
 #include <opencv2/imgcodecs.hpp>
+#include <opencv2/core/utils/logger.hpp>
 #include <opencv2/imgproc.hpp>
+#include <opencv2/videoio.hpp>
 
 #include <algorithm>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <stdexcept>
 
@@ -23,6 +26,37 @@ int64_t ResampledFrameCount(int64_t n_src, double src_fps, double out_fps) {
 }
 
 namespace {
+// A file that is not a video must give one line (ours), not OpenCV's, FFmpeg's and GStreamer's
+// diagnostics: OpenCV's own log is silenced, FFmpeg's log level is set to quiet (read once, when
+// OpenCV's FFmpeg backend starts; an OPENCV_FFMPEG_LOGLEVEL the user set is kept), and files are
+// opened with the FFmpeg backend only, so a failure does not fall through to GStreamer.
+// TRAJCAST_VIDEO_DEBUG=1 keeps every library's messages.
+bool OpenQuietly(cv::VideoCapture& cap, const std::string& path) {
+  static const bool debug = [] {
+    const char* d = std::getenv("TRAJCAST_VIDEO_DEBUG");
+    return d != nullptr && *d != '\0' && *d != '0';
+  }();
+  if (debug) return cap.open(path);
+  setenv("OPENCV_FFMPEG_LOGLEVEL", "-8", 0);  // AV_LOG_QUIET
+  const cv::utils::logging::LogLevel old = cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
+  bool ok = false;
+  try {
+    ok = cap.open(path, cv::CAP_FFMPEG) && cap.isOpened();
+  } catch (const cv::Exception&) {
+    ok = false;
+  }
+  cv::utils::logging::setLogLevel(old);
+  return ok;
+}
+
+// An empty file is named as such before any decoder sees it.
+void ProbeVideoFile(const std::string& path) {
+  std::error_code ec;
+  const auto size = std::filesystem::file_size(path, ec);
+  if (ec) throw std::runtime_error("video '" + path + "' cannot be read: " + ec.message());
+  if (size == 0) throw std::runtime_error("video '" + path + "' is empty");
+}
+
 cv::Mat ToBgr8(const cv::Mat& m) {
   cv::Mat out;
   if (m.channels() == 1) {
@@ -58,7 +92,8 @@ FrameSource::FrameSource(const std::string& path, double out_fps, double dir_fps
     src_fps_ = dir_fps;
     est_frames_ = static_cast<int64_t>(files_.size());
   } else {
-    if (!cap_.open(path) || !cap_.isOpened()) {
+    ProbeVideoFile(path);
+    if (!OpenQuietly(cap_, path)) {
       throw std::runtime_error("video '" + path + "' cannot be opened (not a video, or no decoder)");
     }
     src_fps_ = cap_.get(cv::CAP_PROP_FPS);

@@ -11,6 +11,10 @@ int main(int argc, char** argv) {
   CLI::App app{"trajcast: vehicle trajectory forecasting from a dashcam (offline toolchain)"};
   app.set_version_flag("--version", std::string("trajcast ") + trajcast::kToolVersion);
   app.require_subcommand(1);
+  // A usage error is one line: the problem, and where the flags are listed.
+  app.failure_message([](const CLI::App*, const CLI::Error& e) {
+    return std::string("trajcast: error: ") + e.what() + " (--help lists the flags)\n";
+  });
   // BEGIN subcommands (keep one line per command; each part adds its own)
   trajcast::cli::SetupImportCommand(app);
   trajcast::cli::SetupTrainCommand(app);
