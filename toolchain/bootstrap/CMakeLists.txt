@@ -3,7 +3,7 @@
 # what the CLI includes, are OpenCV-free; tests and benchmarks that reach inside link OpenCV
 # themselves.
 add_library(trajcast_bootstrap STATIC
-  bootstrap.cc command.cc contact_sheet.cc detector.cc failure_test.cc frame_source.cc scoring.cc)
+  bootstrap.cc command.cc contact_sheet.cc detector.cc failure_checks.cc failure_test.cc frame_source.cc scoring.cc)
 target_include_directories(trajcast_bootstrap PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(trajcast_bootstrap
   PUBLIC trajcast_formats nlohmann_json::nlohmann_json

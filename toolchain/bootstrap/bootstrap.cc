@@ -239,6 +239,8 @@ void CheckOptions(const BootstrapOptions& o) {
     throw std::runtime_error("--frames A:B: B must be >= A");
   }
   CheckFailureTestParams(o.failure);
+  CheckFailureChecksParams(o.checks);
+  if (o.checks.still && o.checks.still_frames >= o.beta) throw std::runtime_error("--static-frames must be below beta");
   if (2 * o.failure.frames > o.beta + 1) throw std::runtime_error("--kl-frames must be at most (beta + 1) / 2");
 }
 
@@ -265,6 +267,7 @@ BootstrapResult RunBootstrap(const BootstrapOptions& o, Detector& detector) {
   r.mil = EffectiveMilParams(o.mil, src.frame_size().width);
   r.frame_size = src.frame_size();
   r.fps = src.fps();
+  r.checks = o.checks;
   r.source_fps = src.source_fps();
   auto warn = [&](const std::string& w) {
     r.warnings.push_back(w);
@@ -309,6 +312,66 @@ BootstrapResult RunBootstrap(const BootstrapOptions& o, Detector& detector) {
     }
   };
 
+  // The fb check's tracking frames of the current window, and the static check's grey frames.
+  std::vector<cv::Mat> window_tf;
+  cv::Mat grey_before, grey_end;
+  const int still_k = o.checks.still_frames;
+  // Tracks of the window that just ended wait for the detection at the next frame (redetect).
+  size_t pending_first = 0;
+  bool pending = false;
+  cv::Mat pending_frame;
+  int64_t pending_index = 0;
+  WindowFrames pending_wf;
+  auto redetect_boxes = [&](const std::vector<Detection>& raw) {
+    std::vector<Detection> out;
+    for (const Detection& d : raw) {
+      if (d.score < o.selection.conf) continue;
+      if (std::find(o.selection.classes.begin(), o.selection.classes.end(), d.cls) == o.selection.classes.end()) continue;
+      out.push_back(d);
+    }
+    return out;
+  };
+  // Redetect verdicts from `next_dets`, the combined flag, then the review sheets of the window.
+  auto finalize_pending = [&](const std::vector<Detection>& next_dets) {
+    if (!pending) return;
+    pending = false;
+    for (size_t i = pending_first; i < r.tracks.size(); ++i) {
+      BootTrack& t = r.tracks[i];
+      if (o.checks.redetect && !t.lost) t.checks[kCheckRedetect] = RedetectCheck(t.boxes.back(), next_dets, o.checks);
+      t.flagged = t.lost;
+      for (const CheckResult& c : t.checks) t.flagged = t.flagged || (c.judged && c.failed);
+    }
+    if (review) {
+      const auto tr = Clock::now();
+      std::vector<const BootTrack*> window_tracks;
+      for (size_t i = pending_first; i < r.tracks.size(); ++i) {
+        const BootTrack& t = r.tracks[i];
+        window_tracks.push_back(&t);
+        WritePngAtomically((std::filesystem::path(o.review_dir) /
+                            (r.sequence + "_w" + std::to_string(t.window) + "_t" + std::to_string(t.track_id) + ".png"))
+                               .string(),
+                           RenderTrackSheet(r.sequence, t, pending_wf));
+      }
+      WritePngAtomically((std::filesystem::path(o.review_dir) /
+                          (r.sequence + "_w" + std::to_string(pending_wf.window) + ".png"))
+                             .string(),
+                         RenderWindowStrip(r.sequence, window_tracks, pending_wf));
+      pending_wf = WindowFrames();
+      r.seconds_review += Seconds(tr, Clock::now());
+    }
+    pending_frame.release();
+  };
+  auto detect_for_pending = [&](const cv::Mat& frame, int64_t index) {
+    if (!pending) return;
+    std::vector<Detection> next;
+    if (o.checks.redetect) {
+      const auto td = Clock::now();
+      next = redetect_boxes(NonMaxSuppression(detector.Detect(frame, index), 0.45f));
+      r.seconds_detect += Seconds(td, Clock::now());
+    }
+    finalize_pending(next);
+  };
+
   Prefetcher::Item item;
   while (true) {
     const auto t0 = Clock::now();
@@ -320,7 +383,10 @@ BootstrapResult RunBootstrap(const BootstrapOptions& o, Detector& detector) {
     r.frames = item.index + 1;
     const int pos = static_cast<int>(item.index % span);
 
-    if (pos == 0 && o.end_frame >= 0 && item.index >= o.end_frame) break;  // past the shard
+    if (pos == 0 && o.end_frame >= 0 && item.index >= o.end_frame) {  // past the shard
+      detect_for_pending(frame, item.index);  // the same frame the next shard detects on
+      break;
+    }
     if (pos == 0 && item.index < o.first_frame) {
       window_open = false;  // a window of an earlier shard: decoded, not processed
     } else if (pos == 0) {
@@ -330,9 +396,12 @@ BootstrapResult RunBootstrap(const BootstrapOptions& o, Detector& detector) {
       active.clear();
       window_open = true;
       const auto td = Clock::now();
-      std::vector<Detection> dets = SelectVehicles(NonMaxSuppression(detector.Detect(frame, item.index), 0.45f),
-                                                   o.selection);
+      const std::vector<Detection> raw = NonMaxSuppression(detector.Detect(frame, item.index), 0.45f);
+      std::vector<Detection> dets = SelectVehicles(raw, o.selection);
       r.seconds_detect += Seconds(td, Clock::now());
+      finalize_pending(redetect_boxes(raw));
+      window_tf.clear();
+      grey_before.release(), grey_end.release();
       window_empty = dets.empty();
       if (dets.empty()) {
         ++r.windows_without_vehicles;
@@ -364,6 +433,7 @@ BootstrapResult RunBootstrap(const BootstrapOptions& o, Detector& detector) {
         SeedRng(a.track.track_id, 0);
         a.mil->init(tf, sb & small_all);
       }
+      if (o.checks.fb && !active.empty()) window_tf.push_back(tf.clone());
       r.seconds_track += Seconds(tt, Clock::now());
       const auto th = Clock::now();
       for (Active& a : active) {
@@ -385,6 +455,9 @@ BootstrapResult RunBootstrap(const BootstrapOptions& o, Detector& detector) {
       // ---- inside a window: one MIL update per vehicle, in parallel ----
       const auto tt = Clock::now();
       const cv::Mat& tf = tracking_frame(frame);
+      if (o.checks.fb) window_tf.push_back(tf.clone());
+      if (o.checks.still && pos == o.beta - still_k) grey_before = gray.clone();
+      if (o.checks.still && pos == o.beta) grey_end = gray.clone();
       // Serial on purpose: OpenCV 4.6's ClfMilBoost::update keeps its boosting scores in
       // function-local static vectors, so two TrackerMIL::update calls in parallel threads race
       // (the tracks differ from run to run). Each update still uses every core through the
@@ -430,36 +503,61 @@ BootstrapResult RunBootstrap(const BootstrapOptions& o, Detector& detector) {
       for (Active& a : active) {
         if (a.end.empty()) a.end = cv::Mat::zeros(a.positive.size(), CV_64F);
         a.track.verdict = DecideFailure(a.positive, a.negative, a.end, o.failure);
-        if (a.track.lost) a.track.verdict.failed = true;
+        if (a.track.lost) continue;  // MIL's own loss: no check judges it (reported apart)
+        if (o.checks.kl) {
+          CheckResult& c = a.track.checks[kCheckKl];
+          c.judged = true, c.failed = a.track.verdict.failed;
+          c.value = a.track.verdict.kl_positive - a.track.verdict.kl_negative;
+        }
+        if (o.checks.still) a.track.checks[kCheckStatic] = StillCheck(a.track.boxes, grey_before, grey_end, o.checks);
+        if (o.checks.fb && window_tf.size() == static_cast<size_t>(span)) {
+          // Backwards from the last box to the window's first frame, with a MIL of its own.
+          const auto tb = Clock::now();
+          const cv::Rect2f& e = a.track.boxes.back();
+          cv::Rect sb = ToPixels(cv::Rect2f(static_cast<float>(e.x * sx), static_cast<float>(e.y * sy),
+                                            static_cast<float>(e.width * sx), static_cast<float>(e.height * sy))) &
+                        small_all;
+          sb.width = std::max(sb.width, 4), sb.height = std::max(sb.height, 4);
+          cv::Ptr<cv::TrackerMIL> back = MakeMil(r.mil);
+          SeedRng(a.track.track_id, 1);
+          back->init(window_tf.back(), sb & small_all);
+          bool back_lost = false;
+          cv::Rect bb = sb;
+          for (int i = span - 2; i >= 0 && !back_lost; --i) {
+            try {
+              back_lost = !back->update(window_tf[static_cast<size_t>(i)], bb);
+            } catch (const cv::Exception&) {
+              back_lost = true;
+            }
+          }
+          const cv::Rect2f back_end(static_cast<float>(bb.x / sx), static_cast<float>(bb.y / sy),
+                                    static_cast<float>(bb.width / sx), static_cast<float>(bb.height / sy));
+          a.track.checks[kCheckFb] = ForwardBackwardCheck(a.track.boxes.front(), back_end, back_lost, o.checks);
+          r.seconds_fb += Seconds(tb, Clock::now());
+        }
       }
       r.seconds_failure_test += Seconds(th, Clock::now());
-      const size_t first_new = r.tracks.size();
+      pending_first = r.tracks.size();
       for (Active& a : active) r.tracks.push_back(std::move(a.track));
       active.clear();
+      window_tf.clear();
       window_open = false;
+      pending = true;
+      pending_frame = frame;
+      pending_index = item.index;
       if (review) {
-        const auto tr = Clock::now();
         wf.last = frame;
         wf.last_offset = pos;
-        std::vector<const BootTrack*> window_tracks;
-        for (size_t i = first_new; i < r.tracks.size(); ++i) {
-          const BootTrack& t = r.tracks[i];
-          window_tracks.push_back(&t);
-          WritePngAtomically((std::filesystem::path(o.review_dir) /
-                              (r.sequence + "_w" + std::to_string(t.window) + "_t" + std::to_string(t.track_id) + ".png"))
-                                 .string(),
-                             RenderTrackSheet(r.sequence, t, wf));
-        }
-        WritePngAtomically(
-            (std::filesystem::path(o.review_dir) / (r.sequence + "_w" + std::to_string(wf.window) + ".png")).string(),
-            RenderWindowStrip(r.sequence, window_tracks, wf));
+        pending_wf = std::move(wf);
         wf = WindowFrames();
-        r.seconds_review += Seconds(tr, Clock::now());
       }
+      if (!o.checks.redetect) finalize_pending({});
     }
     progress.Update(r.frames);
   }
   progress.Update(r.frames, true);
+  // The last window of the video: no next window start, so the detector runs on its last frame.
+  if (pending) detect_for_pending(pending_frame, pending_index);
   if (window_open) {
     const int64_t have = r.frames % span;
     r.dropped_tail_frames = have;
@@ -481,7 +579,7 @@ formats::TracksFile ToTracksFile(const BootstrapResult& r) {
     out.sequence = r.sequence;
     out.track_id = t.track_id;
     out.cls = t.cls;
-    out.failed = t.verdict.failed;
+    out.failed = t.flagged;
     out.kl_positive = static_cast<float>(t.verdict.kl_positive);
     out.kl_negative = static_cast<float>(t.verdict.kl_negative);
     for (size_t i = 0; i < t.boxes.size(); ++i) {

@@ -28,12 +28,14 @@
 #include <opencv2/core.hpp>
 
 #include <cstdint>
+#include <array>
 #include <functional>
 #include <string>
 #include <vector>
 
 #include "formats/tracks_csv.h"
 #include "toolchain/bootstrap/detector.h"
+#include "toolchain/bootstrap/failure_checks.h"
 #include "toolchain/bootstrap/failure_test.h"
 #include "toolchain/bootstrap/options.h"
 
@@ -60,8 +62,10 @@ struct BootTrack {
   int64_t start_frame = 0;
   std::string cls;
   float score = 0;
-  FailureVerdict verdict;
-  bool lost = false;  // MIL reported a loss; the track stops there and is marked failed
+  FailureVerdict verdict;  // the KL test's own verdict (checks[kCheckKl]); not judged when lost
+  bool lost = false;  // MIL reported a loss; the track stops there and is flagged, no check judges it
+  std::array<CheckResult, kNumChecks> checks;  // each selected check's verdict (failure_checks.h)
+  bool flagged = false;  // any selected check failed, or lost: the tracks CSV's `failed`
   std::vector<cv::Rect2f> boxes;       // one per frame from start_frame, full-resolution pixels
   std::vector<cv::Rect> negatives;     // the failure test's neighbour crops (detection frame)
 };
@@ -81,6 +85,8 @@ struct BootstrapResult {
   // Wall-clock seconds; decode counts only the time the pipeline waited for a frame.
   double seconds_total = 0, seconds_decode = 0, seconds_detect = 0, seconds_track = 0,
          seconds_failure_test = 0, seconds_review = 0;
+  double seconds_fb = 0;            // the backward MIL of the fb check (inside seconds_failure_test)
+  FailureChecksParams checks;       // the checks that ran
 };
 
 // Runs the bootstrap. The detector must already be loaded (MakeDetector) so that model errors

@@ -98,20 +98,22 @@ void RunBootstrapCommand(BootstrapCommand o) {
   int full = 0, flagged = 0;
   for (const auto& t : res.tracks) {
     full += static_cast<int>(t.boxes.size()) >= r.beta ? 1 : 0;
-    flagged += t.verdict.failed ? 1 : 0;
+    flagged += t.flagged ? 1 : 0;
   }
   const double fps = res.seconds_total > 0 ? static_cast<double>(res.frames) / res.seconds_total : 0;
   std::printf("%s: %lld frames at %.3g fps (%dx%d), %d windows (%d without vehicles), %zu tracks, "
-              "%d with >= %d steps, %d flagged as failures -> %s\n",
+              "%d with >= %d steps, %d flagged as failures (checks %s; MIL lost %d) -> %s\n",
               res.sequence.c_str(), static_cast<long long>(res.frames), res.fps, res.frame_size.width,
               res.frame_size.height, res.windows, res.windows_without_vehicles, res.tracks.size(), full, r.beta,
-              flagged, o.out.c_str());
+              flagged, FailureChecksText(r.checks).c_str(),
+              static_cast<int>(std::count_if(res.tracks.begin(), res.tracks.end(), [](const BootTrack& t) { return t.lost; })),
+              o.out.c_str());
   std::printf("tracking: MIL on the frame scaled by %.3g, search radius %d px, %d features\n", res.mil.track_scale,
               res.mil.search_radius, res.mil.num_features);
   std::printf("throughput: %.1f fps end to end (%.2fx real time at 20 fps); seconds: decode wait %.2f, detect %.2f, "
-              "track %.2f, failure test %.2f, review %.2f, total %.2f\n",
+              "track %.2f, failure checks %.2f (fb %.2f), review %.2f, total %.2f\n",
               fps, fps / 20.0, res.seconds_decode, res.seconds_detect, res.seconds_track, res.seconds_failure_test,
-              res.seconds_review, res.seconds_total);
+              res.seconds_fb, res.seconds_review, res.seconds_total);
   if (!o.truth.empty()) {
     const Scores s = ScoreAgainstTruth(res, truth, opposite, o.score);
     nlohmann::json j = ScoresToJson(s, o.score);
@@ -122,7 +124,13 @@ void RunBootstrapCommand(BootstrapCommand o) {
                      {"mil_features", res.mil.num_features}, {"mil_pos_radius", res.mil.init_radius},
                      {"mil_negatives", res.mil.max_negatives}, {"hist_space", r.failure.space},
                      {"hist_bins", r.failure.bins}, {"kl_frames", r.failure.frames},
-                     {"kl_margin", r.failure.margin}};
+                     {"kl_margin", r.failure.margin}, {"failure_checks", FailureChecksText(r.checks)},
+                     {"redetect_iou", r.checks.redetect_iou}, {"fb_frac", r.checks.fb_frac},
+                     {"static_frames", r.checks.still_frames}, {"static_px", r.checks.still_px},
+                     {"static_change", r.checks.still_change}, {"static_scene", r.checks.still_scene},
+                     {"edge_px", r.checks.edge_px}};
+    j["seconds"] = {{"total", res.seconds_total}, {"track", res.seconds_track}, {"detect", res.seconds_detect},
+                    {"failure_test", res.seconds_failure_test}, {"fb", res.seconds_fb}};
     j["fps"] = fps;
     formats::WriteFileAtomically(o.scores, j.dump(2) + "\n");
     std::printf("truth: %d of %zu tracks matched, mean centre error %.2f px over %lld observations (median track "
@@ -131,6 +139,18 @@ void RunBootstrapCommand(BootstrapCommand o) {
                 s.median_track_error_px, s.tp, s.fp, s.fn, s.tn,
                 s.precision_defined ? std::to_string(s.precision).c_str() : "n/a",
                 s.recall_defined ? std::to_string(s.recall).c_str() : "n/a", o.scores.c_str());
+    auto pr = [](const CheckScore& c) {
+      char b[160];
+      std::snprintf(b, sizeof b, "tp %d fp %d fn %d tn %d, precision %s, recall %s", c.tp, c.fp, c.fn, c.tn,
+                    c.precision_defined ? std::to_string(c.precision).substr(0, 5).c_str() : "n/a",
+                    c.recall_defined ? std::to_string(c.recall).substr(0, 5).c_str() : "n/a");
+      return std::string(b);
+    };
+    for (int c = 0; c < kNumChecks; ++c) {
+      if (s.ran[static_cast<size_t>(c)]) std::printf("  check %-8s %s\n", CheckName(c), pr(s.checks[static_cast<size_t>(c)]).c_str());
+    }
+    std::printf("  combined (%s) %s; MIL lost %d track(s), judged by no check\n", FailureChecksText(r.checks).c_str(),
+                pr(s.combined).c_str(), s.lost);
   }
 }
 

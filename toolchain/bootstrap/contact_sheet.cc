@@ -79,10 +79,16 @@ cv::Mat RenderTrackSheet(const std::string& sequence, const BootTrack& t, const 
                 static_cast<long long>(t.track_id), t.cls.c_str(), t.score, static_cast<long long>(t.start_frame),
                 static_cast<long long>(last_frame));
   Text(sheet, buf, cv::Point(8, 24), 0.6, kWhite);
-  std::snprintf(buf, sizeof buf, "auto: %s   KL(end||pos) = %.3f   KL(end||neg) = %.3f%s",
-                t.verdict.failed ? "FAILED" : "ok", t.verdict.kl_positive, t.verdict.kl_negative,
+  std::string fired;
+  for (int c = 0; c < kNumChecks; ++c) {
+    if (t.checks[static_cast<size_t>(c)].judged && t.checks[static_cast<size_t>(c)].failed) {
+      fired += (fired.empty() ? " by " : ",") + std::string(CheckName(c));
+    }
+  }
+  std::snprintf(buf, sizeof buf, "auto: %s%s   KL(end||pos) = %.3f   KL(end||neg) = %.3f%s",
+                t.flagged ? "FAILED" : "ok", fired.c_str(), t.verdict.kl_positive, t.verdict.kl_negative,
                 t.lost ? "   (MIL lost the target)" : "");
-  Text(sheet, buf, cv::Point(8, 52), 0.65, t.verdict.failed ? kRed : kGreen, 2);
+  Text(sheet, buf, cv::Point(8, 52), 0.65, t.flagged ? kRed : kGreen, 2);
 
   const cv::Size tile(width / 3, tile_h);
   const int mid = std::min(w.middle_offset, static_cast<int>(t.boxes.size()) - 1);
@@ -122,7 +128,7 @@ cv::Mat RenderWindowStrip(const std::string& sequence, const std::vector<const B
   cv::Mat out(header + rows * thumb.height, cols * thumb.width, CV_8UC3, cv::Scalar(25, 25, 25));
   char buf[200];
   int failed = 0;
-  for (const BootTrack* t : tracks) failed += t->verdict.failed ? 1 : 0;
+  for (const BootTrack* t : tracks) failed += t->flagged ? 1 : 0;
   std::snprintf(buf, sizeof buf, "%s  window %d  frames %lld-%lld  %zu tracks, %d flagged", sequence.c_str(), w.window,
                 static_cast<long long>(w.start), static_cast<long long>(w.start + w.strip_offsets.back()),
                 tracks.size(), failed);
@@ -136,7 +142,7 @@ cv::Mat RenderWindowStrip(const std::string& sequence, const std::vector<const B
       const cv::Rect r(cvRound(b.x * w.strip_scale), cvRound(b.y * w.strip_scale), cvRound(b.width * w.strip_scale),
                        cvRound(b.height * w.strip_scale));
       cv::rectangle(th, r, TrackColour(t->track_id), 2);
-      Text(th, std::to_string(t->track_id) + (t->verdict.failed ? "!" : ""), cv::Point(r.x, std::max(12, r.y - 3)),
+      Text(th, std::to_string(t->track_id) + (t->flagged ? "!" : ""), cv::Point(r.x, std::max(12, r.y - 3)),
            0.45, TrackColour(t->track_id));
     }
     Text(th, "f" + std::to_string(w.start + off), cv::Point(5, 16), 0.45, kWhite);

@@ -49,6 +49,25 @@ struct FailureTestParams {
   double margin = 0.0;      // failed if kl_positive > kl_negative + margin
 };
 
+// The checks beside the paper's KL test (failure_checks.h). A track is flagged when any selected
+// check flags it, or when MIL reports it lost.
+struct FailureChecksParams {
+  bool kl = true, redetect = true, fb = false, still = true;  // --failure-checks kl,redetect,fb,static
+  double redetect_iou = 0.3;   // redetect: failed if no detector box at the end has IoU >= this
+  double fb_frac = 0.5;        // fb: failed if |backward end - start box| centres > this x start width
+  int still_frames = 10;       // static: the box's motion is measured over the last K frames
+  double still_px = 2.0;       // static: "stopped" = centre moved <= this x (K / 10) pixels, full res
+  double still_change = 0.5;   // static: in-box change >= this x the whole frame's change ...
+  double still_scene = 4.0;    // ... and the whole frame's mean |grey difference| >= this (scene moves)
+  int edge_px = 2;             // static: a stopped box within this of the left/right edge is flagged
+};
+
+// "kl,redetect,static" -> the selection in *p (other fields untouched). Throws std::runtime_error
+// naming --failure-checks on an unknown or repeated name or an empty list.
+void ParseFailureChecks(const std::string& list, FailureChecksParams* p);
+std::string FailureChecksText(const FailureChecksParams& p);  // the selection as a comma list
+void CheckFailureChecksParams(const FailureChecksParams& p);  // throws naming the flag
+
 struct BootstrapOptions {
   std::string video;          // file or directory of frames
   double fps = 0;             // resample to this rate; 0: keep the source rate
@@ -57,6 +76,7 @@ struct BootstrapOptions {
   SelectionParams selection;
   MilParams mil;
   FailureTestParams failure;
+  FailureChecksParams checks;
   int threads = 2;            // OpenCV threads (cv::setNumThreads) during the run
   bool prefetch = true;       // decode the next frames in a thread of their own
   std::string review_dir;     // empty: no review output

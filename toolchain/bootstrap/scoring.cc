@@ -12,13 +12,31 @@ namespace {
 
 cv::Rect2f BoxOf(const formats::Observation& o) { return {o.cx - o.w / 2, o.cy - o.h / 2, o.w, o.h}; }
 
-float Iou(const cv::Rect2f& a, const cv::Rect2f& b) {
-  const float inter = (a & b).area();
-  const float uni = a.area() + b.area() - inter;
-  return uni > 0 ? inter / uni : 0.f;
+float Iou(const cv::Rect2f& a, const cv::Rect2f& b) { return BoxIou(a, b); }
+
+nlohmann::json CheckScoreJson(const CheckScore& c) {
+  return {{"tp", c.tp}, {"fp", c.fp}, {"fn", c.fn}, {"tn", c.tn}, {"judged", c.judged()},
+          {"precision", c.precision_defined ? nlohmann::json(c.precision) : nlohmann::json()},
+          {"recall", c.recall_defined ? nlohmann::json(c.recall) : nlohmann::json()},
+          {"f1", c.f1}};
 }
 
 }  // namespace
+
+void CheckScore::Add(bool flagged, bool truly_failed) {
+  if (flagged && truly_failed) ++tp;
+  if (flagged && !truly_failed) ++fp;
+  if (!flagged && truly_failed) ++fn;
+  if (!flagged && !truly_failed) ++tn;
+}
+
+void CheckScore::Finish() {
+  precision_defined = tp + fp > 0;
+  recall_defined = tp + fn > 0;
+  precision = precision_defined ? static_cast<double>(tp) / (tp + fp) : 0;
+  recall = recall_defined ? static_cast<double>(tp) / (tp + fn) : 0;
+  f1 = precision + recall > 0 ? 2 * precision * recall / (precision + recall) : 0;
+}
 
 std::set<int64_t> ReadOppositeTrackIds(const std::string& path) {
   const std::vector<uint8_t> bytes = formats::ReadFileBytes(path);
@@ -74,7 +92,12 @@ Scores ScoreAgainstTruth(const BootstrapResult& result, const formats::TracksFil
   for (const BootTrack& t : result.tracks) {
     TrackScore ts;
     ts.track_id = t.track_id;
-    ts.flagged = t.verdict.failed;
+    ts.flagged = t.flagged;
+    ts.lost = t.lost;
+    for (int c = 0; c < kNumChecks; ++c) {
+      const CheckResult& cr = t.checks[static_cast<size_t>(c)];
+      ts.check[static_cast<size_t>(c)] = cr.judged ? (cr.failed ? 1 : 0) : -1;
+    }
     const int64_t f0 = src(t.start_frame);
     for (const auto& [id, frames] : by_id) {
       auto it = frames.find(f0);
@@ -107,16 +130,27 @@ Scores ScoreAgainstTruth(const BootstrapResult& result, const formats::TracksFil
       auto end = frames.find(end_frame);
       if (opposite.count(ts.truth_id) != 0) {
         ts.truly_failed = true, ts.why = "opposite carriageway";
-      } else if (end == frames.end() || t.lost) {
-        ts.truly_failed = true, ts.why = t.lost ? "tracker lost" : "vehicle gone at the end";
+      } else if (t.lost) {
+        ts.truly_failed = true, ts.why = "tracker lost";
+      } else if (end == frames.end()) {
+        ts.truly_failed = true, ts.why = "vehicle gone at the end";
       } else if (ts.end_error_px > p.fail_frac * end->second.w) {
         ts.truly_failed = true, ts.why = "end error above fail_frac x width";
       }
     }
-    if (ts.flagged && ts.truly_failed) ++s.tp;
-    if (ts.flagged && !ts.truly_failed) ++s.fp;
-    if (!ts.flagged && ts.truly_failed) ++s.fn;
-    if (!ts.flagged && !ts.truly_failed) ++s.tn;
+    s.flag.Add(ts.flagged, ts.truly_failed);
+    if (t.lost) {
+      ++s.lost;  // MIL's own loss: no check judged it
+    } else {
+      bool any = false;
+      for (size_t c = 0; c < kNumChecks; ++c) {
+        if (ts.check[c] < 0) continue;
+        s.ran[c] = true;
+        s.checks[c].Add(ts.check[c] == 1, ts.truly_failed);
+        any = any || (CheckSelected(result.checks, static_cast<int>(c)) && ts.check[c] == 1);
+      }
+      s.combined.Add(any, ts.truly_failed);
+    }
     s.tracks.push_back(ts);
   }
   s.mean_centre_error_px = s.observations > 0 ? err_sum / static_cast<double>(s.observations) : 0;
@@ -125,11 +159,34 @@ Scores ScoreAgainstTruth(const BootstrapResult& result, const formats::TracksFil
     const size_t m = track_means.size();
     s.median_track_error_px = m % 2 ? track_means[m / 2] : (track_means[m / 2 - 1] + track_means[m / 2]) / 2;
   }
-  s.precision_defined = s.tp + s.fp > 0;
-  s.recall_defined = s.tp + s.fn > 0;
-  s.precision = s.precision_defined ? static_cast<double>(s.tp) / (s.tp + s.fp) : 0;
-  s.recall = s.recall_defined ? static_cast<double>(s.tp) / (s.tp + s.fn) : 0;
-  s.f1 = s.precision + s.recall > 0 ? 2 * s.precision * s.recall / (s.precision + s.recall) : 0;
+  s.selected = result.checks;
+  for (CheckScore& c : s.checks) c.Finish();
+  s.combined.Finish();
+  s.flag.Finish();
+  const CheckScore& kl = s.checks[kCheckKl];
+  s.tp = kl.tp, s.fp = kl.fp, s.fn = kl.fn, s.tn = kl.tn;
+  s.precision = kl.precision, s.recall = kl.recall, s.f1 = kl.f1;
+  s.precision_defined = kl.precision_defined, s.recall_defined = kl.recall_defined;
+  // Every non-empty subset of the checks that ran, on the tracks not lost.
+  for (unsigned mask = 1; mask < (1u << kNumChecks); ++mask) {
+    bool ok = true;
+    std::string name;
+    for (int c = 0; c < kNumChecks; ++c) {
+      if (!(mask & (1u << c))) continue;
+      ok = ok && s.ran[static_cast<size_t>(c)];
+      name += (name.empty() ? "" : "+") + std::string(CheckName(c));
+    }
+    if (!ok) continue;
+    CheckScore cs;
+    for (const TrackScore& ts : s.tracks) {
+      if (ts.lost) continue;
+      bool any = false;
+      for (int c = 0; c < kNumChecks; ++c) any = any || ((mask & (1u << c)) && ts.check[static_cast<size_t>(c)] == 1);
+      cs.Add(any, ts.truly_failed);
+    }
+    cs.Finish();
+    s.combinations.emplace_back(name, cs);
+  }
   return s;
 }
 
@@ -145,15 +202,36 @@ nlohmann::json ScoresToJson(const Scores& s, const ScoreParams& p) {
   j["observations"] = s.observations;
   j["mean_centre_error_px"] = s.mean_centre_error_px;
   j["median_track_error_px"] = s.median_track_error_px;
-  j["failure_test"] = {{"tp", s.tp}, {"fp", s.fp}, {"fn", s.fn}, {"tn", s.tn},
-                       {"precision", s.precision_defined ? nlohmann::json(s.precision) : nlohmann::json()},
-                       {"recall", s.recall_defined ? nlohmann::json(s.recall) : nlohmann::json()},
-                       {"f1", s.f1}};
+  // The paper's KL test, on the tracks it judged (MIL's own losses left out).
+  j["failure_test"] = CheckScoreJson(s.checks[kCheckKl]);
+  j["failure_test"]["scored_on"] = "tracks the KL test judged (MIL's own losses are in mil_lost)";
+  nlohmann::json checks = nlohmann::json::object();
+  for (int c = 0; c < kNumChecks; ++c) {
+    if (!s.ran[static_cast<size_t>(c)]) continue;
+    checks[CheckName(c)] = CheckScoreJson(s.checks[static_cast<size_t>(c)]);
+    checks[CheckName(c)]["selected"] = CheckSelected(s.selected, c);
+  }
+  j["checks"] = checks;
+  j["failure_checks"] = FailureChecksText(s.selected);
+  j["combined"] = CheckScoreJson(s.combined);
+  j["combined"]["checks"] = FailureChecksText(s.selected);
+  nlohmann::json combos = nlohmann::json::object();
+  for (const auto& [name, cs] : s.combinations) combos[name] = CheckScoreJson(cs);
+  j["combinations"] = combos;
+  j["mil_lost"] = {{"tracks", s.lost},
+                   {"note", "MIL reported the target lost: flagged automatically, truly failed by the rule, and judged "
+                            "by no check"}};
+  j["flag"] = CheckScoreJson(s.flag);
+  j["flag"]["scored_on"] = "all tracks: the tracks CSV's failed (any selected check, or MIL lost)";
   nlohmann::json per = nlohmann::json::array();
   for (const TrackScore& t : s.tracks) {
     per.push_back({{"track_id", t.track_id}, {"truth_id", t.truth_id}, {"match_iou", t.match_iou},
                    {"mean_error_px", t.mean_error_px}, {"end_error_px", t.end_error_px},
-                   {"truly_failed", t.truly_failed}, {"why", t.why}, {"flagged", t.flagged}});
+                   {"truly_failed", t.truly_failed}, {"why", t.why}, {"flagged", t.flagged}, {"lost", t.lost}});
+    for (int c = 0; c < kNumChecks; ++c) {
+      const int v = t.check[static_cast<size_t>(c)];
+      per.back()[CheckName(c)] = v < 0 ? nlohmann::json() : nlohmann::json(v == 1);
+    }
   }
   j["per_track"] = per;
   return j;

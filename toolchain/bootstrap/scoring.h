@@ -11,12 +11,19 @@
 // is absent from the truth at the window's last frame; or the centre error at the last frame
 // exceeds fail_frac x the truth box width there (the tracker has left the vehicle); or the matched
 // vehicle is on the opposite carriageway according to scene.json.
+// What is scored (issue #10): every failure check (failure_checks.h) on the tracks it judged, so
+// a track MIL itself lost (flagged automatically, and truly failed by the rule above) is no free
+// true positive for any check: MIL's losses are counted apart (`mil_lost`). `combined` = any
+// selected check, on the tracks not lost; `combinations` = every non-empty subset of the checks
+// that ran, on the same tracks (what the default was chosen by); `flag` = the tracks CSV's
+// `failed` (combined or lost) on all tracks, the figure a user of the CSV sees.
 // Frame indices of the bootstrap are mapped to source frames (--fps) before lookup in the truth.
 #ifndef TRAJCAST_TOOLCHAIN_BOOTSTRAP_SCORING_H_
 #define TRAJCAST_TOOLCHAIN_BOOTSTRAP_SCORING_H_
 
 #include <nlohmann/json.hpp>
 
+#include <array>
 #include <set>
 #include <string>
 #include <vector>
@@ -35,7 +42,19 @@ struct TrackScore {
   double end_error_px = -1;    // -1: truth absent at the last frame
   bool truly_failed = false;
   std::string why;             // reason of the true failure ("" when none)
-  bool flagged = false;        // the failure test's verdict
+  bool flagged = false;        // the tracks CSV's `failed` (any selected check, or lost)
+  bool lost = false;           // MIL reported the target lost
+  std::array<int, kNumChecks> check = {-1, -1, -1, -1};  // per check: -1 not judged, 0 ok, 1 failed
+};
+
+// Flagged against truly failed, on the tracks counted.
+struct CheckScore {
+  int tp = 0, fp = 0, fn = 0, tn = 0;
+  double precision = 0, recall = 0, f1 = 0;  // 0 when undefined, see *_defined
+  bool precision_defined = false, recall_defined = false;
+  void Add(bool flagged, bool truly_failed);
+  void Finish();
+  int judged() const { return tp + fp + fn + tn; }
 };
 
 struct Scores {
@@ -44,9 +63,17 @@ struct Scores {
   double mean_centre_error_px = 0;      // all matched observations
   double median_track_error_px = 0;     // median over matched tracks of their mean
   int64_t observations = 0;
-  int tp = 0, fp = 0, fn = 0, tn = 0;   // flagged vs truly failed
+  // The paper's KL test on the tracks it judged (= checks[kCheckKl]; JSON "failure_test").
+  int tp = 0, fp = 0, fn = 0, tn = 0;
   double precision = 0, recall = 0, f1 = 0;  // NaN-free: 0 when undefined, see *_defined
   bool precision_defined = false, recall_defined = false;
+  FailureChecksParams selected;                  // which checks the flag combines
+  std::array<bool, kNumChecks> ran = {false, false, false, false};  // judged at least one track
+  std::array<CheckScore, kNumChecks> checks;     // each check on the tracks it judged
+  CheckScore combined;                           // any selected check, tracks not lost
+  CheckScore flag;                               // `failed` on all tracks (lost ones included)
+  std::vector<std::pair<std::string, CheckScore>> combinations;  // "kl+static" -> score
+  int lost = 0;                                  // tracks MIL lost (truly failed by the rule)
 };
 
 // Ids of truth vehicles on the opposite carriageway, read from scene.json. Accepted forms: a

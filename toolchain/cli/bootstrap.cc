@@ -20,7 +20,7 @@ namespace {
 
 struct BootstrapCliOptions {
   bootstrap::BootstrapCommand command;
-  std::string classes = "car,bus,truck", min_box = "20x15", frames;
+  std::string classes = "car,bus,truck", min_box = "20x15", frames, failure_checks = "kl,redetect,static";
   bool quiet = false, no_prefetch = false, probe = false;
 };
 
@@ -67,6 +67,7 @@ void Run(BootstrapCliOptions& o) {
   o.command.classes_text = o.classes;
   r.selection.classes = SplitCommas(o.classes);
   r.selection.min_box = ParseMinBox(o.min_box);
+  bootstrap::ParseFailureChecks(o.failure_checks, &r.checks);
   r.progress = !o.quiet;
   r.prefetch = !o.no_prefetch;
   bootstrap::RunBootstrapCommand(o.command);
@@ -131,6 +132,24 @@ void SetupBootstrapCommand(CLI::App& app) {
   sub->add_option("--kl-epsilon", r.failure.epsilon, "Failure test: smoothing added to every bin")
       ->capture_default_str();
   sub->add_option("--kl-margin", r.failure.margin, "Failure test: failed if KL+ > KL- + margin")
+      ->capture_default_str();
+  sub->add_option("--failure-checks", opt->failure_checks,
+                  "Failure checks, any of kl,redetect,fb,static (a track is flagged if any flags it, or MIL "
+                  "lost it; failure_checks.h)")
+      ->capture_default_str();
+  sub->add_option("--redetect-iou", r.checks.redetect_iou, "redetect: failed if no detection at the window's end has this IoU")
+      ->capture_default_str();
+  sub->add_option("--fb-frac", r.checks.fb_frac, "fb: failed if the backward track ends > this x box width off the start")
+      ->capture_default_str();
+  sub->add_option("--static-frames", r.checks.still_frames, "static: frames over which the box must stop")
+      ->capture_default_str();
+  sub->add_option("--static-px", r.checks.still_px, "static: stopped = the centre moved at most this (pixels)")
+      ->capture_default_str();
+  sub->add_option("--static-change", r.checks.still_change, "static: in-box change >= this x the scene's")
+      ->capture_default_str();
+  sub->add_option("--static-scene", r.checks.still_scene, "static: the scene moves = mean |grey difference| >= this")
+      ->capture_default_str();
+  sub->add_option("--edge-px", r.checks.edge_px, "static: a stopped box this close to the left/right edge fails")
       ->capture_default_str();
   sub->add_option("--review", r.review_dir, "Write contact sheets and window strips (PNG) to this directory");
   sub->add_option("--truth", opt->command.truth, "Score against a synthetic scene's truth.csv");
