@@ -354,8 +354,10 @@ TEST_SUITE("bootstrap.pipeline") {
     r.tracks.push_back(track(0, 100, 0));    // on vehicle 1 throughout
     r.tracks.push_back(track(1, 200, 8));    // drifts 32 px off vehicle 2 by the end (> 0.5 x 40)
     r.tracks.push_back(track(2, 600, 0));    // nothing there
-    r.tracks[1].verdict.failed = true;
-    r.tracks[0].verdict.failed = true;       // a false alarm
+    r.checks.redetect = r.checks.still = false;  // the KL test alone
+    for (auto& t : r.tracks) t.checks[tb::kCheckKl].judged = true;
+    r.tracks[1].checks[tb::kCheckKl].failed = true;
+    r.tracks[0].checks[tb::kCheckKl].failed = true;  // a false alarm
     const tb::Scores s = tb::ScoreAgainstTruth(r, truth, {}, {});
     CHECK(s.tracks[0].truth_id == 1);
     CHECK(s.tracks[0].mean_error_px == doctest::Approx(0));

@@ -240,7 +240,6 @@ void CheckOptions(const BootstrapOptions& o) {
   }
   CheckFailureTestParams(o.failure);
   CheckFailureChecksParams(o.checks);
-  if (o.checks.still && o.checks.still_frames >= o.beta) throw std::runtime_error("--static-frames must be below beta");
   if (2 * o.failure.frames > o.beta + 1) throw std::runtime_error("--kl-frames must be at most (beta + 1) / 2");
 }
 
@@ -268,6 +267,7 @@ BootstrapResult RunBootstrap(const BootstrapOptions& o, Detector& detector) {
   r.frame_size = src.frame_size();
   r.fps = src.fps();
   r.checks = o.checks;
+  r.checks.still_frames = std::min(r.checks.still_frames, o.beta - 1);
   r.source_fps = src.source_fps();
   auto warn = [&](const std::string& w) {
     r.warnings.push_back(w);
@@ -315,7 +315,9 @@ BootstrapResult RunBootstrap(const BootstrapOptions& o, Detector& detector) {
   // The fb check's tracking frames of the current window, and the static check's grey frames.
   std::vector<cv::Mat> window_tf;
   cv::Mat grey_before, grey_end;
-  const int still_k = o.checks.still_frames;
+  FailureChecksParams checks = o.checks;  // --static-frames beyond the window: beta - 1
+  checks.still_frames = std::min(checks.still_frames, o.beta - 1);
+  const int still_k = checks.still_frames;
   // Tracks of the window that just ended wait for the detection at the next frame (redetect).
   size_t pending_first = 0;
   bool pending = false;
@@ -509,7 +511,7 @@ BootstrapResult RunBootstrap(const BootstrapOptions& o, Detector& detector) {
           c.judged = true, c.failed = a.track.verdict.failed;
           c.value = a.track.verdict.kl_positive - a.track.verdict.kl_negative;
         }
-        if (o.checks.still) a.track.checks[kCheckStatic] = StillCheck(a.track.boxes, grey_before, grey_end, o.checks);
+        if (o.checks.still) a.track.checks[kCheckStatic] = StillCheck(a.track.boxes, grey_before, grey_end, checks);
         if (o.checks.fb && window_tf.size() == static_cast<size_t>(span)) {
           // Backwards from the last box to the window's first frame, with a MIL of its own.
           const auto tb = Clock::now();

@@ -77,8 +77,19 @@ float BoxIou(const cv::Rect2f& a, const cv::Rect2f& b) {
 CheckResult RedetectCheck(const cv::Rect2f& end_box, const std::vector<Detection>& dets, const FailureChecksParams& p) {
   CheckResult r;
   r.judged = true;
-  for (const Detection& d : dets) r.value = std::max(r.value, static_cast<double>(BoxIou(end_box, d.box)));
-  r.failed = r.value < p.redetect_iou;
+  auto centre_in = [](const cv::Rect2f& a, const cv::Rect2f& b) {  // a's centre inside b
+    const float cx = a.x + a.width / 2, cy = a.y + a.height / 2;
+    return cx >= b.x && cx <= b.x + b.width && cy >= b.y && cy <= b.y + b.height;
+  };
+  bool found = false;
+  for (const Detection& d : dets) {
+    const double iou = BoxIou(end_box, d.box);
+    r.value = std::max(r.value, iou);
+    // MIL keeps the start box's size, so a vehicle that grows or shrinks in the image drops below
+    // the IoU while the box still sits on it: each centre inside the other box counts as found too.
+    found = found || iou >= p.redetect_iou || (centre_in(end_box, d.box) && centre_in(d.box, end_box));
+  }
+  r.failed = !found;
   return r;
 }
 

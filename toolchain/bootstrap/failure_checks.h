@@ -7,8 +7,9 @@
 // - redetect: re-detection at the window's end. The detector already runs at the start of the next
 //   window, which is the frame right after the window's last one (t_k + beta + 1; one frame, 1/fps
 //   s, later, so a vehicle moves by about one frame's motion). Its boxes of the selected classes
-//   with score >= --conf are compared with the track's last box: failed if the largest IoU is
-//   below redetect_iou (nothing detected where the tracker ended). At the end of the video (no next
+//   with score >= --conf are compared with the track's last box: found if IoU >= redetect_iou, or
+//   if each box's centre lies inside the other (MIL keeps the start box's size, so a vehicle that
+//   grows in the image falls below the IoU while the box still sits on it); failed if none is found. At the end of the video (no next
 //   window start) the detector runs once on the last frame itself. Costs no MIL time.
 // - fb:       forward-backward. A second MIL is started on the window's last frame with the
 //   track's last box and tracked backwards to the window's first frame: failed if it ends more
