@@ -3,6 +3,7 @@
 #include <doctest/doctest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -231,6 +232,56 @@ TEST_SUITE("train.run") {
     CHECK(exported.round_trip.max_abs_error <= 1e-3);
     const auto spec = trajcast::formats::ParseModelFile(exported.bytes);
     CHECK(spec.normalization.residual_base == trajcast::formats::ResidualBase::kConstantVelocity);
+    // eval on a --folds run: every fold's models forecast every window; a window's error is the
+    // mean over the folds' models, so with the same windows for every fold the method's ADE is the
+    // mean of the folds' own ADEs.
+    const nlohmann::json ev = tt::RunEval(tracks, (dir / "cv").string(), (dir / "ev").string(), log, false);
+    CHECK(ev.at("split").at("mode") == "eval_folds");
+    REQUIRE(ev.at("folds").size() == 3);
+    CHECK(ev.at("intervals").at("windows") == 72);
+    CHECK(ev.at("intervals").at("models_per_window") == 3);
+    for (const char* m : {"cnn_joint", "kalman", "ridge_cv_residual"}) {
+      double mean_ade = 0;
+      for (const auto& f : ev.at("folds")) mean_ade += f.at("methods").at(m).at("ade").get<double>() / 3;
+      CHECK(ev.at("methods").at(m).at("ade").get<double>() == doctest::Approx(mean_ade).epsilon(1e-6));
+      CHECK(ev.at("intervals").at("methods").at(m).at("ade").at("mean").get<double>() ==
+            doctest::Approx(mean_ade).epsilon(1e-6));
+    }
+    CHECK(fs::exists(dir / "ev" / "report.json"));
+    fs::remove_all(dir);
+  }
+
+  TEST_CASE("an ensemble of seeds averages its members; the checkpoint export reads is the best-validation member") {
+    const fs::path dir = TempDir("ensemble");
+    const std::string tracks = WriteSyntheticTracks(dir);
+    std::ostringstream log;
+    tt::TrainSettings s = TinySettings(tracks, (dir / "e").string());
+    s.strategies = {tt::CnnStrategy::kJoint};
+    s.ensemble = 3;
+    s.plots = false;
+    const nlohmann::json report = tt::RunTrain(s, log);
+    const auto& training = report.at("methods").at("cnn_joint").at("training");
+    REQUIRE(training.at("members").size() == 3);
+    CHECK(training.at("members")[0].at("seed") == s.split.seed);
+    CHECK(training.at("members")[2].at("seed") == s.split.seed + 2);
+    const int best = training.at("best_member");
+    double best_val = 1e300;
+    for (const auto& m : training.at("members")) best_val = std::min(best_val, m.at("val_mse").get<double>());
+    CHECK(training.at("members")[static_cast<size_t>(best - 1)].at("val_mse").get<double>() == best_val);
+    const auto member = tf::ReadFileBytes((dir / "e" / ("cnn_joint.member" + std::to_string(best) + ".ckpt")).string());
+    CHECK(tf::ReadFileBytes((dir / "e" / "cnn_joint.ckpt").string()) == member);
+    // The squared error is convex: the mean forecast's MSE is at most the members' mean MSE.
+    double member_mse = 0;
+    for (const auto& m : training.at("members")) member_mse += m.at("test_mse").get<double>() / 3;
+    CHECK(report.at("methods").at("cnn_joint").at("mse").get<double>() <= member_mse + 1e-9);
+    CHECK(report.at("methods").at("cnn_joint_best_member").at("mse").get<double>() ==
+          doctest::Approx(training.at("members")[static_cast<size_t>(best - 1)].at("test_mse").get<double>()));
+    // eval rebuilds the same two methods from the run directory.
+    const nlohmann::json ev = tt::RunEval(tracks, (dir / "e").string(), (dir / "ev").string(), log, false);
+    CHECK(ev.at("methods").contains("cnn_joint"));
+    CHECK(ev.at("methods").contains("cnn_joint_best_member"));
+    s.resume = true;
+    CHECK_THROWS_WITH_AS(tt::ValidateSettings(s), "--resume is not supported with --ensemble > 1", std::runtime_error);
     fs::remove_all(dir);
   }
 

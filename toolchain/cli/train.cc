@@ -81,6 +81,12 @@ void SetupTrainCommand(CLI::App& app) {
   cmd->add_option("--folds", ts.folds, "K-fold cross-validation by sequence (0: one split)")->capture_default_str();
   cmd->add_option("--bootstrap", ts.bootstrap, "bootstrap resamples for the 95 % intervals")->capture_default_str();
   cmd->add_flag("--no-paper-row", o->no_paper_row, "do not train the paper's configuration beside the chosen one");
+  cmd->add_option("--paper-epochs", ts.paper_epochs, "epoch cap of the paper's row beside the chosen configuration")
+      ->capture_default_str();
+  CLI::Option* ensemble = cmd->add_option("--ensemble", ts.ensemble,
+                                          "seeds per CNN strategy; cnn_<s> averages their forecasts, export writes "
+                                          "the best-validation member (cnn_<s>_best_member)")
+                              ->capture_default_str();
   CLI::Option* residual = cmd->add_option("--residual", o->residual, "cv (forecast the residual on constant velocity) or none")
                               ->capture_default_str();
   CLI::Option* span = cmd->add_option("--velocity-span", ts.cnn.residual.velocity_span,
@@ -96,11 +102,11 @@ void SetupTrainCommand(CLI::App& app) {
   cmd->add_flag("--no-progress", o->no_progress, "no progress bar on stderr");
 
   cmd->callback([o, alpha, beta, stride, split, norm, batch, lr, kernel, filters, dense, act, blocks, residual, span,
-                 loss, wd, flip] {
+                 loss, wd, flip, ensemble] {
     train::TrainSettings& s = o->s;
     if (o->config == "paper") {
       for (CLI::Option* fixed : {alpha, beta, stride, split, norm, batch, lr, kernel, filters, dense, act, blocks,
-                                 residual, span, loss, wd, flip}) {
+                                 residual, span, loss, wd, flip, ensemble}) {
         if (fixed->count() > 0) {
           throw CLI::ValidationError(fixed->get_name(), "is fixed by --config paper; drop one of them");
         }

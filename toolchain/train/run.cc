@@ -10,6 +10,7 @@
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
+#include <limits>
 #include <set>
 #include <sstream>
 #include <stdexcept>
@@ -94,10 +95,6 @@ Json ReadJson(const std::string& path) {
 }
 
 std::string MethodName(CnnStrategy s) { return std::string("cnn_") + StrategyName(s); }
-
-std::string CheckpointPath(const std::string& dir, CnnStrategy s) {
-  return (fs::path(dir) / (MethodName(s) + ".ckpt")).string();
-}
 
 Json MatrixToJson(const Matrix& m) {
   return {{"rows", m.rows()}, {"cols", m.cols()}, {"data", std::vector<float>(m.data(), m.data() + m.size())}};
@@ -187,34 +184,108 @@ FoldOutcome FitAndScore(const TrainSettings& s, const PartData& d, const std::st
   };
   std::vector<Job> jobs;
   for (CnnStrategy st : s.strategies) jobs.push_back({MethodName(st), st, s.cnn, &d.data});
-  if (s.paper_row && s.config != "paper") jobs.push_back({"cnn_joint_paper", CnnStrategy::kJoint, PaperCnnOptions(s.cnn), &d.paper});
+  if (s.paper_row && s.config != "paper") {
+    CnnTrainOptions paper = PaperCnnOptions(s.cnn);
+    paper.epochs = std::min(paper.epochs, s.paper_epochs);
+    jobs.push_back({"cnn_joint_paper", CnnStrategy::kJoint, paper, &d.paper});
+  }
+  // Trains one network set to `path`, stores its test metrics in the checkpoint header.
+  struct Trained {
+    CnnTrainResult r;
+    Json header;
+    Matrix pred;
+    double eval_seconds = 0;
+  };
+  auto train_one = [&](const Job& job, const CnnTrainOptions& options, const std::string& path) {
+    Trained t;
+    t.r = TrainCnn(job.strategy, options, *job.data, path, info, s.resume,
+                   s.progress ? ProgressFn([&bar](const ProgressInfo& pi) { bar(pi); }) : ProgressFn());
+    if (s.progress) bar.Finish();
+    const double te = Now();
+    t.pred = t.r.best.Predict(d.test_past);
+    t.eval_seconds = Now() - te;
+    t.header = t.r.header;
+    t.header["test_metrics"] = MetricsToJson(ComputeMetrics(t.pred, d.test_future, block));
+    t.header["train_seconds_total"] = t.r.header.value("train_seconds_total", 0.0) + t.r.seconds;
+    UpdateCheckpointHeader(path, t.header);
+    return t;
+  };
+  auto training_json = [](const Trained& t, const TrainData& data) {
+    return Json{{"seconds_this_invocation", t.r.seconds}, {"seconds_total", t.header["train_seconds_total"]},
+                {"resumed", t.r.resumed}, {"epochs_done", t.header.at("epochs_done")},
+                {"test_eval_seconds", t.eval_seconds}, {"networks", CheckpointHistorySummary(t.header)},
+                {"parameters_per_network", t.r.best.nets.at(0).num_parameters()},
+                {"training_windows", data.train_past.rows()}};
+  };
+  auto report_line = [&](const std::string& name, const std::string& label, double seconds, const TrainData& data) {
+    out << name << label << ": trained in " << FormatDuration(seconds) << " on " << data.train_past.rows()
+        << " windows, test MSE " << std::fixed << std::setprecision(1) << f.results[name].metrics.mse
+        << " px^2, ADE " << std::setprecision(2) << f.results[name].metrics.ade << " px\n";
+    out.unsetf(std::ios::fixed);
+  };
   for (const Job& job : jobs) {
     const std::string path = (fs::path(dir) / (job.name + ".ckpt")).string();
-    CnnTrainResult r = TrainCnn(job.strategy, job.options, *job.data, path, info, s.resume,
-                                s.progress ? ProgressFn([&bar](const ProgressInfo& pi) { bar(pi); }) : ProgressFn());
-    if (s.progress) bar.Finish();
+    const bool ensemble = s.ensemble > 1 && job.name == MethodName(job.strategy);
+    if (!ensemble) {
+      Trained t = train_one(job, job.options, path);
+      Evaluated e;
+      e.pred = std::move(t.pred);
+      e.metrics = ComputeMetrics(e.pred, d.test_future, block);
+      e.seconds = t.r.seconds;
+      if (job.name == MethodName(job.strategy)) f.headers[StrategyName(job.strategy)] = t.header;
+      f.training[job.name] = training_json(t, *job.data);
+      f.results[job.name] = std::move(e);
+      report_line(job.name, "", t.r.seconds, *job.data);
+      continue;
+    }
+    // --ensemble N: members with seeds seed, seed+1, ...; the method is their mean forecast,
+    // the best-validation member is cnn_<s>.ckpt (what export writes) and its own row.
+    Matrix sum = Matrix::Zero(d.test_past.rows(), d.test_future.cols());
+    double seconds = 0, best_val = std::numeric_limits<double>::infinity();
+    size_t best = 0;
+    std::vector<Trained> members;
+    Json member_json = Json::array();
+    for (uint32_t m = 0; m < s.ensemble; ++m) {
+      CnnTrainOptions o = job.options;
+      o.seed = job.options.seed + m;
+      const std::string mpath = (fs::path(dir) / (job.name + ".member" + std::to_string(m + 1) + ".ckpt")).string();
+      Trained t = train_one(job, o, mpath);
+      const Matrix val_pred = t.r.best.Predict(job.data->val_past);
+      const double val_mse = ComputeMetrics(val_pred, job.data->val_future, block).mse;
+      sum += t.pred;
+      seconds += t.r.seconds;
+      if (val_mse < best_val) {
+        best_val = val_mse;
+        best = m;
+      }
+      member_json.push_back({{"member", m + 1}, {"seed", o.seed}, {"val_mse", val_mse},
+                             {"test_mse", t.header["test_metrics"]["mse"]}, {"test_ade", t.header["test_metrics"]["ade"]},
+                             {"seconds", t.r.seconds}});
+      members.push_back(std::move(t));
+    }
+    const std::string best_path =
+        (fs::path(dir) / (job.name + ".member" + std::to_string(best + 1) + ".ckpt")).string();
+    formats::WriteFileAtomically(path, formats::ReadFileBytes(best_path));
+    Trained& b = members[best];
+    Evaluated single;
+    single.pred = b.pred;
+    single.metrics = ComputeMetrics(single.pred, d.test_future, block);
+    single.seconds = b.r.seconds;
+    const std::string single_name = job.name + "_best_member";
+    f.training[single_name] = training_json(b, *job.data);
+    f.training[single_name]["member"] = best + 1;
+    f.results[single_name] = std::move(single);
+    f.headers[StrategyName(job.strategy)] = b.header;
     Evaluated e;
-    const double te = Now();
-    e.pred = r.best.Predict(d.test_past);
+    e.pred = sum / static_cast<float>(s.ensemble);
     e.metrics = ComputeMetrics(e.pred, d.test_future, block);
-    e.seconds = r.seconds;
-    const double eval_seconds = Now() - te;
-    // Store the test metrics in the checkpoint (the exporter copies them into the provenance).
-    Json header = r.header;
-    header["test_metrics"] = MetricsToJson(e.metrics);
-    header["train_seconds_total"] = r.header.value("train_seconds_total", 0.0) + r.seconds;
-    UpdateCheckpointHeader(path, header);
-    if (job.name == MethodName(job.strategy)) f.headers[StrategyName(job.strategy)] = header;
-    f.training[job.name] = {{"seconds_this_invocation", r.seconds}, {"seconds_total", header["train_seconds_total"]},
-                            {"resumed", r.resumed}, {"epochs_done", header.at("epochs_done")},
-                            {"test_eval_seconds", eval_seconds}, {"networks", CheckpointHistorySummary(header)},
-                            {"parameters_per_network", r.best.nets.at(0).num_parameters()},
-                            {"training_windows", job.data->train_past.rows()}};
+    e.seconds = seconds;
+    f.training[job.name] = {{"ensemble", s.ensemble}, {"best_member", best + 1}, {"members", member_json},
+                            {"seconds_total", seconds}, {"training_windows", job.data->train_past.rows()},
+                            {"exported_by_export", single_name}};
     f.results[job.name] = std::move(e);
-    out << job.name << ": trained in " << FormatDuration(r.seconds) << " on " << job.data->train_past.rows()
-        << " windows, test MSE " << std::fixed << std::setprecision(1) << f.results[job.name].metrics.mse
-        << " px^2, ADE " << std::setprecision(2) << f.results[job.name].metrics.ade << " px\n";
-    out.unsetf(std::ios::fixed);
+    report_line(job.name, " (mean of " + std::to_string(s.ensemble) + " seeds)", seconds, *job.data);
+    report_line(single_name, " (member " + std::to_string(best + 1) + ")", b.r.seconds, *job.data);
   }
   return f;
 }
@@ -337,6 +408,68 @@ Json RunTrain(const TrainSettings& s, std::ostream& out) {
   return report;
 }
 
+namespace {
+
+// Every method saved in `dir` (baselines.json, cnn_*.ckpt; an ensemble's members
+// cnn_<s>.member<k>.ckpt give cnn_<s> as their mean and cnn_<s>.ckpt is cnn_<s>_best_member)
+// forecast on `past`.
+std::map<std::string, Evaluated> PredictSaved(const std::string& dir, uint32_t alpha, uint32_t beta, const Matrix& past,
+                                              const Matrix& future, uint32_t block) {
+  std::map<std::string, Evaluated> results;
+  const std::string baselines_path = (fs::path(dir) / "baselines.json").string();
+  if (fs::exists(baselines_path)) {
+    const Baselines b = Baselines::FromJson(ReadJson(baselines_path));
+    if (b.alpha != alpha || b.horizon != beta - alpha) throw std::runtime_error(baselines_path + ": alpha/beta differ from run.json");
+    for (const auto& name : Baselines::Names()) {
+      const double t = Now();
+      Evaluated e;
+      e.pred = b.Predict(name, past);
+      e.metrics = ComputeMetrics(e.pred, future, block);
+      e.seconds = Now() - t;
+      results[name] = std::move(e);
+    }
+  }
+  auto predict = [&](const std::string& path) {
+    const CnnCheckpoint ck = LoadCheckpoint(path);
+    if (ck.best.alpha != alpha || ck.best.beta != beta) throw std::runtime_error(path + ": alpha/beta differ from run.json");
+    return ck.best.Predict(past);
+  };
+  std::vector<std::string> names;
+  for (CnnStrategy st : {CnnStrategy::kJoint, CnnStrategy::kIndependent, CnnStrategy::kIterative}) {
+    names.push_back(MethodName(st));
+  }
+  names.push_back("cnn_joint_paper");
+  for (const auto& method : names) {
+    const std::string path = (fs::path(dir) / (method + ".ckpt")).string();
+    std::vector<std::string> members;
+    for (uint32_t k = 1;; ++k) {
+      const std::string m = (fs::path(dir) / (method + ".member" + std::to_string(k) + ".ckpt")).string();
+      if (!fs::exists(m)) break;
+      members.push_back(m);
+    }
+    const double t = Now();
+    if (!members.empty()) {
+      Evaluated e;
+      e.pred = Matrix::Zero(past.rows(), future.cols());
+      for (const auto& m : members) e.pred += predict(m);
+      e.pred /= static_cast<float>(members.size());
+      e.metrics = ComputeMetrics(e.pred, future, block);
+      e.seconds = Now() - t;
+      results[method] = std::move(e);
+    }
+    if (!fs::exists(path)) continue;
+    const double t1 = Now();
+    Evaluated e;
+    e.pred = predict(path);
+    e.metrics = ComputeMetrics(e.pred, future, block);
+    e.seconds = Now() - t1;
+    results[members.empty() ? method : method + "_best_member"] = std::move(e);
+  }
+  return results;
+}
+
+}  // namespace
+
 Json RunEval(const std::string& tracks_path, const std::string& run_dir, const std::string& out_dir,
              std::ostream& out, bool plots) {
   const std::string run_path = (fs::path(run_dir) / "run.json").string();
@@ -354,35 +487,58 @@ Json RunEval(const std::string& tracks_path, const std::string& run_dir, const s
   std::vector<size_t> all(windows.size());
   for (size_t i = 0; i < all.size(); ++i) all[i] = i;
   const Matrix past = Steps(windows, all, 0, alpha), future = Steps(windows, all, alpha, beta - alpha);
+  std::vector<std::string> cluster;
+  for (const auto& w : windows) cluster.push_back(w.sequence);
+
+  // A --folds run: every fold's models forecast every window. A method's error on a window is
+  // the mean over the K fold models (rows stacked K times, so ComputeMetrics and the cluster
+  // bootstrap over sequences see each window's K forecasts together): the expected error of a
+  // model trained by this procedure on (K-1)/K of the training data; "folds" lists each fold's own.
+  const bool folded = run.contains("folds") && run.at("folds").is_array() && !run.at("folds").empty();
   std::map<std::string, Evaluated> results;
-  const std::string baselines_path = (fs::path(run_dir) / "baselines.json").string();
-  if (fs::exists(baselines_path)) {
-    const Baselines b = Baselines::FromJson(ReadJson(baselines_path));
-    if (b.alpha != alpha || b.horizon != beta - alpha) throw std::runtime_error(baselines_path + ": alpha/beta differ from run.json");
-    for (const auto& name : Baselines::Names()) {
-      const double t = Now();
+  std::map<std::string, Matrix> preds;
+  Json fold_json = Json::array();
+  Matrix truth = future;
+  std::vector<std::string> stacked_cluster = cluster;
+  if (!folded) {
+    results = PredictSaved(run_dir, alpha, beta, past, future, block);
+    for (const auto& [name, e] : results) preds[name] = e.pred;
+  } else {
+    const size_t k_folds = run.at("folds").size();
+    std::map<std::string, std::vector<Matrix>> parts;
+    std::map<std::string, double> seconds;
+    for (size_t k = 1; k <= k_folds; ++k) {
+      const std::string dir = (fs::path(run_dir) / ("fold" + std::to_string(k))).string();
+      if (!fs::is_directory(dir)) throw std::runtime_error(run_dir + ": run.json lists " + std::to_string(k_folds) +
+                                                           " folds but " + dir + " is missing");
+      const std::map<std::string, Evaluated> r = PredictSaved(dir, alpha, beta, past, future, block);
+      Json fj = {{"fold", k}, {"methods", Json::object()}};
+      for (const auto& [name, e] : r) {
+        parts[name].push_back(e.pred);
+        seconds[name] += e.seconds;
+        fj["methods"][name] = MethodJson(e);
+      }
+      fold_json.push_back(fj);
+    }
+    const Eigen::Index n = future.rows();
+    truth.resize(n * static_cast<Eigen::Index>(k_folds), future.cols());
+    stacked_cluster.clear();
+    for (size_t k = 0; k < k_folds; ++k) {
+      truth.middleRows(static_cast<Eigen::Index>(k) * n, n) = future;
+      stacked_cluster.insert(stacked_cluster.end(), cluster.begin(), cluster.end());
+    }
+    for (const auto& [name, ps] : parts) {
+      if (ps.size() != k_folds) continue;  // a method some fold lacks is not scored
+      Matrix m(truth.rows(), truth.cols());
+      for (size_t k = 0; k < k_folds; ++k) m.middleRows(static_cast<Eigen::Index>(k) * n, n) = ps[k];
       Evaluated e;
-      e.pred = b.Predict(name, past);
-      e.metrics = ComputeMetrics(e.pred, future, block);
-      e.seconds = Now() - t;
+      e.pred = m;
+      e.metrics = ComputeMetrics(m, truth, block);
+      e.metrics.windows = static_cast<size_t>(n);
+      e.seconds = seconds[name];
+      preds[name] = std::move(m);
       results[name] = std::move(e);
     }
-  }
-  std::vector<std::pair<std::string, std::string>> cnns;
-  for (CnnStrategy st : {CnnStrategy::kJoint, CnnStrategy::kIndependent, CnnStrategy::kIterative}) {
-    cnns.emplace_back(MethodName(st), CheckpointPath(run_dir, st));
-  }
-  cnns.emplace_back("cnn_joint_paper", (fs::path(run_dir) / "cnn_joint_paper.ckpt").string());
-  for (const auto& [method, path] : cnns) {
-    if (!fs::exists(path)) continue;
-    const CnnCheckpoint ck = LoadCheckpoint(path);
-    if (ck.best.alpha != alpha || ck.best.beta != beta) throw std::runtime_error(path + ": alpha/beta differ from run.json");
-    const double t = Now();
-    Evaluated e;
-    e.pred = ck.best.Predict(past);
-    e.metrics = ComputeMetrics(e.pred, future, block);
-    e.seconds = Now() - t;
-    results[method] = std::move(e);
   }
   if (results.empty()) throw std::runtime_error(run_dir + ": holds no fitted method");
   std::set<std::string> seqs;
@@ -391,7 +547,8 @@ Json RunEval(const std::string& tracks_path, const std::string& run_dir, const s
                  {"created_utc", UtcNow()},
                  {"tracks", {{"path", fs::absolute(tracks_path).string()}, {"sha256", host::Sha256Hex(text)}}},
                  {"run", fs::absolute(run_dir).string()}, {"seed", settings.at("seed")}, {"settings", settings},
-                 {"split", {{"mode", "eval"}, {"test_sequences", std::vector<std::string>(seqs.begin(), seqs.end())}}},
+                 {"split", {{"mode", folded ? "eval_folds" : "eval"},
+                            {"test_sequences", std::vector<std::string>(seqs.begin(), seqs.end())}}},
                  {"counts", {{"tracks", counts.tracks}, {"runs", counts.runs}, {"windows", counts.windows},
                              {"train", 0}, {"val", 0}, {"test", windows.size()},
                              {"skipped_failed_tracks", counts.skipped_failed_tracks}}},
@@ -400,11 +557,13 @@ Json RunEval(const std::string& tracks_path, const std::string& run_dir, const s
   report["methods"] = Json::object();
   for (const auto& [name, e] : results) report["methods"][name] = MethodJson(e);
   FinishReport(&report, results);
-  std::map<std::string, Matrix> preds;
-  for (const auto& [name, e] : results) preds[name] = e.pred;
-  std::vector<std::string> cluster;
-  for (const auto& w : windows) cluster.push_back(w.sequence);
-  const Json table = IntervalTable(preds, future, cluster, 2000, settings.at("seed").get<uint64_t>());
+  Json table = IntervalTable(preds, truth, stacked_cluster, 2000, settings.at("seed").get<uint64_t>());
+  if (folded) {
+    table["windows"] = windows.size();
+    table["models_per_window"] = fold_json.size();
+    table["note"] = "each window's error is the mean over the folds' models";
+    report["folds"] = fold_json;
+  }
   report["intervals"] = table;
   formats::EnsureDirectory(out_dir);
   std::vector<std::string> written;
@@ -413,7 +572,9 @@ Json RunEval(const std::string& tracks_path, const std::string& run_dir, const s
   for (const auto& p : written) report["plots"].push_back(fs::path(p).filename().string());
   formats::WriteFileAtomically((fs::path(out_dir) / "report.json").string(), report.dump(1));
   PrintTables(report, out);
-  PrintIntervalTable(table, out, "Evaluation windows");
+  PrintIntervalTable(table, out, folded ? "Evaluation windows (mean over the " + std::to_string(fold_json.size()) +
+                                              " fold models)"
+                                        : "Evaluation windows");
   return report;
 }
 

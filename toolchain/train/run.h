@@ -77,6 +77,16 @@ struct TrainSettings {
   bool resume = false, overwrite = false, plots = true, progress = true;
   uint32_t folds = 0;      // >= 2: K-fold cross-validation by sequence (RunCrossVal)
   bool paper_row = true;   // also train cnn_joint_paper beside the chosen configuration
+  // Epoch cap of the paper's row (cnn_joint_paper) beside the chosen configuration; --config
+  // paper itself trains --epochs. The row's 2.4 M-parameter network at batch 3 is most of a run's
+  // time (README, toolchain/train): at 30 epochs --folds 5 took about 40 min on 2 cores.
+  uint32_t paper_epochs = 10;
+  // Seeds per CNN strategy (--ensemble N): members trained with seeds seed, seed+1, ...; the
+  // method cnn_<s> is the mean of the members' forecasts, cnn_<s>_best_member the member with the
+  // lowest validation MSE, which is what cnn_<s>.ckpt holds (a copy) and `export` writes (the
+  // runtime runs one network set per model file); the members in cnn_<s>.member<k>.ckpt,
+  // k = 1..N. 1: one network, cnn_<s>.ckpt only.
+  uint32_t ensemble = 1;
   uint32_t bootstrap = 2000;  // resamples for the intervals
 };
 

@@ -32,6 +32,9 @@ void ValidateSettings(const TrainSettings& s) {
     throw std::runtime_error("--folds splits by sequence; drop --split random");
   }
   if (s.folds >= 2 && s.resume) throw std::runtime_error("--resume is not supported with --folds");
+  if (s.paper_epochs == 0) throw std::runtime_error("--paper-epochs must be at least 1");
+  if (s.ensemble == 0 || s.ensemble > 32) throw std::runtime_error("--ensemble must be in [1, 32]");
+  if (s.ensemble > 1 && s.resume) throw std::runtime_error("--resume is not supported with --ensemble > 1");
   if (s.bootstrap < 100) throw std::runtime_error("--bootstrap needs at least 100 resamples");
   if (s.cnn.residual.constant_velocity) {
     if (!s.cnn.relative) throw std::runtime_error("--residual cv needs --normalize relative");
@@ -96,6 +99,8 @@ Json SettingsToJson(const TrainSettings& s) {
           {"flip", s.cnn.flip},
           {"folds", s.folds},
           {"paper_row", s.paper_row},
+          {"paper_epochs", s.paper_epochs},
+          {"ensemble", s.ensemble},
           {"bootstrap", s.bootstrap}};
 }
 
@@ -104,7 +109,7 @@ CnnTrainOptions PaperCnnOptions(const CnnTrainOptions& base) {
   o.relative = false;
   o.batch = 3;
   o.lr = 1e-4f;
-  o.epochs = base.epochs;
+  o.epochs = base.epochs;  // the row beside the default caps it (TrainSettings::paper_epochs)
   o.patience = base.patience;
   o.threads = base.threads;
   o.seed = base.seed;
@@ -132,6 +137,8 @@ Json Fingerprint(const Json& settings, const std::string& sha) {
   f.erase("strategies");
   f.erase("bootstrap");
   f.erase("paper_row");
+  f.erase("paper_epochs");
+  f.erase("ensemble");  // --resume refuses ensembles; runs before it had no such field
   f["tracks_sha256"] = sha;
   return f;
 }
