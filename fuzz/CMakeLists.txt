@@ -7,13 +7,13 @@
 #   input checked in there (each crash the fuzzers found stays fixed).
 #
 # Targets (fuzz/<target>_fuzz.cc): model_loader, model_struct (the loader's TestOneInput with the
-# structure-aware mutator of model_struct_mutator.cc), sequence, tracks_csv, kitti_labels,
+# structure-aware mutator of model_struct_mutator.cc and model_struct_pack.cc), sequence, tracks_csv, kitti_labels,
 # decisions_csv, model_file_reader.
 set(fuzz_targets model_loader sequence tracks_csv kitti_labels decisions_csv model_file_reader)
 
 function(trajcast_fuzz_common target)
   target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR})
-  target_link_libraries(${target} PRIVATE trajcast_formats trajcast_runtime trajcast_runtime_planning)
+  target_link_libraries(${target} PRIVATE trajcast_formats trajcast_fold trajcast_runtime trajcast_runtime_planning)
   trajcast_set_warnings(${target})
 endfunction()
 
@@ -40,7 +40,7 @@ if(TRAJCAST_BUILD_FUZZ)
     trajcast_fuzz_common(fuzz_${t})
     target_link_options(fuzz_${t} PRIVATE -fsanitize=fuzzer)
   endforeach()
-  add_executable(fuzz_model_struct model_loader_fuzz.cc model_struct_mutator.cc)
+  add_executable(fuzz_model_struct model_loader_fuzz.cc model_struct_mutator.cc model_struct_pack.cc)
   trajcast_fuzz_common(fuzz_model_struct)
   target_include_directories(fuzz_model_struct PRIVATE ${fuzz_gen})
   add_dependencies(fuzz_model_struct trajcast_fuzz_schema_gen)

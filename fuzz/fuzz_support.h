@@ -13,6 +13,7 @@
 
 #include "formats/model_file.h"
 #include "tests/support/model_fixtures.h"
+#include "toolchain/export/fold.h"
 #include "trajcast/forecaster.h"
 #include "trajcast/status.h"
 
@@ -121,6 +122,16 @@ inline std::vector<formats::ModelSpec> SeedModelSpecs() {
   one.strategy = Strategy::kIndependent;
   one.block = 1;
   specs.push_back(SmallModel(one));
+  // The folded form (schema 1.1, FoldedConvPool) of every linear model, fp32 and fp16 kernels.
+  const size_t layer_form = specs.size();
+  for (size_t i = 0; i < layer_form; ++i) {
+    if (!exporter::CanFold(specs[i])) continue;
+    for (formats::WeightType w : {formats::WeightType::kFloat32, formats::WeightType::kFloat16}) {
+      exporter::FoldOptions fold;
+      fold.weights = w;
+      specs.push_back(exporter::FoldModel(specs[i], fold));
+    }
+  }
   return specs;
 }
 
