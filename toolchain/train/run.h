@@ -4,7 +4,9 @@
 // A run directory holds:
 //   run.json          settings, fingerprint, split (sequences and window ids), counts
 //   baselines.json    the fitted baselines (linear regression, tree, Kalman noise)
-//   cnn_<s>.ckpt      one per trained strategy (best networks + resumable state), see cnn_model.h
+//   cnn_<s>.ckpt      one per trained strategy (best networks + resumable state), see cnn_model.h;
+//                     with --ensemble N a copy of the best-validation member, the members in
+//                     cnn_<s>.member<k>.ckpt (k = 1..N)
 //   report.json       test metrics of every method (format below)
 //   *.png             learning curves, Fig. 3 / 4b / 5 analogues, error against horizon
 //
@@ -111,6 +113,10 @@ nlohmann::json RunCrossVal(const TrainSettings& s, std::ostream& out);
 
 // Evaluates every method saved in run_dir on the windows of `tracks` (all of them are test
 // windows), writing out_dir/report.json (same format) and the error-vs-horizon plot.
+// A --folds run (run.json "folds", models in run_dir/fold<k>/): every fold's models forecast
+// every window; a method's per-window error is the mean over the K fold models (its metrics are
+// the mean of the folds' own, listed under "folds"), and the interval table ("intervals",
+// "models_per_window": K) resamples sequences with each window's K forecasts together.
 nlohmann::json RunEval(const std::string& tracks, const std::string& run_dir, const std::string& out_dir,
                        std::ostream& out, bool plots = true);
 
