@@ -6,7 +6,7 @@
 
 namespace trajcast::host {
 
-std::string UtcNow();  // ISO 8601, e.g. "2026-12-16T06:00:00Z"
+std::string UtcNow();  // ISO 8601, e.g. "2026-12-16T06:00:00Z"; SOURCE_DATE_EPOCH (seconds) when set
 
 }  // namespace trajcast::host
 

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <fstream>
 #include <limits>
+#include <optional>
 #include <sstream>
 #include <stdexcept>
 
@@ -21,7 +22,10 @@ using Index = Eigen::Index;
 using Json = nlohmann::json;
 
 constexpr char kMagic[4] = {'T', 'C', 'C', 'K'};
-constexpr uint32_t kCheckpointVersion = 1;
+// Version 2 stores each best network's parameters only (no Adam moments; none when they equal
+// the current network's) and no current network for one that has stopped; version 1 stored
+// both sets in full. Both are read.
+constexpr uint32_t kCheckpointVersion = 2;
 
 double Now() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
@@ -39,6 +43,17 @@ Json ConfigToJson(const nn::CnnConfig& c) {
           {"input_steps", c.input_steps},
           {"output_steps", c.output_steps},
           {"activation", formats::ActivationName(c.activation)}};
+}
+
+nn::CnnConfig ConfigFromJson(const Json& j) {
+  nn::CnnConfig c;
+  c.filters = j.at("filters").get<std::vector<uint32_t>>();
+  c.kernel = j.at("kernel");
+  c.dense = j.at("dense").get<std::vector<uint32_t>>();
+  c.input_steps = j.at("input_steps");
+  c.output_steps = j.at("output_steps");
+  c.activation = formats::ParseActivation(j.at("activation").get<std::string>());
+  return c;
 }
 
 }  // namespace
@@ -128,6 +143,30 @@ uint64_t ReadU64(std::istream& i, const std::string& path) {
   return v;
 }
 
+// The parameters of a network, in Parameters() order (read only; Parameters() is not const).
+std::vector<float> FlatParameters(const nn::Cnn& n) {
+  std::vector<float> out;
+  out.reserve(n.num_parameters());
+  for (const nn::ParamView& v : const_cast<nn::Cnn&>(n).Parameters()) out.insert(out.end(), v.data, v.data + v.size);
+  return out;
+}
+
+uint64_t Fnv1a(const void* data, size_t size) {
+  uint64_t h = 0xcbf29ce484222325ULL;
+  const auto* p = static_cast<const unsigned char*>(data);
+  for (size_t i = 0; i < size; ++i) h = (h ^ p[i]) * 0x100000001b3ULL;
+  return h;
+}
+
+// Version 2, after the header: u32 network count, then per network
+//   best:    u8 1 = its parameters (u64 count, floats, u64 FNV-1a of the floats),
+//            u8 2 = equal to the current network below (nothing stored)
+//   current: u8 0 = absent (the network has stopped: it never trains again),
+//            u8 1 = nn::Cnn's own stream (parameters, Adam moments and step)
+// A best network is rebuilt from its header "config" and these parameters (resuming never
+// needs its Adam state: it is only evaluated and exported).
+enum : uint8_t { kBestParams = 1, kBestIsCurrent = 2, kCurrentAbsent = 0, kCurrentFull = 1 };
+
 std::string Serialize(const Json& header, const std::vector<const nn::Cnn*>& best,
                       const std::vector<const nn::Cnn*>& current) {
   std::ostringstream o(std::ios::binary);
@@ -137,17 +176,80 @@ std::string Serialize(const Json& header, const std::vector<const nn::Cnn*>& bes
   WriteU64(o, text.size());
   o.write(text.data(), static_cast<std::streamsize>(text.size()));
   WriteU32(o, static_cast<uint32_t>(best.size()));
-  for (const auto* n : best) n->Save(o);
-  WriteU32(o, static_cast<uint32_t>(current.size()));
-  for (const auto* n : current) n->Save(o);
+  for (size_t i = 0; i < best.size(); ++i) {
+    const nn::Cnn* cur = i < current.size() ? current[i] : nullptr;
+    const std::vector<float> b = FlatParameters(*best[i]);
+    if (cur != nullptr && FlatParameters(*cur) == b) {
+      o.put(static_cast<char>(kBestIsCurrent));
+    } else {
+      o.put(static_cast<char>(kBestParams));
+      WriteU64(o, b.size());
+      o.write(reinterpret_cast<const char*>(b.data()), static_cast<std::streamsize>(b.size() * sizeof(float)));
+      WriteU64(o, Fnv1a(b.data(), b.size() * sizeof(float)));
+    }
+    o.put(static_cast<char>(cur != nullptr ? kCurrentFull : kCurrentAbsent));
+    if (cur != nullptr) cur->Save(o);
+  }
   return o.str();
 }
 
 struct Raw {
   Json header;
-  std::vector<nn::Cnn> best, current;
+  std::vector<nn::Cnn> best, current;  // current: empty, or one per network (copies of best where absent)
+  std::vector<bool> current_stored;
+  uint32_t version = 0;
   std::string rest;  // the bytes after the header (networks), for header rewrites
 };
+
+// A network of `config` holding `params`.
+nn::Cnn WithParameters(const nn::CnnConfig& config, const std::vector<float>& params) {
+  nn::Cnn n(config, 0);
+  if (n.num_parameters() != params.size()) throw std::runtime_error("parameter count does not match its config");
+  size_t at = 0;
+  for (const nn::ParamView& v : n.Parameters()) {
+    std::copy(params.begin() + static_cast<std::ptrdiff_t>(at), params.begin() + static_cast<std::ptrdiff_t>(at + v.size), v.data);
+    at += v.size;
+  }
+  return n;
+}
+
+void ReadNetworksV2(std::istream& in, const std::string& path, Raw* raw) {
+  const uint32_t nb = ReadU32(in, path);
+  if (nb == 0 || nb > 64) throw std::runtime_error(path + ": corrupt network count");
+  const Json& nets = raw->header.at("nets");
+  if (nets.size() != nb) throw std::runtime_error(path + ": header and file disagree on the network count");
+  for (uint32_t i = 0; i < nb; ++i) {
+    const int best_tag = in.get();
+    std::vector<float> params;
+    if (best_tag == kBestParams) {
+      const uint64_t n = ReadU64(in, path);
+      if (n > (1ull << 31)) throw std::runtime_error(path + ": corrupt parameter count");
+      params.resize(n);
+      if (!in.read(reinterpret_cast<char*>(params.data()), static_cast<std::streamsize>(n * sizeof(float)))) {
+        throw std::runtime_error(path + ": truncated checkpoint");
+      }
+      if (ReadU64(in, path) != Fnv1a(params.data(), params.size() * sizeof(float))) {
+        throw std::runtime_error(path + ": network " + std::to_string(i) + ": checksum mismatch (corrupt checkpoint)");
+      }
+    } else if (best_tag != kBestIsCurrent) {
+      throw std::runtime_error(path + (best_tag < 0 ? ": truncated checkpoint" : ": corrupt network record"));
+    }
+    const int cur_tag = in.get();
+    if (cur_tag != kCurrentFull && cur_tag != kCurrentAbsent) {
+      throw std::runtime_error(path + (cur_tag < 0 ? ": truncated checkpoint" : ": corrupt network record"));
+    }
+    std::optional<nn::Cnn> current;
+    if (cur_tag == kCurrentFull) current.emplace(nn::Cnn::Load(in));
+    if (best_tag == kBestIsCurrent) {
+      if (!current) throw std::runtime_error(path + ": corrupt network record (best refers to an absent network)");
+      raw->best.push_back(*current);
+    } else {
+      raw->best.push_back(WithParameters(ConfigFromJson(nets[i].at("config")), params));
+    }
+    raw->current_stored.push_back(current.has_value());
+    raw->current.push_back(current ? std::move(*current) : raw->best.back());
+  }
+}
 
 Raw ReadRaw(const std::string& path, bool with_current, bool keep_rest) {
   std::ifstream in(path, std::ios::binary);
@@ -157,7 +259,7 @@ Raw ReadRaw(const std::string& path, bool with_current, bool keep_rest) {
     throw std::runtime_error(path + ": not a trajcast CNN checkpoint (bad magic)");
   }
   const uint32_t version = ReadU32(in, path);
-  if (version != kCheckpointVersion) {
+  if (version != 1 && version != kCheckpointVersion) {
     throw std::runtime_error(path + ": checkpoint version " + std::to_string(version) + " is not supported");
   }
   const uint64_t len = ReadU64(in, path);
@@ -165,6 +267,7 @@ Raw ReadRaw(const std::string& path, bool with_current, bool keep_rest) {
   std::string text(len, '\0');
   if (!in.read(text.data(), static_cast<std::streamsize>(len))) throw std::runtime_error(path + ": truncated checkpoint");
   Raw raw;
+  raw.version = version;
   try {
     raw.header = Json::parse(text);
   } catch (const Json::exception& e) {
@@ -176,17 +279,26 @@ Raw ReadRaw(const std::string& path, bool with_current, bool keep_rest) {
     raw.rest = rest.str();
     return raw;
   }
-  const uint32_t nb = ReadU32(in, path);
-  if (nb == 0 || nb > 64) throw std::runtime_error(path + ": corrupt network count");
   try {
+    if (version == kCheckpointVersion) {
+      ReadNetworksV2(in, path, &raw);
+      if (!with_current) raw.current.clear();
+      return raw;
+    }
+    const uint32_t nb = ReadU32(in, path);
+    if (nb == 0 || nb > 64) throw std::runtime_error(path + ": corrupt network count");
     for (uint32_t i = 0; i < nb; ++i) raw.best.push_back(nn::Cnn::Load(in));
     if (with_current) {
       const uint32_t nc = ReadU32(in, path);
       if (nc > 64) throw std::runtime_error("corrupt network count");
       for (uint32_t i = 0; i < nc; ++i) raw.current.push_back(nn::Cnn::Load(in));
+      raw.current_stored.assign(raw.current.size(), true);
     }
+  } catch (const Json::exception& e) {
+    throw std::runtime_error(path + ": checkpoint header: " + e.what());
   } catch (const std::runtime_error& e) {
-    throw std::runtime_error(path + ": " + e.what());
+    const std::string what = e.what();
+    throw std::runtime_error(what.rfind(path, 0) == 0 ? what : path + ": " + what);
   }
   return raw;
 }
@@ -243,7 +355,7 @@ void UpdateCheckpointHeader(const std::string& path, const Json& header) {
   Raw raw = ReadRaw(path, false, true);
   std::ostringstream o(std::ios::binary);
   o.write(kMagic, 4);
-  WriteU32(o, kCheckpointVersion);
+  WriteU32(o, raw.version);  // the networks after the header stay in their version's layout
   const std::string text = header.dump();
   WriteU64(o, text.size());
   o.write(text.data(), static_cast<std::streamsize>(text.size()));
@@ -421,7 +533,7 @@ CnnTrainResult TrainCnn(CnnStrategy strategy, const CnnTrainOptions& options, co
     std::vector<const nn::Cnn*> best, current;
     for (const auto& j : jobs) {
       best.push_back(j.best.get());
-      current.push_back(j.current.get());
+      current.push_back(j.stopped ? nullptr : j.current.get());  // a stopped network never trains again
     }
     formats::WriteFileAtomically(checkpoint_path, Serialize(header, best, current));
   };

@@ -116,12 +116,17 @@ CnnTrainResult TrainCnn(CnnStrategy strategy, const CnnTrainOptions& options, co
                         const ProgressFn& progress);
 
 // ---- the checkpoint container ----
-// "TCCK", version, JSON header, then the best networks and the current (resumable) ones, each in
-// nn::Cnn's own format.
+// "TCCK", version, JSON header, then per network what resuming needs and no more: the best
+// network's parameters (none when they equal the current network's; no Adam state, it is only
+// evaluated and exported) and the current network in nn::Cnn's own format (parameters, Adam
+// moments and step), absent once that network has stopped early. Version-1 files (both sets
+// in full) are still read. The header's "nets"[i]."config" describes network i.
 struct CnnCheckpoint {
   nlohmann::json header;
   CnnForecaster best;
-  std::vector<nn::Cnn> current;  // empty when loaded with with_current = false
+  // Empty when loaded with with_current = false; else one per network (a copy of the best one
+  // where the file holds none).
+  std::vector<nn::Cnn> current;
 };
 void SaveCheckpoint(const std::string& path, const CnnCheckpoint& ckpt);
 CnnCheckpoint LoadCheckpoint(const std::string& path, bool with_current = false);
