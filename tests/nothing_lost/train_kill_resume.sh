@@ -18,18 +18,18 @@ cd "$WORK" || exit 1
   done; done
 } > tracks.csv
 # Small and deterministic: one thread, a tiny CNN, no early stop, no paper row, no plots.
-EPOCHS=12
+EPOCHS=40
 ARGS=(--tracks tracks.csv --strategy joint --epochs $EPOCHS --patience 100 --filters 8,8 --dense 16
-      --threads 1 --no-paper-row --no-plots --seed 3)
+      --threads 1 --no-paper-row --no-plots)
 
 train() { "$T" train "${ARGS[@]}" "$@" > /dev/null 2>&1; }
 export_model() { "$T" export --checkpoint "$1/cnn_joint.ckpt" --out "$2" > /dev/null 2>&1; }
 
 # Two uninterrupted runs: the same seed and data give the same model file.
 start=$(date +%s.%N)
-train --out a || fail "the uninterrupted run failed"
+train --out a --seed 3 || fail "the uninterrupted run failed"
 seconds_per_run=$(echo "$(date +%s.%N) - $start" | bc)
-train --out b || fail "the second uninterrupted run failed"
+train --out b --seed 3 || fail "the second uninterrupted run failed"
 export_model a a.tcm || fail "export of run a failed"
 export_model b b.tcm || fail "export of run b failed"
 cmp -s a.tcm b.tcm || fail "two runs with the same seed and data gave different model files"
@@ -54,33 +54,34 @@ check_whole() {
   fi
 }
 
-# Kill the resumable run at spread points of its expected time, resuming each time.
+epochs_done() {  # the checkpoint header's epochs_done ("-" before the first checkpoint)
+  [[ -e "$1" ]] || { echo "-"; return; }
+  python3 -c 'import json,struct,sys; b=open(sys.argv[1],"rb").read(); n=struct.unpack("<Q",b[8:16])[0]; print(json.loads(b[16:16+n])["epochs_done"])' "$1"
+}
+
+# Kill the resumable run at random points (45-95 % of a whole run's time after each start, later each time), resuming each time.
 kills=0 resumed_epochs=()
 for k in $(seq 1 "$KILLS"); do
-  delay=$(echo "scale=3; $seconds_per_run * ($k * 0.8 / ($KILLS + 1)) + 0.05 * ($RANDOM % 7)" | bc)
-  "$T" train "${ARGS[@]}" --out r --resume > /dev/null 2>&1 &
+  delay=$(echo "scale=3; $seconds_per_run * (0.3 + 0.15 * $k + 0.02 * ($RANDOM % 5))" | bc)
+  "$T" train "${ARGS[@]}" --seed 3 --out r --resume > /dev/null 2>&1 &
   pid=$!
   sleep "$delay"
   if kill -KILL "$pid" 2> /dev/null; then kills=$((kills + 1)); fi
   wait "$pid" 2> /dev/null
   check_whole r
-  done_epochs=$([[ -e r/cnn_joint.ckpt ]] &&
-    python3 - r/cnn_joint.ckpt << 'PY' || echo "-"
-import json, struct, sys
-b = open(sys.argv[1], "rb").read()
-n = struct.unpack("<Q", b[8:16])[0]
-print(json.loads(b[16:16 + n])["epochs_done"])
-PY
-)
+  done_epochs=$(epochs_done r/cnn_joint.ckpt)
   resumed_epochs+=("$done_epochs")
 done
-echo "ok   $kills SIGKILLs at spread points; after each, every output whole; epochs done at the kills: ${resumed_epochs[*]}"
+echo "ok   $kills SIGKILLs at random points; after each, every output whole; epochs done at the kills: ${resumed_epochs[*]}"
 [[ $kills -ge 2 ]] || fail "only $kills of $KILLS runs were still going when killed (the machine is fast: raise EPOCHS)"
-leftover=$(find r -name '.*.tmp-*' | wc -l)
+mid=0
+for e in "${resumed_epochs[@]}"; do [[ "$e" =~ ^[0-9]+$ ]] && (( e > 0 && e < EPOCHS )) && mid=$((mid + 1)); done
+(( mid >= 1 )) || fail "no kill landed between two checkpoints (epochs done: ${resumed_epochs[*]})"
+leftover=$(find r -name '.*.tmp-*' 2> /dev/null | wc -l)
 echo "note: $leftover temporary file(s) of killed writes left in the run folder (hidden, never read)"
 
 # Resume to the end: the model is the uninterrupted run's, byte for byte.
-train --out r --resume || fail "the final --resume failed"
+train --out r --seed 3 --resume || fail "the final --resume failed"
 export_model r r.tcm || fail "export of the resumed run failed"
 cmp -s a.tcm r.tcm || fail "the killed-and-resumed run's model differs from the uninterrupted run's"
 echo "ok   killed $kills times and resumed: the model file equals the uninterrupted run's"
