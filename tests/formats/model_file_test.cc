@@ -29,6 +29,21 @@ TEST_SUITE("formats.model_file") {
     CHECK(back.scratch_arena_bytes > 0);
   }
 
+  TEST_CASE("a Conv1D's weight layout (schema 1.2) reads back; files without it read as plain") {
+    trajcast::testing::SmallModelOptions o;
+    o.filters = {16, 32};
+    auto spec = trajcast::testing::SmallModel(o);
+    CHECK(ParseModelFile(BuildModelFile(spec)).networks[0].layers[0].weight_layout ==
+          trajcast::formats::WeightLayout::kPlain);
+    auto& conv = spec.networks[0].layers[1];
+    REQUIRE(conv.kind == trajcast::formats::LayerKind::kConv1D);
+    conv.weight_layout = trajcast::formats::WeightLayout::kBlocked16;  // any order of the same count is valid
+    const auto back = ParseModelFile(BuildModelFile(spec));
+    CHECK(back.networks[0].layers[1].weight_layout == trajcast::formats::WeightLayout::kBlocked16);
+    CHECK(back.networks[0].layers[1].weights == conv.weights);
+    CHECK(back.networks[0].layers[0].weight_layout == trajcast::formats::WeightLayout::kPlain);
+  }
+
   TEST_CASE("the builder refuses a spec the runtime would reject, naming the status") {
     auto spec = trajcast::testing::SmallModel({});
     spec.networks[0].layers[0].weights.pop_back();
