@@ -14,9 +14,9 @@
 namespace trajcast::formats {
 namespace {
 
-enum Column { kSequence, kTrackId, kFrame, kCx, kCy, kW, kH, kScore, kClass, kFailed, kKlPos, kKlNeg, kNumColumns };
+enum Column { kSequence, kTrackId, kFrame, kCx, kCy, kW, kH, kScore, kClass, kFailed, kKlPos, kKlNeg, kLost, kNumColumns };
 constexpr const char* kColumnNames[kNumColumns] = {"sequence", "track_id", "frame", "cx", "cy", "w", "h",
-                                                   "score", "class", "failed", "kl_positive", "kl_negative"};
+                                                   "score", "class", "failed", "kl_positive", "kl_negative", "lost"};
 constexpr int kRequired = 7;
 
 }  // namespace
@@ -46,6 +46,12 @@ TracksFile ParseTracksCsv(const std::string& text, const std::string& name) {
       if (f != 0 && f != 1) csv.Fail("column 'failed' must be 0 or 1");
       failed = f == 1;
     }
+    bool lost = false;
+    if (csv.Has(kLost)) {
+      const int64_t l = csv.Int(kLost);
+      if (l != 0 && l != 1) csv.Fail("column 'lost' must be 0 or 1");
+      lost = l == 1;
+    }
     const float kl_pos = csv.Has(kKlPos) ? csv.Float(kKlPos) : 0.0f;
     const float kl_neg = csv.Has(kKlNeg) ? csv.Float(kKlNeg) : 0.0f;
 
@@ -59,14 +65,15 @@ TracksFile ParseTracksCsv(const std::string& text, const std::string& name) {
       t.track_id = track_id;
       t.cls = cls;
       t.failed = failed;
+      t.lost = lost;
       t.kl_positive = kl_pos;
       t.kl_negative = kl_neg;
       file.tracks.push_back(std::move(t));
     } else {
       const Track& t = file.tracks[it->second];
-      if (t.cls != cls || t.failed != failed) {
+      if (t.cls != cls || t.failed != failed || t.lost != lost) {
         csv.Fail("track " + sequence + "/" + std::to_string(track_id) +
-                 " has a different class or failed flag than on line " + std::to_string(first_line_of[key]));
+                 " has a different class, failed or lost flag than on line " + std::to_string(first_line_of[key]));
       }
     }
     file.tracks[it->second].observations.push_back(o);
@@ -75,6 +82,7 @@ TracksFile ParseTracksCsv(const std::string& text, const std::string& name) {
   file.has_class = csv.Has(kClass);
   file.has_failed = csv.Has(kFailed);
   file.has_kl = csv.Has(kKlPos) || csv.Has(kKlNeg);
+  file.has_lost = csv.Has(kLost);
 
   for (Track& t : file.tracks) {
     auto& obs = t.observations;
@@ -103,6 +111,7 @@ std::string FormatTracksCsv(const TracksFile& file) {
   if (file.has_class) out += ",class";
   if (file.has_failed) out += ",failed";
   if (file.has_kl) out += ",kl_positive,kl_negative";
+  if (file.has_lost) out += ",lost";
   out += "\n";
   char buf[256];
   for (const Track& t : file.tracks) {
@@ -130,6 +139,7 @@ std::string FormatTracksCsv(const TracksFile& file) {
         std::snprintf(buf, sizeof buf, ",%.6g,%.6g", t.kl_positive, t.kl_negative);
         out += buf;
       }
+      if (file.has_lost) out += t.lost ? ",1" : ",0";
       out += "\n";
     }
   }

@@ -1,12 +1,14 @@
 // The tracks CSV (DESIGN.md): one row per observation of one vehicle.
 //
-//   sequence,track_id,frame,cx,cy,w,h[,score][,class][,failed][,kl_positive][,kl_negative]
+//   sequence,track_id,frame,cx,cy,w,h[,score][,class][,failed][,kl_positive][,kl_negative][,lost]
 //
 // - sequence: the recording (video name, KITTI sequence "0001"); text without commas.
 // - track_id: integer, unique within a sequence. frame: integer index in the source's frame rate.
 // - cx, cy, w, h: box centre and size in pixels (finite; w, h >= 0).
 // - score: detector confidence; class: e.g. "car"; failed: 0/1, the per-track tracking-failure
-//   flag (same on every row of a track); kl_positive, kl_negative: the failure test's divergences.
+//   flag (same on every row of a track); kl_positive, kl_negative: the failure test's divergences;
+//   lost: 0/1, the tracker (MIL) itself lost the target (then `failed` is 1 and no failure check
+//   judged the track: agreement scoring leaves it out, toolchain/review/agreement.h).
 // The header row is required; optional columns may be absent or in any order after the required
 // ones. Rows of one track may come in any order; frames within a track must be unique.
 #ifndef TRAJCAST_FORMATS_TRACKS_CSV_H_
@@ -29,6 +31,7 @@ struct Track {
   int64_t track_id = 0;
   std::string cls;       // empty when the file has no class column
   bool failed = false;
+  bool lost = false;      // false when the file has no lost column
   float kl_positive = 0;  // 0 when the file has no such column
   float kl_negative = 0;
   std::vector<Observation> observations;  // sorted by frame, unique frames
@@ -36,7 +39,7 @@ struct Track {
 
 struct TracksFile {
   std::vector<Track> tracks;  // sorted by (sequence, track_id)
-  bool has_score = false, has_class = false, has_failed = false, has_kl = false;
+  bool has_score = false, has_class = false, has_failed = false, has_kl = false, has_lost = false;
 };
 
 // Parses a tracks CSV. Throws std::runtime_error "PATH:LINE: problem" on any malformed input

@@ -123,7 +123,10 @@ TEST_CASE("a report of a training run and a replay shows the paper's numbers bes
   Write(d / "scene1" / "truth.csv", "sequence,track_id,frame,cx,cy,w,h\nscene1,0,0,10,20,5,5\n");
   Write(d / "scene1" / "scene.json", R"({"seed":1,"frames":2})");
   Write(d / "tracks1.scores.json", R"({"sequence":"scene1","tracks":1,"matched":1,"mean_centre_error_px":2.5,
-    "median_track_error_px":1.5,"failure_test":{"tp":1,"fp":0,"fn":0,"tn":0,"precision":1.0,"recall":1.0}})");
+    "median_track_error_px":1.5,"failure_test":{"tp":1,"fp":0,"fn":0,"tn":0,"precision":1.0,"recall":1.0},
+    "mil_lost":{"tracks":0},"failure_checks":"kl,static",
+    "combinations":{"kl":{"tp":1,"fp":0,"fn":0,"tn":0},"static":{"tp":0,"fp":3,"fn":1,"tn":0},
+                    "kl+static":{"tp":1,"fp":3,"fn":0,"tn":0}}})");
   Write(d / "model.inspect.txt", "model: joint, 12 layers <b>\n");
   Write(d / "commands.tsv", "trajcast synth --out scene1\t1.5\t0\n");
   ReportOptions o;
@@ -142,6 +145,10 @@ TEST_CASE("a report of a training run and a replay shows the paper's numbers bes
     CHECK_MESSAGE(html.find(v) != std::string::npos, v);
   }
   CHECK(html.find("SUM of its five block MSEs") != std::string::npos);
+  // The per-check precision/recall table: static alone 0 of 3 flagged right, kl+static 1 of 4.
+  CHECK(html.find("Each failure check alone") != std::string::npos);
+  CHECK(html.find("<td>kl+static</td>") != std::string::npos);
+  CHECK(html.find("<td>0.25</td>") != std::string::npos);
   // Ours.
   CHECK(html.find("111.2") != std::string::npos);   // kalman MSE (111.25 at one decimal)
   CHECK(html.find("1000.5") != std::string::npos);  // the independent CNN's block sum

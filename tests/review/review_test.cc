@@ -116,6 +116,31 @@ TEST_SUITE("review.agreement") {
     CHECK(json.find("\"dropped\": 2") != std::string::npos);
   }
 
+  TEST_CASE("a track the tracker lost is left out of the table: no free true positive") {
+    // Track a/2 is flagged because MIL lost it (lost = 1); a person labels it failed too.
+    const auto tracks = ParseTracksCsv(
+        "sequence,track_id,frame,cx,cy,w,h,failed,lost\n"
+        "a,1,0,10,10,5,5,0,0\n"
+        "a,2,0,20,10,5,5,1,1\n"
+        "a,3,0,30,10,5,5,1,0\n",
+        "t.csv");
+    const auto d = ParseDecisionsCsv(
+        "sequence,track_id,decision,label\n"
+        "a,1,keep,ok\n"       // TN
+        "a,2,drop,failed\n"   // MIL's own loss: not a TP
+        "a,3,drop,failed\n",  // TP
+        "d.csv");
+    const Confusion c = CompareWithLabels(tracks, d, "t.csv");
+    CHECK(c.tp == 1);
+    CHECK(c.tn == 1);
+    CHECK(c.total() == 2);
+    CHECK(c.mil_lost == 1);
+    CHECK(c.mil_lost_human_failed == 1);
+    const std::string json = SummaryJson(ApplyDecisions(tracks, d, UndecidedRule::kKeep, "d.csv", "t.csv"),
+                                         UndecidedRule::kKeep, ComputeAgreement(c));
+    CHECK(json.find("\"mil_lost\"") != std::string::npos);
+  }
+
   TEST_CASE("labels without a failed column in the tracks are an error naming the tracks file") {
     const auto tracks = ParseTracksCsv("sequence,track_id,frame,cx,cy,w,h\na,1,0,1,1,1,1\n", "nofail.csv");
     const auto d = ParseDecisionsCsv("sequence,track_id,decision,label\na,1,keep,ok\n", "d.csv");

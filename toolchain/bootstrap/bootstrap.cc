@@ -575,13 +575,14 @@ BootstrapResult RunBootstrap(const BootstrapOptions& o, Detector& detector) {
 
 formats::TracksFile ToTracksFile(const BootstrapResult& r) {
   formats::TracksFile file;
-  file.has_score = file.has_class = file.has_failed = file.has_kl = true;
+  file.has_score = file.has_class = file.has_failed = file.has_kl = file.has_lost = true;
   for (const BootTrack& t : r.tracks) {
     formats::Track out;
     out.sequence = r.sequence;
     out.track_id = t.track_id;
     out.cls = t.cls;
     out.failed = t.flagged;
+    out.lost = t.lost;
     out.kl_positive = static_cast<float>(t.verdict.kl_positive);
     out.kl_negative = static_cast<float>(t.verdict.kl_negative);
     for (size_t i = 0; i < t.boxes.size(); ++i) {

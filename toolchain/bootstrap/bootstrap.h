@@ -94,7 +94,8 @@ struct BootstrapResult {
 BootstrapResult RunBootstrap(const BootstrapOptions& o, Detector& detector);
 
 // Tracks CSV of the result (formats/tracks_csv.h): sequence = the video's stem, score = the
-// detection score on every row, class, failed, kl_positive, kl_negative.
+// detection score on every row, class, failed (any selected check, or lost), kl_positive,
+// kl_negative, lost.
 formats::TracksFile ToTracksFile(const BootstrapResult& r);
 
 }  // namespace trajcast::bootstrap

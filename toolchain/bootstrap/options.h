@@ -52,7 +52,10 @@ struct FailureTestParams {
 // The checks beside the paper's KL test (failure_checks.h). A track is flagged when any selected
 // check flags it, or when MIL reports it lost.
 struct FailureChecksParams {
-  bool kl = true, redetect = true, fb = false, still = true;  // --failure-checks kl,redetect,fb,static
+  // Default kl,fb,static: on the synthetic scenes (README.md, "Failure checks") kl+fb had the best F1
+  // (precision 1.00, recall 0.80 against 0.60 for kl alone) and static adds no false alarm there
+  // while it catches the box stuck at the image edge on dashcam_freeway; redetect costs precision.
+  bool kl = true, redetect = false, fb = true, still = true;  // --failure-checks kl,redetect,fb,static
   double redetect_iou = 0.3;   // redetect: failed if no detector box at the end has IoU >= this
   double fb_frac = 0.5;        // fb: failed if |backward end - start box| centres > this x start width
   int still_frames = 10;       // static: the box's motion is measured over the last K frames

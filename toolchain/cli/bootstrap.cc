@@ -20,7 +20,7 @@ namespace {
 
 struct BootstrapCliOptions {
   bootstrap::BootstrapCommand command;
-  std::string classes = "car,bus,truck", min_box = "20x15", frames, failure_checks = "kl,redetect,static";
+  std::string classes = "car,bus,truck", min_box = "20x15", frames, failure_checks = "kl,fb,static";
   bool quiet = false, no_prefetch = false, probe = false;
 };
 

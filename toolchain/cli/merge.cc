@@ -66,7 +66,7 @@ void RunMerge(const MergeOptions& o) {
   const std::string prov_out = o.provenance.empty() ? ProvenancePathFor(o.out) : o.provenance;
 
   formats::TracksFile merged;
-  merged.has_score = merged.has_class = merged.has_failed = merged.has_kl = true;
+  merged.has_score = merged.has_class = merged.has_failed = merged.has_kl = merged.has_lost = true;
   std::map<std::pair<std::string, int64_t>, std::string> owner;  // (sequence, id) -> input
   nlohmann::json sources = nlohmann::json::array();
   struct SequenceInfo {
@@ -88,13 +88,15 @@ void RunMerge(const MergeOptions& o) {
       throw std::runtime_error(path + ": no provenance file '" + prov_path + "' (--require-provenance)");
     }
     for (auto [has, name] : {std::pair{f.has_score, "score"}, std::pair{f.has_class, "class"},
-                             std::pair{f.has_failed, "failed"}, std::pair{f.has_kl, "kl_positive,kl_negative"}}) {
+                             std::pair{f.has_failed, "failed"}, std::pair{f.has_kl, "kl_positive,kl_negative"},
+                             std::pair{f.has_lost, "lost"}}) {
       if (!has) std::fprintf(stderr, "trajcast merge: note: %s has no %s column; the merged file has none\n", path.c_str(), name);
     }
     merged.has_score = merged.has_score && f.has_score;
     merged.has_class = merged.has_class && f.has_class;
     merged.has_failed = merged.has_failed && f.has_failed;
     merged.has_kl = merged.has_kl && f.has_kl;
+    merged.has_lost = merged.has_lost && f.has_lost;
 
     std::map<std::string, std::pair<int64_t, int64_t>> ids;  // per sequence: id range in this file
     size_t rows = 0;

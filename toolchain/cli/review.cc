@@ -74,6 +74,10 @@ void RunReview(const ReviewOptions& o) {
     std::printf("  precision %s  recall %s  F1 %s  accuracy %s  Cohen's kappa %s\n", Value(agreement->precision).c_str(),
                 Value(agreement->recall).c_str(), Value(agreement->f1).c_str(), Value(agreement->accuracy).c_str(),
                 Value(agreement->kappa).c_str());
+    if (c.mil_lost > 0) {
+      std::printf("  %lld labelled track(s) the tracker lost (%lld labelled failed) are left out: flagged without a check\n",
+                  static_cast<long long>(c.mil_lost), static_cast<long long>(c.mil_lost_human_failed));
+    }
   } else if (decisions.has_label) {
     std::printf("review: the label column is empty: no agreement statistics\n");
   }

@@ -1,6 +1,11 @@
 // The report's figures (Fig. 1-5, error against horizon), the failure test and the runtime.
 #include "toolchain/report/report_internal.h"
 
+#include <algorithm>
+#include <array>
+#include <map>
+#include <set>
+
 namespace trajcast::report::internal {
 
 Section Builder::Fig1() {
@@ -224,9 +229,10 @@ Section Builder::FailureTest() {
     s.Text("Positive = tracking failed. A track truly failed when it is unmatched, its vehicle leaves the frame, "
            "its end error exceeds half the truth box width, or its vehicle is on the opposite carriageway "
            "(toolchain/bootstrap/scoring.h). The paper reported 580 flagged against 553 found by a human, without "
-           "precision or recall.");
-    Table t{{"scores", "sequence", "tracks", "matched", "mean centre error px", "median track px", "tp", "fp", "fn", "tn",
-             "precision", "recall", "fps"}, {}};
+           "precision or recall. The KL test is scored on the tracks it judged: a track MIL itself lost is flagged "
+           "without any check and counted apart (MIL lost).");
+    Table t{{"scores", "sequence", "tracks", "matched", "mean centre error px", "median track px", "MIL lost", "KL tp",
+             "fp", "fn", "tn", "precision", "recall", "fps"}, {}};
     long long tp = 0, fp = 0, fn = 0, tn = 0;
     for (const auto& sc : in_.scores) {
       const Json& f = sc.j["failure_test"];
@@ -236,19 +242,56 @@ Section Builder::FailureTest() {
       tn += f.value("tn", 0LL);
       t.rows.push_back({Rel(sc.path, html_dir_), Str(sc.j, {"sequence"}), Num(sc.j, {"tracks"}, 0), Num(sc.j, {"matched"}, 0),
                         Num(sc.j, {"mean_centre_error_px"}, 2), Num(sc.j, {"median_track_error_px"}, 2),
-                        Num(f, {"tp"}, 0), Num(f, {"fp"}, 0), Num(f, {"fn"}, 0), Num(f, {"tn"}, 0),
+                        Num(sc.j, {"mil_lost", "tracks"}, 0, "not counted"), Num(f, {"tp"}, 0), Num(f, {"fp"}, 0), Num(f, {"fn"}, 0), Num(f, {"tn"}, 0),
                         Num(f, {"precision"}, 2, "undefined"), Num(f, {"recall"}, 2, "undefined"), Num(sc.j, {"fps"}, 1)});
     }
-    t.rows.push_back({"all", "", "", "", "", "", Int(tp), Int(fp), Int(fn), Int(tn),
+    t.rows.push_back({"all", "", "", "", "", "", "", Int(tp), Int(fp), Int(fn), Int(tn),
                       tp + fp ? Fmt(double(tp) / double(tp + fp), 2) : "undefined",
                       tp + fn ? Fmt(double(tp) / double(tp + fn), 2) : "undefined", ""});
     s.Add(std::move(t));
+    // Each check and every combination, summed over the score files that ran it (scoring.h).
+    std::vector<std::string> names;
+    std::map<std::string, std::array<long long, 5>> sum;  // tp fp fn tn files
+    std::set<std::string> selected;
+    for (const auto& sc : in_.scores) {
+      if (!sc.j.contains("combinations") || !sc.j["combinations"].is_object()) continue;
+      if (sc.j.contains("failure_checks") && sc.j["failure_checks"].is_string()) {
+        std::string sel = sc.j["failure_checks"].get<std::string>();
+        for (char& ch : sel) ch = ch == ',' ? '+' : ch;
+        selected.insert(sel);
+      }
+      for (const auto& [name, c] : sc.j["combinations"].items()) {
+        if (!sum.count(name)) names.push_back(name);
+        auto& a = sum[name];
+        a[0] += c.value("tp", 0LL), a[1] += c.value("fp", 0LL), a[2] += c.value("fn", 0LL), a[3] += c.value("tn", 0LL);
+        a[4] += 1;
+      }
+    }
+    if (!names.empty()) {
+      std::stable_sort(names.begin(), names.end(), [](const std::string& a, const std::string& b) {
+        return std::count(a.begin(), a.end(), '+') < std::count(b.begin(), b.end(), '+');
+      });
+      Table c{{"checks", "score files", "tp", "fp", "fn", "tn", "precision", "recall", "F1", "selected"}, {}};
+      for (const std::string& n : names) {
+        const auto& a = sum[n];
+        const double p = a[0] + a[1] ? double(a[0]) / double(a[0] + a[1]) : -1;
+        const double r = a[0] + a[2] ? double(a[0]) / double(a[0] + a[2]) : -1;
+        c.rows.push_back({n, Int(a[4]), Int(a[0]), Int(a[1]), Int(a[2]), Int(a[3]), p < 0 ? "undefined" : Fmt(p, 2),
+                          r < 0 ? "undefined" : Fmt(r, 2), p + r > 0 ? Fmt(2 * p * r / (p + r), 2) : "undefined",
+                          selected.count(n) ? "yes" : ""});
+      }
+      s.Add(std::move(c), "Each failure check alone and every combination (a track flagged if any check of the "
+                          "combination flags it), on the tracks MIL did not lose, summed over the scenes "
+                          "(toolchain/bootstrap/failure_checks.h; selected = the run's --failure-checks):");
+    }
   }
   if (!in_.review_stats.empty()) {
-    Table t{{"review", "tracks", "kept", "dropped", "labelled", "tp", "fp", "fn", "tn", "precision", "recall", "kappa"}, {}};
+    Table t{{"review", "tracks", "kept", "dropped", "labelled", "tracker lost", "tp", "fp", "fn", "tn", "precision", "recall",
+             "kappa"}, {}};
     for (const auto& rs : in_.review_stats) {
       t.rows.push_back({Rel(rs.path, html_dir_), Num(rs.j, {"tracks"}, 0), Num(rs.j, {"kept"}, 0), Num(rs.j, {"dropped"}, 0),
-                        Num(rs.j, {"labelled"}, 0), Num(rs.j, {"confusion", "tp"}, 0), Num(rs.j, {"confusion", "fp"}, 0),
+                        Num(rs.j, {"labelled"}, 0), Num(rs.j, {"mil_lost", "labelled"}, 0, "not counted"),
+                        Num(rs.j, {"confusion", "tp"}, 0), Num(rs.j, {"confusion", "fp"}, 0),
                         Num(rs.j, {"confusion", "fn"}, 0), Num(rs.j, {"confusion", "tn"}, 0),
                         Num(rs.j, {"precision"}, 2, "undefined"), Num(rs.j, {"recall"}, 2, "undefined"),
                         Num(rs.j, {"kappa"}, 2, "undefined")});

@@ -39,15 +39,20 @@ Confusion CompareWithLabels(const formats::TracksFile& tracks, const DecisionsFi
   if (!tracks.has_failed) {
     throw std::runtime_error(tracks_name + ": has no 'failed' column, so the automatic test cannot be compared with the labels");
   }
-  std::map<std::pair<std::string, int64_t>, bool> failed_of;
-  for (const formats::Track& t : tracks.tracks) failed_of[{t.sequence, t.track_id}] = t.failed;
+  std::map<std::pair<std::string, int64_t>, std::pair<bool, bool>> failed_of;  // (failed, lost)
+  for (const formats::Track& t : tracks.tracks) failed_of[{t.sequence, t.track_id}] = {t.failed, t.lost};
   for (const DecisionRow& row : decisions.rows) {
     if (!row.human_failed) continue;
     const auto it = failed_of.find({row.sequence, row.track_id});
     if (it == failed_of.end()) {
       throw std::runtime_error("track " + TrackName(row.sequence, row.track_id) + " is not in " + tracks_name);
     }
-    const bool automatic = it->second, human = *row.human_failed;
+    const bool automatic = it->second.first, human = *row.human_failed;
+    if (it->second.second) {  // the tracker's own loss: no check judged it
+      ++c.mil_lost;
+      c.mil_lost_human_failed += human ? 1 : 0;
+      continue;
+    }
     if (automatic && human) ++c.tp;
     if (automatic && !human) ++c.fp;
     if (!automatic && human) ++c.fn;
@@ -75,6 +80,8 @@ std::string SummaryJson(const ApplyResult& applied, UndecidedRule rule, const st
     j["f1"] = value(agreement->f1);
     j["accuracy"] = value(agreement->accuracy);
     j["kappa"] = value(agreement->kappa);
+    j["mil_lost"] = {{"labelled", c.mil_lost}, {"human_failed", c.mil_lost_human_failed},
+                     {"note", "tracks the tracker lost: flagged automatically, left out of the table"}};
   }
   return j.dump(2) + "\n";
 }

@@ -19,6 +19,9 @@ struct Confusion {
   int64_t fp = 0;  // automatic failed, human ok
   int64_t fn = 0;  // automatic ok, human failed
   int64_t tn = 0;  // automatic ok, human ok
+  // Labelled tracks the tracker itself lost (tracks CSV `lost`): flagged without any check having
+  // judged them, so they are left out of the table (a free true positive otherwise) and counted here.
+  int64_t mil_lost = 0, mil_lost_human_failed = 0;
   int64_t total() const { return tp + fp + fn + tn; }
 };
 
@@ -33,14 +36,15 @@ struct Agreement {
 };
 Agreement ComputeAgreement(const Confusion& c);
 
-// Compares the `failed` flag of every labelled track with its label. Throws if labels exist but
+// Compares the `failed` flag of every labelled track with its label, leaving out the tracks the
+// tracker lost (`lost` column; counted in mil_lost). Throws if labels exist but
 // tracks.csv has no `failed` column.
 Confusion CompareWithLabels(const formats::TracksFile& tracks, const DecisionsFile& decisions,
                             const std::string& tracks_name);
 
 // {"tracks", "kept", "dropped", "undecided", "undecided_rule", "labelled", and when labels exist
 // "positive_class": "failed", "confusion": {tp, fp, fn, tn}, "precision", "recall", "f1", "accuracy",
-// "kappa" (null when undefined)}, pretty-printed.
+// "kappa" (null when undefined), "mil_lost": {"labelled", "human_failed"}}, pretty-printed.
 std::string SummaryJson(const ApplyResult& applied, UndecidedRule rule, const std::optional<Agreement>& agreement);
 
 }  // namespace trajcast::review

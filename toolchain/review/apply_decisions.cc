@@ -30,6 +30,7 @@ ApplyResult ApplyDecisions(const formats::TracksFile& tracks, const DecisionsFil
   r.clean.has_class = tracks.has_class;
   r.clean.has_failed = tracks.has_failed;
   r.clean.has_kl = tracks.has_kl;
+  r.clean.has_lost = tracks.has_lost;
   for (const formats::Track& t : tracks.tracks) {
     const auto it = decision_of.find({t.sequence, t.track_id});
     bool keep = rule == UndecidedRule::kKeep;
