@@ -280,7 +280,7 @@ TEST_SUITE("bootstrap.pipeline") {
     REQUIRE(r.warnings.size() == 1);
     CHECK(r.warnings[0].find("shorter than one window") != std::string::npos);
     CHECK(trajcast::formats::FormatTracksCsv(tb::ToTracksFile(r)) ==
-          "sequence,track_id,frame,cx,cy,w,h,score,class,failed,kl_positive,kl_negative\n");
+          "sequence,track_id,frame,cx,cy,w,h,score,class,failed,kl_positive,kl_negative,lost\n");
   }
 
   TEST_CASE("the shared 38-frame clip is shorter than one 51-frame window") {
