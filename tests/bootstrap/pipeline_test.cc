@@ -258,15 +258,15 @@ TEST_SUITE("bootstrap.pipeline") {
     o.review_dir = (dir / "review").string();
     const tb::BootstrapResult r = tb::RunBootstrap(o, *det);
     REQUIRE(r.tracks.size() == 2);
-    int pngs = 0;
+    int images = 0;
     for (const auto& e : fs::directory_iterator(o.review_dir)) {
-      CHECK(e.path().extension() == ".png");
+      CHECK(e.path().extension() == ".jpg");
       const cv::Mat img = cv::imread(e.path().string());
       CHECK_FALSE(img.empty());
-      ++pngs;
+      ++images;
     }
-    CHECK(pngs == 3);
-    const cv::Mat sheet = cv::imread((fs::path(o.review_dir) / "frames_w0_t0.png").string());
+    CHECK(images == 3);
+    const cv::Mat sheet = cv::imread((fs::path(o.review_dir) / "frames_w0_t0.jpg").string());
     CHECK(sheet.cols == 960);
   }
 

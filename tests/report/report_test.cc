@@ -47,7 +47,9 @@ void CheckSelfContained(const std::string& html) {
   int n = 0;
   for (auto it = std::sregex_iterator(html.begin(), html.end(), attr); it != std::sregex_iterator(); ++it) {
     const std::string v = (*it)[2].str();
-    CHECK_MESSAGE((v.rfind("data:image/png;base64,", 0) == 0 || v.rfind("#", 0) == 0), v.substr(0, 60));
+    CHECK_MESSAGE((v.rfind("data:image/png;base64,", 0) == 0 || v.rfind("data:image/jpeg;base64,", 0) == 0 ||
+                   v.rfind("#", 0) == 0),
+                  v.substr(0, 60));
     ++n;
   }
   CHECK(html.find("http://") == std::string::npos);
@@ -172,24 +174,30 @@ TEST_CASE("the review page embeds every track's strip, shows the automatic flag 
   Write(d / "tracks.csv",
         "sequence,track_id,frame,cx,cy,w,h,failed,kl_positive,kl_negative\n"
         "clip,0,0,10,20,5,5,0,0.1,0.9\nclip,0,1,11,21,5,5,0,0.1,0.9\n"
-        "clip,1,0,30,20,5,5,1,0.8,0.2\n");
-  Write(d / "review" / "clip_w0_t0.png", SmallPng());
+        "clip,1,0,30,20,5,5,1,0.8,0.2\n"
+        "clip,2,0,50,20,5,5,0,0.1,0.9\n");
+  Write(d / "review" / "clip_w0_t0.png", SmallPng());  // older bootstraps wrote PNG strips
+  // bootstrap writes JPEG strips now: embedded as image/jpeg (bytes start with the JPEG SOI marker).
+  Write(d / "review" / "clip_w0_t2.jpg", std::string("\xff\xd8\xff\xe0\x00\x10JFIF\x00", 11));
+  Write(d / "review" / "clip_w0_t2.txt", "not a strip");
   const ReviewPageStats s = WriteReviewPage((d / "tracks.csv").string(), (d / "review").string(), (d / "review.html").string());
-  CHECK(s.tracks == 2);
-  CHECK(s.with_strip == 1);
+  CHECK(s.tracks == 3);
+  CHECK(s.with_strip == 2);
   CHECK(s.flagged == 1);
   const std::string html = ReadFileText((d / "review.html").string());
   CheckSelfContained(html);
   CHECK(html.find("data:image/png;base64,") != std::string::npos);
+  CHECK(html.find("data:image/jpeg;base64,/9j/") != std::string::npos);
   CHECK(html.find("sequence,track_id,decision,label") != std::string::npos);
   CHECK(html.find("window.trajcastReview") != std::string::npos);
-  // The embedded data is valid JSON with both tracks.
+  // The embedded data is valid JSON with every track; the one without a strip has no image.
   const size_t a = html.find("<script type=\"application/json\" id=\"data\">");
   REQUIRE(a != std::string::npos);
   const size_t b = html.find("</script>", a);
   const auto j = nlohmann::json::parse(html.substr(a + 42, b - a - 42));
-  CHECK(j["tracks"].size() == 2);
+  CHECK(j["tracks"].size() == 3);
   CHECK(j["tracks"][1]["failed"] == true);
   CHECK_FALSE(j["tracks"][1].contains("img"));
+  CHECK(j["tracks"][2]["img"].get<std::string>().rfind("data:image/jpeg;base64,", 0) == 0);
   fs::remove_all(d);
 }

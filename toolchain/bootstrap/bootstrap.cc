@@ -445,13 +445,13 @@ BootstrapResult RunBootstrap(const BootstrapOptions& o, Detector& detector) {
         for (size_t i = first_new; i < r.tracks.size(); ++i) {
           const BootTrack& t = r.tracks[i];
           window_tracks.push_back(&t);
-          WritePngAtomically((std::filesystem::path(o.review_dir) /
-                              (r.sequence + "_w" + std::to_string(t.window) + "_t" + std::to_string(t.track_id) + ".png"))
+          WriteImageAtomically((std::filesystem::path(o.review_dir) / (r.sequence + "_w" + std::to_string(t.window) +
+                                                                     "_t" + std::to_string(t.track_id) + kSheetExtension))
                                  .string(),
                              RenderTrackSheet(r.sequence, t, wf));
         }
-        WritePngAtomically(
-            (std::filesystem::path(o.review_dir) / (r.sequence + "_w" + std::to_string(wf.window) + ".png")).string(),
+        WriteImageAtomically(
+            (std::filesystem::path(o.review_dir) / (r.sequence + "_w" + std::to_string(wf.window) + kSheetExtension)).string(),
             RenderWindowStrip(r.sequence, window_tracks, wf));
         wf = WindowFrames();
         r.seconds_review += Seconds(tr, Clock::now());

@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <filesystem>
 #include <stdexcept>
 
 #include "formats/atomic_file.h"
@@ -146,11 +147,15 @@ cv::Mat RenderWindowStrip(const std::string& sequence, const std::vector<const B
   return out;
 }
 
-void WritePngAtomically(const std::string& path, const cv::Mat& image) {
+void WriteImageAtomically(const std::string& path, const cv::Mat& image) {
   formats::PendingFile pending(path);
   bool ok = false;
   try {
-    ok = cv::imwrite(pending.temp_path(), image);
+    // JPEG at quality 85 (the sheets are photographs with thin lines and text: this keeps both legible at
+    // about a tenth of the PNG's size); other formats with OpenCV's defaults.
+    const std::vector<int> jpeg = {cv::IMWRITE_JPEG_QUALITY, kSheetJpegQuality, cv::IMWRITE_JPEG_OPTIMIZE, 1};
+    const bool is_jpeg = std::filesystem::path(path).extension() == kSheetExtension;
+    ok = cv::imwrite(pending.temp_path(), image, is_jpeg ? jpeg : std::vector<int>());
   } catch (const cv::Exception& e) {
     throw std::runtime_error("cannot write image '" + path + "': " + e.what());
   }

@@ -1,11 +1,12 @@
 // Review output (`--review DIR`), so a person can judge each track quickly:
-//   DIR/<sequence>_w<window>_t<track>.png   contact sheet per track: crops (with context) at the
+//   DIR/<sequence>_w<window>_t<track>.jpg   contact sheet per track: crops (with context) at the
 //       first, middle and last frame of the window, the path drawn on the first frame (start box
 //       green, end box red, the failure test's neighbour crops thin grey), the automatic verdict
 //       and both KL divergences;
-//   DIR/<sequence>_w<window>.png            strip of 6 evenly spaced frames of the window with
+//   DIR/<sequence>_w<window>.jpg            strip of 6 evenly spaced frames of the window with
 //       every track's box and id.
-// Files are written atomically (PendingFile + cv::imwrite).
+// Files are JPEG (quality kSheetJpegQuality; PNG sheets made a demo's review folders ~100 MB), written
+// atomically (PendingFile + cv::imwrite).
 #ifndef TRAJCAST_TOOLCHAIN_BOOTSTRAP_CONTACT_SHEET_H_
 #define TRAJCAST_TOOLCHAIN_BOOTSTRAP_CONTACT_SHEET_H_
 
@@ -36,8 +37,12 @@ cv::Mat RenderTrackSheet(const std::string& sequence, const BootTrack& t, const 
 cv::Mat RenderWindowStrip(const std::string& sequence, const std::vector<const BootTrack*>& tracks,
                           const WindowFrames& w);
 
-// Writes an image atomically; throws std::runtime_error naming the path on failure.
-void WritePngAtomically(const std::string& path, const cv::Mat& image);
+inline constexpr const char* kSheetExtension = ".jpg";
+inline constexpr int kSheetJpegQuality = 85;
+
+// Writes an image atomically, in the format its extension names (.jpg at kSheetJpegQuality); throws
+// std::runtime_error naming the path on failure.
+void WriteImageAtomically(const std::string& path, const cv::Mat& image);
 
 }  // namespace trajcast::bootstrap
 

@@ -7,7 +7,7 @@
 // - a firmware_sim report: JSON with latency_us and heap_allocations_after_init;
 // - bootstrap scores against a synthetic scene's truth: *.scores.json with failure_test;
 // - `trajcast review --json` statistics: JSON with kept, dropped and undecided_rule;
-// - bootstrap review folders: <seq>_w<k>.png (window sheets) and <seq>_w<k>_t<id>.png (strips);
+// - bootstrap review folders: <seq>_w<k>.jpg (window sheets) and <seq>_w<k>_t<id>.jpg (strips; .png accepted);
 // - tracks CSVs (header sequence,track_id,frame,...), except a synthetic scene's truth/boxes;
 // - synthetic scenes: scene.json; model files: *.tcm; inspect output: *inspect*.txt;
 // - the demo's log of commands: commands.tsv (command, seconds, exit code, tab-separated).

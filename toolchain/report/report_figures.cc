@@ -31,7 +31,7 @@ Section Builder::Fig1() {
       if (tr.failed) failed.insert({tr.sequence, tr.track_id});
     }
   }
-  static const std::regex strip_re(R"(^(.*)_w(\d+)_t(\d+)\.png$)");
+  static const std::regex strip_re(R"(^(.*)_w(\d+)_t(\d+)\.(jpg|png)$)");
   std::vector<fs::path> bad, good;
   for (const auto& p : ok) {
     std::smatch m;

@@ -34,7 +34,8 @@ void Classify(const fs::path& p, Inputs* in, std::set<fs::path>* seen) {
   if (!seen->insert(ec ? p : canon).second) return;
   const std::string name = p.filename().string();
   const std::string ext = p.extension().string();
-  static const std::regex strip_re(R"(^(.*)_w(\d+)_t(\d+)\.png$)"), sheet_re(R"(^(.*)_w(\d+)\.png$)");
+  static const std::regex strip_re(R"(^(.*)_w(\d+)_t(\d+)\.(jpg|png)$)"),
+      sheet_re(R"(^(.*)_w(\d+)\.(jpg|png)$)");
   if (ext == ".json") {
     if (fs::file_size(p, ec) > (64u << 20)) return;
     Json j;
@@ -63,7 +64,7 @@ void Classify(const fs::path& p, Inputs* in, std::set<fs::path>* seen) {
       return;
     }
     in->used.push_back(p.string());
-  } else if (ext == ".png") {
+  } else if (ext == ".png" || ext == ".jpg") {
     std::smatch m;
     if (std::regex_match(name, m, strip_re)) {
       auto& d = in->reviews[p.parent_path()];

@@ -35,7 +35,7 @@ std::string RenderHtml(const std::string& title, const std::vector<Section>& sec
         case Block::Kind::kNotRun: h += "<p class=\"notrun\">not run: " + HtmlEscape(b.text) + "</p>\n"; break;
         case Block::Kind::kPre: h += "<pre>" + HtmlEscape(b.text) + "</pre>\n"; break;
         case Block::Kind::kFigure:
-          h += "<figure><img alt=\"" + HtmlEscape(b.text) + "\" src=\"" + DataUri("image/png", b.png) +
+          h += "<figure><img alt=\"" + HtmlEscape(b.text) + "\" src=\"" + DataUri(ImageMime(b.png), b.png) +
                "\"><figcaption>" + HtmlEscape(b.text) + "</figcaption></figure>\n";
           break;
         case Block::Kind::kTable: {

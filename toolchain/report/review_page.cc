@@ -176,10 +176,10 @@ ReviewPageStats WriteReviewPage(const std::string& tracks_csv, const std::string
                                 const std::string& out_html) {
   const std::string text = ReadFileText(tracks_csv);
   const formats::TracksFile file = formats::ParseTracksCsv(text, tracks_csv);
-  // Strips as `trajcast bootstrap --review` names them: <sequence>_w<k>_t<id>.png.
+  // Strips as `trajcast bootstrap --review` names them: <sequence>_w<k>_t<id>.jpg (.png before 2026-12-16).
   std::map<std::pair<std::string, int64_t>, fs::path> strips;
   if (!strips_dir.empty() && fs::is_directory(strips_dir)) {
-    const std::regex name(R"(^(.*)_w(\d+)_t(\d+)\.png$)");
+    const std::regex name(R"(^(.*)_w(\d+)_t(\d+)\.(jpg|png)$)");
     for (const auto& e : fs::directory_iterator(strips_dir)) {
       std::smatch m;
       const std::string f = e.path().filename().string();
@@ -195,7 +195,8 @@ ReviewPageStats WriteReviewPage(const std::string& tracks_csv, const std::string
                         {"last_frame", t.observations.empty() ? 0 : t.observations.back().frame}};
     const auto it = strips.find({t.sequence, t.track_id});
     if (it != strips.end()) {
-      j["img"] = DataUri("image/png", ReadFileText(it->second.string()));
+      const std::string bytes = ReadFileText(it->second.string());
+      j["img"] = DataUri(ImageMime(bytes), bytes);
       ++stats.with_strip;
     }
     if (t.failed) ++stats.flagged;

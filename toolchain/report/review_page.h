@@ -22,7 +22,7 @@ struct ReviewPageStats {
   size_t bytes = 0;         // size of the page
 };
 
-// Reads tracks_csv (formats/tracks_csv.h) and the strips `<sequence>_w<k>_t<id>.png` of strips_dir
+// Reads tracks_csv (formats/tracks_csv.h) and the strips `<sequence>_w<k>_t<id>.jpg` (or .png) of strips_dir
 // (as `trajcast bootstrap --review DIR` writes them); writes out_html atomically. A track without
 // a strip is listed with "no strip". Throws std::runtime_error naming the file on bad input.
 ReviewPageStats WriteReviewPage(const std::string& tracks_csv, const std::string& strips_dir,

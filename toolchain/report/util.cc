@@ -63,4 +63,8 @@ std::string DataUri(std::string_view mime, std::string_view bytes) {
   return "data:" + std::string(mime) + ";base64," + Base64(bytes);
 }
 
+std::string_view ImageMime(std::string_view bytes) {
+  return bytes.size() >= 3 && bytes.compare(0, 3, "\xff\xd8\xff") == 0 ? "image/jpeg" : "image/png";
+}
+
 }  // namespace trajcast::report

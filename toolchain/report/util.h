@@ -21,6 +21,8 @@ std::string HtmlEscape(std::string_view s);
 std::string Base64(std::string_view bytes);
 // "data:<mime>;base64,..." for embedding.
 std::string DataUri(std::string_view mime, std::string_view bytes);
+// "image/jpeg" for bytes that start like a JPEG (review sheets), else "image/png".
+std::string_view ImageMime(std::string_view bytes);
 // Lower-case hex SHA-256 of the bytes: the project's one implementation (host/sha256.h).
 using host::Sha256Hex;
 
