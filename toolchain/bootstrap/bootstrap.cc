@@ -349,15 +349,15 @@ BootstrapResult RunBootstrap(const BootstrapOptions& o, Detector& detector) {
       for (size_t i = pending_first; i < r.tracks.size(); ++i) {
         const BootTrack& t = r.tracks[i];
         window_tracks.push_back(&t);
-        WritePngAtomically((std::filesystem::path(o.review_dir) /
-                            (r.sequence + "_w" + std::to_string(t.window) + "_t" + std::to_string(t.track_id) + ".png"))
-                               .string(),
-                           RenderTrackSheet(r.sequence, t, pending_wf));
+        WriteImageAtomically((std::filesystem::path(o.review_dir) / (r.sequence + "_w" + std::to_string(t.window) +
+                                                                   "_t" + std::to_string(t.track_id) + kSheetExtension))
+                                 .string(),
+                             RenderTrackSheet(r.sequence, t, pending_wf));
       }
-      WritePngAtomically((std::filesystem::path(o.review_dir) /
-                          (r.sequence + "_w" + std::to_string(pending_wf.window) + ".png"))
-                             .string(),
-                         RenderWindowStrip(r.sequence, window_tracks, pending_wf));
+      WriteImageAtomically((std::filesystem::path(o.review_dir) /
+                            (r.sequence + "_w" + std::to_string(pending_wf.window) + kSheetExtension))
+                               .string(),
+                           RenderWindowStrip(r.sequence, window_tracks, pending_wf));
       pending_wf = WindowFrames();
       r.seconds_review += Seconds(tr, Clock::now());
     }
