@@ -85,7 +85,7 @@ TEST_SUITE("bootstrap.failure_checks") {
     CHECK(tb::ForwardBackwardCheck(start, start, true, p).failed);
   }
 
-  TEST_CASE("static: a stopped box at the image edge or on the moving background fails; a moving box and a "
+  TEST_CASE("static: a stopped box at the image edge or on the moving background fails, a moving box and a "
             "lead car that keeps its place pass") {
     tb::FailureChecksParams p;  // 10 frames, 2 px, change >= 0.5 x scene, scene >= 4
     const int n = 51;

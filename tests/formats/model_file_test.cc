@@ -29,7 +29,7 @@ TEST_SUITE("formats.model_file") {
     CHECK(back.scratch_arena_bytes > 0);
   }
 
-  TEST_CASE("a Conv1D's weight layout (schema 1.2) reads back; files without it read as plain") {
+  TEST_CASE("a Conv1D weight layout (schema 1.2) reads back, files without it read as plain") {
     trajcast::testing::SmallModelOptions o;
     o.filters = {16, 32};
     auto spec = trajcast::testing::SmallModel(o);

@@ -251,7 +251,7 @@ TEST_SUITE("train.run") {
     fs::remove_all(dir);
   }
 
-  TEST_CASE("an ensemble of seeds averages its members; the checkpoint export reads is the best-validation member") {
+  TEST_CASE("an ensemble of seeds averages its members, the checkpoint export reads is the best-validation member") {
     const fs::path dir = TempDir("ensemble");
     const std::string tracks = WriteSyntheticTracks(dir);
     std::ostringstream log;

@@ -78,6 +78,11 @@ void RunMerge(const MergeOptions& o) {
   };
   std::map<std::string, SequenceInfo> sequences;
 
+  // An optional column is kept only if every input has it; say so when one input drops it.
+  constexpr size_t kOptionalColumns = 5;
+  const char* const column_names[kOptionalColumns] = {"score", "class", "failed", "kl_positive,kl_negative", "lost"};
+  bool column_seen[kOptionalColumns] = {};
+  std::string column_missing_in[kOptionalColumns];
   for (const std::string& path : o.inputs) {
     formats::TracksFile f = formats::ReadTracksCsv(path);
     const std::string prov_path = ProvenancePathFor(path);
@@ -87,10 +92,13 @@ void RunMerge(const MergeOptions& o) {
     } else if (o.require_provenance) {
       throw std::runtime_error(path + ": no provenance file '" + prov_path + "' (--require-provenance)");
     }
-    for (auto [has, name] : {std::pair{f.has_score, "score"}, std::pair{f.has_class, "class"},
-                             std::pair{f.has_failed, "failed"}, std::pair{f.has_kl, "kl_positive,kl_negative"},
-                             std::pair{f.has_lost, "lost"}}) {
-      if (!has) std::fprintf(stderr, "trajcast merge: note: %s has no %s column; the merged file has none\n", path.c_str(), name);
+    const bool has[kOptionalColumns] = {f.has_score, f.has_class, f.has_failed, f.has_kl, f.has_lost};
+    for (size_t c = 0; c < kOptionalColumns; ++c) {
+      if (has[c]) {
+        column_seen[c] = true;
+      } else if (column_missing_in[c].empty()) {
+        column_missing_in[c] = path;
+      }
     }
     merged.has_score = merged.has_score && f.has_score;
     merged.has_class = merged.has_class && f.has_class;
@@ -148,6 +156,12 @@ void RunMerge(const MergeOptions& o) {
     for (const auto& [s, range] : ids) seqs[s] = {{"track_ids", {range.first, range.second}}};
     src["sequences"] = seqs;
     sources.push_back(src);
+  }
+  for (size_t c = 0; c < kOptionalColumns; ++c) {
+    if (column_seen[c] && !column_missing_in[c].empty()) {
+      std::fprintf(stderr, "trajcast merge: note: %s has no %s column, so the merged file has none\n",
+                   column_missing_in[c].c_str(), column_names[c]);
+    }
   }
 
   std::sort(merged.tracks.begin(), merged.tracks.end(), [](const formats::Track& a, const formats::Track& b) {
