@@ -1,9 +1,11 @@
 #include "formats/atomic_file.h"
 
+#include <signal.h>
 #include <unistd.h>
 
 #include <cerrno>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -29,6 +31,24 @@ std::runtime_error Error(const std::string& what, const std::string& path) {
 }
 
 }  // namespace
+
+size_t RemoveStaleTemporaries(const std::string& dir) {
+  std::error_code ec;
+  size_t removed = 0;
+  for (const fs::directory_entry& e : fs::directory_iterator(dir, ec)) {
+    const std::string name = e.path().filename().string();
+    const size_t at = name.find(".tmp-");
+    if (name.empty() || name[0] != '.' || at == std::string::npos || !e.is_regular_file(ec)) continue;
+    const char* digits = name.c_str() + at + 5;
+    char* end = nullptr;
+    const long pid = std::strtol(digits, &end, 10);
+    if (end == digits || *end != '-' || pid <= 0) continue;
+    // Alive (or not ours to signal): keep. ESRCH: nobody will ever commit it.
+    if (::kill(static_cast<pid_t>(pid), 0) == 0 || errno != ESRCH) continue;
+    if (fs::remove(e.path(), ec)) ++removed;
+  }
+  return removed;
+}
 
 void WriteFileAtomically(const std::string& path, std::string_view bytes) {
   PendingFile pending(path);

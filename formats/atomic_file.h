@@ -36,6 +36,11 @@ class PendingFile {
   bool committed_ = false;
 };
 
+// Removes the temporaries that writers killed before Commit() (SIGKILL, power loss) left in dir:
+// files named ".name.tmp-PID-N.ext" whose PID is no longer a running process. Returns how many.
+// Files of a live writer, and every other file, are left alone.
+size_t RemoveStaleTemporaries(const std::string& dir);
+
 // Reads a whole file; throws std::runtime_error naming the path if it cannot.
 std::vector<uint8_t> ReadFileBytes(const std::string& path);
 

@@ -1,14 +1,19 @@
 #include <doctest/doctest.h>
 
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <filesystem>
 #include <fstream>
 #include <stdexcept>
+#include <string>
 
 #include "formats/atomic_file.h"
 
 namespace fs = std::filesystem;
 using trajcast::formats::PendingFile;
 using trajcast::formats::ReadFileBytes;
+using trajcast::formats::RemoveStaleTemporaries;
 using trajcast::formats::WriteFileAtomically;
 
 namespace {
@@ -64,5 +69,22 @@ TEST_SUITE("formats.atomic_file") {
     } catch (const std::runtime_error& e) {
       CHECK(std::string(e.what()).find("'/nonexistent_dir_for_trajcast/model.tcm'") != std::string::npos);
     }
+  }
+  TEST_CASE("temporaries of a killed writer are removed, a live writer's and other files are kept") {
+    const fs::path d = FreshDir("trajcast_atomic_stale");
+    const pid_t child = ::fork();
+    if (child == 0) ::_exit(0);
+    REQUIRE(child > 0);
+    int status = 0;
+    REQUIRE(::waitpid(child, &status, 0) == child);  // reaped: its PID names no process now
+    auto touch = [&](const std::string& name) { std::ofstream(d / name) << "x"; };
+    touch(".model.tmp-" + std::to_string(child) + "-42.ckpt");    // the dead writer's: goes
+    touch(".model.tmp-" + std::to_string(::getpid()) + "-7.ckpt");  // ours, still writing: stays
+    touch("model.ckpt");                                             // a real output: stays
+    touch(".notes.tmp-abc.txt");                                     // not the writer's pattern
+    CHECK(RemoveStaleTemporaries(d.string()) == 1);
+    CHECK(!fs::exists(d / (".model.tmp-" + std::to_string(child) + "-42.ckpt")));
+    CHECK(FilesIn(d) == 3);
+    CHECK(RemoveStaleTemporaries((d / "missing").string()) == 0);
   }
 }

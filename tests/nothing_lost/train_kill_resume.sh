@@ -18,7 +18,7 @@ cd "$WORK" || exit 1
   done; done
 } > tracks.csv
 # Small and deterministic: one thread, a tiny CNN, no early stop, no paper row, no plots.
-EPOCHS=40
+EPOCHS=200  # about 10 ms each here: enough for the kills to land between checkpoints
 ARGS=(--tracks tracks.csv --strategy joint --epochs $EPOCHS --patience 100 --filters 8,8 --dense 16
       --threads 1 --no-paper-row --no-plots)
 
@@ -54,18 +54,28 @@ check_whole() {
   fi
 }
 
-epochs_done() {  # the checkpoint header's epochs_done ("-" before the first checkpoint)
+epochs_done() {  # the checkpoint header's epochs_done ("-" before the first checkpoint); fast enough to poll
   [[ -e "$1" ]] || { echo "-"; return; }
-  python3 -c 'import json,struct,sys; b=open(sys.argv[1],"rb").read(); n=struct.unpack("<Q",b[8:16])[0]; print(json.loads(b[16:16+n])["epochs_done"])' "$1"
+  local e
+  e=$(head -c 4096 "$1" | grep -ao '"epochs_done": *[0-9]*' | head -n 1 | grep -o '[0-9]*$')
+  echo "${e:--}"
 }
 
-# Kill the resumable run at random points (45-95 % of a whole run's time after each start, later each time), resuming each time.
+# Kill the resumable run at points spread over the training: each round waits until the checkpoint
+# holds a later epoch (k of KILLS+1 parts of the run), then a random 0-90 ms more (so some kills land
+# inside a checkpoint write), and sends SIGKILL; the next round resumes. Progress, not wall time,
+# picks the points, so a loaded machine moves them only by those milliseconds.
 kills=0 resumed_epochs=()
 for k in $(seq 1 "$KILLS"); do
-  delay=$(echo "scale=3; $seconds_per_run * (0.3 + 0.15 * $k + 0.02 * ($RANDOM % 5))" | bc)
+  target=$((EPOCHS * k / (KILLS + 1)))
   "$T" train "${ARGS[@]}" --seed 3 --out r --resume > /dev/null 2>&1 &
   pid=$!
-  sleep "$delay"
+  while kill -0 "$pid" 2> /dev/null; do
+    e=$(epochs_done r/cnn_joint.ckpt 2> /dev/null)
+    [[ "$e" =~ ^[0-9]+$ ]] && (( e >= target )) && break
+    sleep 0.02
+  done
+  sleep "0.0$((RANDOM % 10))"
   if kill -KILL "$pid" 2> /dev/null; then kills=$((kills + 1)); fi
   wait "$pid" 2> /dev/null
   check_whole r
@@ -73,15 +83,17 @@ for k in $(seq 1 "$KILLS"); do
   resumed_epochs+=("$done_epochs")
 done
 echo "ok   $kills SIGKILLs at random points; after each, every output whole; epochs done at the kills: ${resumed_epochs[*]}"
-[[ $kills -ge 2 ]] || fail "only $kills of $KILLS runs were still going when killed (the machine is fast: raise EPOCHS)"
+[[ $kills -ge 2 ]] || fail "only $kills of $KILLS runs were still going when killed"
 mid=0
 for e in "${resumed_epochs[@]}"; do [[ "$e" =~ ^[0-9]+$ ]] && (( e > 0 && e < EPOCHS )) && mid=$((mid + 1)); done
 (( mid >= 1 )) || fail "no kill landed between two checkpoints (epochs done: ${resumed_epochs[*]})"
 leftover=$(find r -name '.*.tmp-*' 2> /dev/null | wc -l)
-echo "note: $leftover temporary file(s) of killed writes left in the run folder (hidden, never read)"
+echo "ok   $leftover temporary file(s) of killed writes in the run folder before the final resume"
 
 # Resume to the end: the model is the uninterrupted run's, byte for byte.
 train --out r --seed 3 --resume || fail "the final --resume failed"
 export_model r r.tcm || fail "export of the resumed run failed"
+left=$(find r -name '.*.tmp-*' 2> /dev/null | wc -l)
+(( left == 0 )) || fail "$left temporary file(s) of the killed runs are still in the run folder after --resume"
 cmp -s a.tcm r.tcm || fail "the killed-and-resumed run's model differs from the uninterrupted run's"
 echo "ok   killed $kills times and resumed: the model file equals the uninterrupted run's"

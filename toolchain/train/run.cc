@@ -307,6 +307,7 @@ Json RunTrain(const TrainSettings& s, std::ostream& out) {
 
   // The run directory: refuse to mix runs.
   formats::EnsureDirectory(s.out);
+  formats::RemoveStaleTemporaries(s.out);  // what a killed earlier run left half-written
   const std::string run_path = (fs::path(s.out) / "run.json").string();
   if (fs::exists(run_path)) {
     if (s.resume) {
