@@ -222,6 +222,36 @@ std::string JsonString(const std::string& s) {
   return o + "\"";
 }
 
+// The machine's own jitter at a given duration: a scalar loop with no memory traffic, calibrated
+// to median_us, timed like a row. Its p99 / median is the floor any code of that length sees here
+// (interrupts, the hypervisor taking the vCPU): a row at the floor has no jitter of its own.
+double JitterFloor(double median_us, int samples) {
+  volatile double sink = 0;
+  auto loop = [&](long reps) {
+    double x = 0;
+    for (long j = 0; j < reps; ++j) x += static_cast<double>(j) * 1e-9;
+    sink = sink + x;
+  };
+  auto time_us = [&](long reps) {
+    const auto t0 = Clock::now();
+    loop(reps);
+    return std::chrono::duration<double, std::micro>(Clock::now() - t0).count();
+  };
+  long reps = 1000;
+  for (int i = 0; i < 30; ++i) {  // scale reps until the loop's median matches the row's
+    std::vector<double> probe;
+    for (int j = 0; j < 21; ++j) probe.push_back(time_us(reps));
+    std::nth_element(probe.begin(), probe.begin() + 10, probe.end());
+    const double m = probe[10];
+    if (m > 0.97 * median_us && m < 1.03 * median_us) break;
+    reps = std::max(1L, static_cast<long>(static_cast<double>(reps) * median_us / std::max(m, 0.01)));
+  }
+  std::vector<double> t;
+  for (int i = 0; i < samples; ++i) t.push_back(time_us(reps));
+  const Stats st = Summarise(t);
+  return st.median > 0 ? st.p99 / st.median : 0;
+}
+
 struct Target {
   std::string name;
   uint32_t kernel;
@@ -489,8 +519,10 @@ int Main(int argc, char** argv) {
       Target t{"warm p99 <= 1.5 x median, every trajcast row", k, "", "N/A"};
       if (worst) {
         const double x = worst->stats.p99 / worst->stats.median;
+        const double floor = JitterFloor(worst->stats.median, std::max(worst->stats.n, 2000));
         t.detail = Fmt("worst %.2f", x) + " (" + worst->name + ", " + worst->act + ", " +
-                   std::to_string(worst->vehicles) + " veh)";
+                   std::to_string(worst->vehicles) + " veh); machine floor at that median: " +
+                   Fmt("%.2f", floor) + " (a plain scalar loop of the same length, wall clock)";
         t.result = x <= 1.5 ? "PASS" : "FAIL";
       } else {
         t.detail = "not measured";
