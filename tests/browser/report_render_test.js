@@ -31,7 +31,7 @@ const {launch, fail} = require('./browser');
           .map(e => e.getAttribute('src') || e.getAttribute('href') || e.tagName);
       return {
         images: imgs.length,
-        not_data: imgs.filter(i => !i.getAttribute('src').startsWith('data:image/png;base64,')).map(i => i.getAttribute('src').slice(0, 80)),
+        not_data: imgs.filter(i => !/^data:image\/(png|jpeg);base64,/.test(i.getAttribute('src'))).map(i => i.getAttribute('src').slice(0, 80)),
         broken: imgs.filter(i => !(i.complete && i.naturalWidth > 0)).length,
         refs: refs.filter(r => !(r.startsWith('data:') || r.startsWith('#'))),
         sections: document.querySelectorAll('section').length,
