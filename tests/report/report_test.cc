@@ -6,6 +6,8 @@
 
 #include <unistd.h>
 
+#include <algorithm>
+#include <cctype>
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
@@ -43,14 +45,21 @@ std::string SmallPng() {
 
 // Every src/href in the page is a data URI or an in-page anchor; no URL scheme anywhere else.
 void CheckSelfContained(const std::string& html) {
-  const std::regex attr(R"((src|href)\s*=\s*"([^"]*)\")");
+  // A plain scan, not std::regex: libstdc++'s regex recurses once per character of a match, and a
+  // data URI of a megabyte overflows the stack (it did under ASan).
   int n = 0;
-  for (auto it = std::sregex_iterator(html.begin(), html.end(), attr); it != std::sregex_iterator(); ++it) {
-    const std::string v = (*it)[2].str();
-    CHECK_MESSAGE((v.rfind("data:image/png;base64,", 0) == 0 || v.rfind("data:image/jpeg;base64,", 0) == 0 ||
-                   v.rfind("#", 0) == 0),
-                  v.substr(0, 60));
-    ++n;
+  for (const char* name : {"src", "href"}) {
+    const std::string key = std::string(name) + "=\"";
+    for (size_t at = html.find(key); at != std::string::npos; at = html.find(key, at + 1)) {
+      if (at > 0 && (std::isalnum(static_cast<unsigned char>(html[at - 1])) || html[at - 1] == '-')) continue;
+      const size_t begin = at + key.size(), end = html.find('"', begin);
+      REQUIRE(end != std::string::npos);
+      const std::string v = html.substr(begin, std::min<size_t>(end - begin, 64));
+      CHECK_MESSAGE((v.rfind("data:image/png;base64,", 0) == 0 || v.rfind("data:image/jpeg;base64,", 0) == 0 ||
+                     v.rfind("#", 0) == 0),
+                    v.substr(0, 60));
+      ++n;
+    }
   }
   CHECK(html.find("http://") == std::string::npos);
   CHECK(html.find("https://") == std::string::npos);
