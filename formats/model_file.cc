@@ -194,6 +194,15 @@ ModelSpec ParseModelFile(const std::vector<uint8_t>& bytes) {
             ls.window_left = f->window_left();
             if (f->kernel_of_step()) ls.kernel_of_step.assign(f->kernel_of_step()->begin(), f->kernel_of_step()->end());
             ls.weight_type = static_cast<WeightType>(f->weight_type());
+            // One weight vector, the one weight_type names (what the runtime's check requires too).
+            if ((f->kernels() != nullptr) == (f->kernels_f16() != nullptr)) {
+              throw std::runtime_error("model file's FoldedConvPool holds " +
+                                       std::string(f->kernels() ? "both kernels and kernels_f16" : "no kernels") +
+                                       " (exactly one is allowed)");
+            }
+            if ((f->kernels_f16() != nullptr) != (ls.weight_type == WeightType::kFloat16)) {
+              throw std::runtime_error("model file's FoldedConvPool weight_type does not match its kernel vector");
+            }
             ls.weights = Floats(f->kernels());
             if (f->kernels_f16()) ls.weights_f16.assign(f->kernels_f16()->begin(), f->kernels_f16()->end());
             ls.bias = Floats(f->bias());
