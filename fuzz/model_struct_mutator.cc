@@ -215,7 +215,9 @@ void MutateFolded(Rng& r, fs::ModelT& m) {
       break;
     }
     case 7: {  // bias of another number of kernels
-      const size_t c = f->out_channels ? f->out_channels : 1;
+      // Capped: out_channels may already be mutated to its limit, and a 16 GB bias is the
+      // mutator running out of memory, not a finding.
+      const size_t c = std::min<size_t>(f->out_channels ? f->out_channels : 1, 4096);
       f->bias.resize(r.OneIn(2) ? f->bias.size() + c : (f->bias.size() >= c ? f->bias.size() - c : 0), 0.0f);
       break;
     }
