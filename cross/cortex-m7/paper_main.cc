@@ -23,25 +23,15 @@ using trajcast::Status;
 
 alignas(16) uint8_t g_arena[256 * 1024];
 
-void WriteUint(uint64_t v) {
-  char buf[24];
-  int k = 23;
-  buf[k] = '\0';
-  do {
-    buf[--k] = static_cast<char>('0' + v % 10);
-    v /= 10;
-  } while (v && k > 0);
-  trajcast::semihost::Write(buf + k);
-}
 
 void WriteNano(double v) {  // v as an integer count of billionths
-  WriteUint(static_cast<uint64_t>(std::llround(v * 1e9)));
+  trajcast::semihost::WriteUint(static_cast<uint64_t>(std::llround(v * 1e9)));
   trajcast::semihost::Write("e-9");
 }
 
 void Line(const char* a, uint64_t v, const char* b) {
   trajcast::semihost::Write(a);
-  WriteUint(v);
+  trajcast::semihost::WriteUint(v);
   trajcast::semihost::Write(b);
 }
 
@@ -79,7 +69,7 @@ int main() {
   Write("  kernel path ");
   Write(f.kernel_path_name());
   Line(", multiply-adds per forecast ", f.last_work().multiply_adds, " (x86-64: ");
-  WriteUint(pm::kX86MultiplyAdds);
+  trajcast::semihost::WriteUint(pm::kX86MultiplyAdds);
   Write(")\n");
   double worst_host = 0, worst_ref = 0;
   size_t bad = 0;
