@@ -151,7 +151,7 @@ void SetupBootstrapCommand(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--edge-px", r.checks.edge_px, "static: a stopped box this close to the left/right edge fails")
       ->capture_default_str();
-  sub->add_option("--review", r.review_dir, "Write contact sheets and window strips (PNG) to this directory");
+  sub->add_option("--review", r.review_dir, "Write contact sheets and window strips (JPEG) and review.html to this directory");
   sub->add_option("--truth", opt->command.truth, "Score against a synthetic scene's truth.csv");
   sub->add_option("--scene", opt->command.scene, "scene.json of the synthetic scene (default: beside --truth)");
   sub->add_option("--scores", opt->command.scores, "Scores JSON (default: OUT with extension .scores.json)");
