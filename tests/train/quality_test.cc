@@ -16,6 +16,7 @@
 
 #include "toolchain/train/baselines.h"
 #include "toolchain/train/dataset.h"
+#include "toolchain/train/run_internal.h"
 #include "toolchain/train/stats.h"
 #include "toolchain/train/windows.h"
 #include "tests/support/sklearn.h"
@@ -123,6 +124,33 @@ TEST_SUITE("train.stats") {
     const tt::Interval g = tt::ClusterBootstrap(grouped, 2000, 1).Mean(v);
     const tt::Interval s = tt::ClusterBootstrap(single, 2000, 1).Mean(v);
     CHECK(g.hi - g.lo > 3 * (s.hi - s.lo));
+  }
+
+  TEST_CASE("windows of a single sequence get no interval and no verdict against Kalman") {
+    // Resampling one cluster always redraws the same windows: a [m, m] "interval" would make any
+    // difference look significant. The table says so instead (lo/hi null, no verdict).
+    tt::Matrix truth = tt::Matrix::Zero(4, 4), near = truth, far = truth;
+    near.array() += 1.0f;
+    far.array() += 3.0f;
+    const std::map<std::string, tt::Matrix> pred = {{"kalman", near}, {"cnn_joint", far}};
+    std::ostringstream out;
+    for (const std::vector<std::string>& cluster :
+         {std::vector<std::string>(4, "only"), std::vector<std::string>{"a", "a", "b", "b"}}) {
+      const auto table = tt::internal::IntervalTable(pred, truth, cluster, 200, 1);
+      const auto& d = table.at("methods").at("cnn_joint").at("minus_kalman").at("ade");
+      out.str("");
+      tt::internal::PrintIntervalTable(table, out, "Test windows");
+      if (cluster[0] == "only") {
+        CHECK(table.at("sequences") == 1);
+        CHECK(d.at("lo").is_null());
+        CHECK(d.at("hi").is_null());
+        CHECK(out.str().find("worse than Kalman") == std::string::npos);
+        CHECK(out.str().find("from 1 sequence;") != std::string::npos);
+      } else {
+        CHECK(d.at("lo").get<double>() > 0);  // every window is 2 px * sqrt(2) worse: a verdict
+        CHECK(out.str().find("worse than Kalman") != std::string::npos);
+      }
+    }
   }
 }
 

@@ -24,9 +24,16 @@ Json IntervalTable(const std::map<std::string, Matrix>& pred, const Matrix& trut
   const ClusterBootstrap boot(cluster, resamples, seed);
   std::map<std::string, WindowErrors> errors;
   for (const auto& [name, p] : pred) errors[name] = PerWindowErrors(p, truth);
-  auto iv = [](const Interval& i) { return Json{{"mean", i.mean}, {"lo", i.lo}, {"hi", i.hi}}; };
+  // Resampling one sequence always draws the same windows: the "interval" would be the mean itself
+  // and every difference would look significant. With fewer than two sequences lo/hi are null.
+  const bool defined = boot.clusters() >= 2;
+  auto iv = [defined](const Interval& i) {
+    return defined ? Json{{"mean", i.mean}, {"lo", i.lo}, {"hi", i.hi}} : Json{{"mean", i.mean}, {"lo", nullptr}, {"hi", nullptr}};
+  };
   Json table = {{"windows", truth.rows()}, {"sequences", boot.clusters()}, {"resamples", resamples},
-                {"interval", "95 % percentile, cluster bootstrap over sequences"}, {"methods", Json::object()}};
+                {"interval", defined ? "95 % percentile, cluster bootstrap over sequences"
+                                     : "none: the test windows come from one sequence (a bootstrap over sequences needs two)"},
+                {"methods", Json::object()}};
   const WindowErrors* kalman = errors.count("kalman") ? &errors.at("kalman") : nullptr;
   const WindowErrors* cv = errors.count("constant_velocity") ? &errors.at("constant_velocity") : nullptr;
   for (const auto& [name, e] : errors) {
@@ -43,17 +50,27 @@ Json IntervalTable(const std::map<std::string, Matrix>& pred, const Matrix& trut
 }
 
 void PrintIntervalTable(const Json& table, std::ostream& out, const std::string& title) {
-  out << "\n" << title << ": " << table.at("windows").get<size_t>() << " windows from "
-      << table.at("sequences").get<size_t>() << " sequences; mean [95 % interval], "
-      << table.at("resamples").get<uint32_t>() << " bootstrap resamples of whole sequences\n";
+  const size_t sequences = table.at("sequences").get<size_t>();
+  out << "\n" << title << ": " << table.at("windows").get<size_t>() << " windows from " << sequences
+      << (sequences == 1 ? " sequence" : " sequences");
+  if (sequences >= 2) {
+    out << "; mean [95 % interval], " << table.at("resamples").get<uint32_t>()
+        << " bootstrap resamples of whole sequences\n";
+  } else {
+    out << "; means only: no interval and no verdict against Kalman from a single sequence\n";
+  }
   char buf[512];
   std::snprintf(buf, sizeof buf, "%-26s %-26s %-22s %-22s %-24s %-22s %s\n", "method", "MSE px^2", "ADE px", "FDE px",
                 "ADE - Kalman px", "ADE / CV", "");
   out << buf;
   auto cell = [](const Json& j, int prec) {
     char b[96];
-    std::snprintf(b, sizeof b, "%.*f [%.*f, %.*f]", prec, j.at("mean").get<double>(), prec, j.at("lo").get<double>(),
-                  prec, j.at("hi").get<double>());
+    if (j.at("lo").is_null()) {
+      std::snprintf(b, sizeof b, "%.*f", prec, j.at("mean").get<double>());
+    } else {
+      std::snprintf(b, sizeof b, "%.*f [%.*f, %.*f]", prec, j.at("mean").get<double>(), prec, j.at("lo").get<double>(),
+                    prec, j.at("hi").get<double>());
+    }
     return std::string(b);
   };
   const Json& methods = table.at("methods");
@@ -70,8 +87,8 @@ void PrintIntervalTable(const Json& table, std::ostream& out, const std::string&
     if (m.contains("minus_kalman")) {
       const Json& d = m.at("minus_kalman").at("ade");
       vs = cell(d, 2);
-      if (d.at("hi").get<double>() < 0) mark = "better than Kalman";
-      if (d.at("lo").get<double>() > 0) mark = "worse than Kalman";
+      if (!d.at("hi").is_null() && d.at("hi").get<double>() < 0) mark = "better than Kalman";
+      if (!d.at("lo").is_null() && d.at("lo").get<double>() > 0) mark = "worse than Kalman";
     }
     const std::string ratio = m.contains("ade_over_constant_velocity") ? cell(m.at("ade_over_constant_velocity"), 3) : "--";
     std::snprintf(buf, sizeof buf, "%-26s %-26s %-22s %-22s %-24s %-22s %s\n", name.c_str(), cell(m.at("mse"), 0).c_str(),
