@@ -79,7 +79,12 @@ const char* kReport = R"({"format":"trajcast-report","version":1,"tool_version":
   "cnn_independent":{"mse":222.5,"ade":9.5,"fde":15,"per_step_rmse":[1,2,3,4,5,6,7,8,9,10,11,12,13,14,15,16,17,18,19,20,21,22,23,24,25],
             "block_mse":[100,150,200,250,300],"block_mse_sum":1000.5,"median_displacement":6,"p90_displacement":9,"windows":2,
             "training":{"epochs_done":3,"seconds_total":1.5,"parameters_per_network":1234}}},
- "cross_validation":{"folds":3,"methods":{"kalman":{"mse_mean":100.5,"mse_ci95":[90.0,110.0]}}}})";
+ "crossval":{"windows":72,"sequences":6,"resamples":2000,"interval":"95 % percentile, cluster bootstrap over sequences",
+  "methods":{"kalman":{"mse":{"mean":100.5,"lo":90.0,"hi":110.0},"ade":{"mean":7.5,"lo":6.5,"hi":8.5},"fde":{"mean":12.5,"lo":11,"hi":14}},
+   "cnn_joint":{"mse":{"mean":80.25,"lo":70,"hi":95},"ade":{"mean":6.0,"lo":5.0,"hi":7.0},"fde":{"mean":11,"lo":10,"hi":12},
+    "minus_kalman":{"ade":{"mean":-1.5,"lo":-2.5,"hi":-0.5}},"ade_over_constant_velocity":{"mean":0.875,"lo":0.8,"hi":0.95}},
+   "mean":{"mse":{"mean":500,"lo":400,"hi":600},"ade":{"mean":20,"lo":15,"hi":25},"fde":{"mean":30,"lo":25,"hi":35},
+    "minus_kalman":{"ade":{"mean":12.5,"lo":null,"hi":null}}}}}})";
 
 const char* kSim = R"({"frames":100,"forecasts":40,"vehicles_max":3,"deadline_us":50000,"deadline_misses":1,
  "degraded_forecasts":4,"latency_us":{"median":1000,"p99":3000,"p999":3500,"max":4000},
@@ -165,7 +170,13 @@ TEST_CASE("a report of a training run and a replay shows the paper's numbers bes
   CHECK(html.find("1000.5") != std::string::npos);  // the independent CNN's block sum
   CHECK(html.find("51,346,736") != std::string::npos);
   CHECK(html.find("206,192") != std::string::npos);
-  CHECK(html.find("mse_ci95") != std::string::npos);  // optional cross-validation fields are shown
+  // The cross-validation table with its intervals, and the verdict only where the paired interval
+  // of the difference to Kalman excludes 0 (none without an interval).
+  CHECK(html.find("<td>-1.50 [-2.50, -0.50]</td>") != std::string::npos);
+  CHECK(html.find("<td>0.875 [0.800, 0.950]</td>") != std::string::npos);
+  CHECK(html.find("<td>better</td>") != std::string::npos);
+  CHECK(html.find("<td>no interval</td>") != std::string::npos);
+  CHECK(html.find("72 windows from 6 sequence(s)") != std::string::npos);
   CHECK(html.find("&lt;b&gt;") != std::string::npos);  // inspect text escaped
   CHECK(html.find("trajcast synth --out scene1") != std::string::npos);
   // Fig. 1 sheet + strip, Fig. 2, Fig. 3, per-block, horizon, latency: each one embedded image.

@@ -7,6 +7,7 @@
 #include "toolchain/report/report.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <ctime>
@@ -181,7 +182,6 @@ class Builder {
   // Cross-validation: optional fields, read defensively, shown as found.
   Section CrossValidation();
 
-  void Flatten(const Json& j, const std::string& prefix, Table* t);
 
   Section Fig1();
 

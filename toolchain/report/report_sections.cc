@@ -50,18 +50,31 @@ Section Builder::Glance() {
     if (m.contains("constant_velocity")) line += "; constant velocity " + Num(m, {"constant_velocity", "mse"}, 1);
     lines.push_back(line + ".");
   }
-  long long tp = 0, fp = 0, fn = 0, tn = 0;
+  // The flags the bootstrap applied (its selected checks combined, "combined" in the score file)
+  // and, beside them, the paper's KL test alone ("failure_test").
+  std::array<long long, 4> flags{}, kl{};
+  std::set<std::string> checks;
   for (const auto& sc : in_.scores) {
-    tp += sc.j["failure_test"].value("tp", 0LL);
-    fp += sc.j["failure_test"].value("fp", 0LL);
-    fn += sc.j["failure_test"].value("fn", 0LL);
-    tn += sc.j["failure_test"].value("tn", 0LL);
+    const Json& c = sc.j.contains("combined") ? sc.j["combined"] : sc.j["failure_test"];
+    const Json& k = sc.j["failure_test"];
+    int i = 0;
+    for (const char* f : {"tp", "fp", "fn", "tn"}) {
+      flags[i] += c.value(f, 0LL);
+      kl[i++] += k.value(f, 0LL);
+    }
+    checks.insert(sc.j.contains("failure_checks") && sc.j["failure_checks"].is_string()
+                      ? sc.j["failure_checks"].get<std::string>() : "kl");
   }
+  auto pr = [](const std::array<long long, 4>& a) {
+    return "tp " + Int(a[0]) + ", fp " + Int(a[1]) + ", fn " + Int(a[2]) + ", tn " + Int(a[3]) + "; precision " +
+           (a[0] + a[1] ? Fmt(double(a[0]) / double(a[0] + a[1]), 2) : std::string("undefined")) + ", recall " +
+           (a[0] + a[2] ? Fmt(double(a[0]) / double(a[0] + a[2]), 2) : std::string("undefined"));
+  };
   if (!in_.scores.empty()) {
-    lines.push_back("Failure test against synthetic truth over " + std::to_string(in_.scores.size()) +
-                    " scene(s): tp " + Int(tp) + ", fp " + Int(fp) + ", fn " + Int(fn) + ", tn " + Int(tn) +
-                    "; precision " + (tp + fp ? Fmt(double(tp) / double(tp + fp), 2) : std::string("undefined")) +
-                    ", recall " + (tp + fn ? Fmt(double(tp) / double(tp + fn), 2) : std::string("undefined")) + ".");
+    std::string names;
+    for (const auto& c : checks) names += (names.empty() ? "" : " / ") + c;
+    lines.push_back("Failure flags against synthetic truth over " + std::to_string(in_.scores.size()) +
+                    " scene(s), checks " + names + ": " + pr(flags) + " (the paper's KL test alone: " + pr(kl) + ").");
   }
   for (const auto& sim : in_.sims) {
     lines.push_back("Runtime replay " + Rel(sim.path, html_dir_) + ": " + Num(sim.j, {"frames"}, 0) + " frames, " +
@@ -289,46 +302,54 @@ Section Builder::Table2() {
 }
 
 Section Builder::CrossValidation() {
-  Section s{"cv", "Cross-validation (when the run has it)", {}};
+  Section s{"cv", "Cross-validation and intervals (when the run has them)", {}};
+  // report.json "crossval" (train --folds: the pooled out-of-fold windows) or "intervals" (train,
+  // eval: the test windows), both written by toolchain/train/crossval.cc IntervalTable.
+  auto cell = [](const Json* iv, int prec) -> std::string {
+    if (!iv || !iv->contains("mean")) return "—";
+    std::string c = Fmt(iv->at("mean").get<double>(), prec);
+    if (iv->contains("lo") && iv->at("lo").is_number() && iv->at("hi").is_number()) {
+      c += " [" + Fmt(iv->at("lo").get<double>(), prec) + ", " + Fmt(iv->at("hi").get<double>(), prec) + "]";
+    }
+    return c;
+  };
   bool any = false;
   for (const auto& r : in_.train) {
-    for (const char* k : {"cross_validation", "folds", "cv"}) {
-      const Json* cv = At(r.report, {k});
-      if (!cv) continue;
+    for (const char* key : {"crossval", "intervals"}) {
+      const Json* table = At(r.report, {key});
+      if (!table || !table->contains("methods")) continue;
       any = true;
-      Table t{{"field", "value"}, {}};
-      Flatten(*cv, "", &t);
-      s.Add(std::move(t), "Run " + r.label + ", report.json \"" + k + "\":");
-    }
-    Table per{{"method", "field", "value"}, {}};
-    if (const Json* m = At(r.report, {"methods"}); m && m->is_object()) {
-      for (auto it = m->begin(); it != m->end(); ++it) {
-        for (const char* k : {"cv", "cross_validation", "folds", "interval", "ci95", "ci"}) {
-          if (!it->is_object() || !it->contains(k)) continue;
-          Table tmp{{}, {}};
-          Flatten((*it)[k], k, &tmp);
-          for (auto& row : tmp.rows) per.rows.push_back({it.key(), row[0], row[1]});
-        }
+      const Json& methods = table->at("methods");
+      Table t{{"method", "MSE px^2", "ADE px", "FDE px", "ADE - Kalman px", "ADE / constant velocity", "against Kalman"}, {}};
+      std::vector<std::string> order;
+      for (const auto& pr : MethodRows()) {
+        if (methods.contains(pr.key)) order.push_back(pr.key);
       }
-    }
-    if (!per.rows.empty()) {
-      any = true;
-      s.Add(std::move(per), "Run " + r.label + ", per method:");
+      for (auto it = methods.begin(); it != methods.end(); ++it) {
+        if (std::find(order.begin(), order.end(), it.key()) == order.end()) order.push_back(it.key());
+      }
+      for (const auto& name : order) {
+        const Json& m = methods.at(name);
+        const Json* d = At(m, {"minus_kalman", "ade"});
+        std::string verdict = name == "kalman" ? "(reference)" : "interval includes 0";
+        if (d && d->value("hi", Json()).is_number() && d->at("hi").get<double>() < 0) verdict = "better";
+        if (d && d->value("lo", Json()).is_number() && d->at("lo").get<double>() > 0) verdict = "worse";
+        if (d && !d->value("lo", Json()).is_number()) verdict = "no interval";
+        t.rows.push_back({name, cell(At(m, {"mse"}), 1), cell(At(m, {"ade"}), 2), cell(At(m, {"fde"}), 1),
+                          d ? cell(d, 2) : "—", cell(At(m, {"ade_over_constant_velocity"}), 3), verdict});
+      }
+      const std::string what = std::string(key) == "crossval"
+                                   ? "cross-validation by sequence, " + Num(r.report, {"settings", "folds"}, 0) +
+                                         " folds, every window scored once out of fold"
+                                   : "test windows";
+      s.Add(std::move(t), "Run " + r.label + ", " + what + ": " + Num(*table, {"windows"}, 0) + " windows from " +
+                              Num(*table, {"sequences"}, 0) + " sequence(s); mean [" + Str(*table, {"interval"}) +
+                              ", " + Num(*table, {"resamples"}, 0) + " resamples]. 'better'/'worse': the paired "
+                              "95 % interval of the ADE difference to the Kalman filter excludes 0.");
     }
   }
-  if (!any) NotRun(&s, "no run among the inputs has cross-validation results (trajcast train --folds)");
+  if (!any) NotRun(&s, "no run among the inputs has interval tables (trajcast train writes them in report.json)");
   return s;
-}
-
-void Builder::Flatten(const Json& j, const std::string& prefix, Table* t) {
-  if (t->rows.size() > 400) return;
-  if (j.is_object()) {
-    for (auto it = j.begin(); it != j.end(); ++it) Flatten(it.value(), prefix.empty() ? it.key() : prefix + "." + it.key(), t);
-  } else if (j.is_array() && j.size() > 0 && j.size() <= 12 && (j[0].is_object())) {
-    for (size_t i = 0; i < j.size(); ++i) Flatten(j[i], prefix + "[" + std::to_string(i) + "]", t);
-  } else {
-    t->rows.push_back({prefix, Cell(j)});
-  }
 }
 
 }  // namespace trajcast::report::internal
