@@ -94,7 +94,6 @@ void RunBootstrapCommand(BootstrapCommand o) {
     formats::WriteFileAtomically(o.provenance, p.dump(2) + "\n");
   }
 
-
   int full = 0, flagged = 0;
   for (const auto& t : res.tracks) {
     full += static_cast<int>(t.boxes.size()) >= r.beta ? 1 : 0;
@@ -108,6 +107,17 @@ void RunBootstrapCommand(BootstrapCommand o) {
               flagged, FailureChecksText(r.checks).c_str(),
               static_cast<int>(std::count_if(res.tracks.begin(), res.tracks.end(), [](const BootTrack& t) { return t.lost; })),
               o.out.c_str());
+  // Which check flagged how many tracks: on a real clip (no truth) this is what a reviewer checks first.
+  std::string by_check;
+  for (int c = 0; c < kNumChecks; ++c) {
+    int judged = 0, failed = 0;
+    for (const auto& t : res.tracks) {
+      judged += t.checks[static_cast<size_t>(c)].judged ? 1 : 0;
+      failed += t.checks[static_cast<size_t>(c)].judged && t.checks[static_cast<size_t>(c)].failed ? 1 : 0;
+    }
+    if (judged > 0) by_check += std::string(by_check.empty() ? "" : ", ") + CheckName(c) + " " + std::to_string(failed);
+  }
+  if (!by_check.empty()) std::printf("flagged by each check (of the tracks MIL did not lose): %s\n", by_check.c_str());
   std::printf("tracking: MIL on the frame scaled by %.3g, search radius %d px, %d features\n", res.mil.track_scale,
               res.mil.search_radius, res.mil.num_features);
   std::printf("throughput: %.1f fps end to end (%.2fx real time at 20 fps); seconds: decode wait %.2f, detect %.2f, "
@@ -133,12 +143,6 @@ void RunBootstrapCommand(BootstrapCommand o) {
                     {"failure_test", res.seconds_failure_test}, {"fb", res.seconds_fb}};
     j["fps"] = fps;
     formats::WriteFileAtomically(o.scores, j.dump(2) + "\n");
-    std::printf("truth: %d of %zu tracks matched, mean centre error %.2f px over %lld observations (median track "
-                "%.2f px); failure test: tp %d fp %d fn %d tn %d, precision %s, recall %s -> %s\n",
-                s.matched, s.tracks.size(), s.mean_centre_error_px, static_cast<long long>(s.observations),
-                s.median_track_error_px, s.tp, s.fp, s.fn, s.tn,
-                s.precision_defined ? std::to_string(s.precision).c_str() : "n/a",
-                s.recall_defined ? std::to_string(s.recall).c_str() : "n/a", o.scores.c_str());
     auto pr = [](const CheckScore& c) {
       char b[160];
       std::snprintf(b, sizeof b, "tp %d fp %d fn %d tn %d, precision %s, recall %s", c.tp, c.fp, c.fn, c.tn,
@@ -146,6 +150,12 @@ void RunBootstrapCommand(BootstrapCommand o) {
                     c.recall_defined ? std::to_string(c.recall).substr(0, 5).c_str() : "n/a");
       return std::string(b);
     };
+    // The headline is what the CSV's flags did (the selected checks combined); the KL test alone,
+    // the paper's, is the first "check" line below.
+    std::printf("truth: %d of %zu tracks matched, mean centre error %.2f px over %lld observations (median track "
+                "%.2f px); flags (%s): %s -> %s\n",
+                s.matched, s.tracks.size(), s.mean_centre_error_px, static_cast<long long>(s.observations),
+                s.median_track_error_px, FailureChecksText(r.checks).c_str(), pr(s.combined).c_str(), o.scores.c_str());
     for (int c = 0; c < kNumChecks; ++c) {
       if (s.ran[static_cast<size_t>(c)]) std::printf("  check %-8s %s\n", CheckName(c), pr(s.checks[static_cast<size_t>(c)]).c_str());
     }
