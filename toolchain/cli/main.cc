@@ -3,6 +3,7 @@
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <exception>
+#include <string>
 
 #include "toolchain/cli/commands.h"
 #include "host/version.h"
@@ -30,6 +31,20 @@ int main(int argc, char** argv) {
 #endif
   trajcast::cli::SetupReportCommand(app);
   // END subcommands
+  // CLI11 reports a word it does not know as "A subcommand is required": name it and the commands.
+  if (argc > 1 && argv[1][0] != '-') {
+    std::string names;
+    bool known = false;
+    for (const CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; })) {
+      known = known || sub->check_name(argv[1]);
+      names += (names.empty() ? "" : ", ") + sub->get_name();
+    }
+    if (!known) {
+      std::fprintf(stderr, "trajcast: error: unknown command '%s' (commands: %s; --help lists them)\n", argv[1],
+                   names.c_str());
+      return trajcast::cli::kExitUsage;
+    }
+  }
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
