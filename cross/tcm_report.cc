@@ -29,9 +29,14 @@ constexpr size_t kFlashBytes = 2u << 20;
 int Report(const char* name, const std::vector<uint8_t>& bytes) {
   const trajcast::formats::ModelSpec spec = trajcast::formats::ParseModelFile(bytes);
   size_t weights = 0, layers = 0;
+  bool folded = false;
   for (const auto& n : spec.networks) {
-    for (const auto& l : n.layers) weights += l.weights.size() + l.bias.size(), ++layers;
+    for (const auto& l : n.layers) {
+      weights += l.weights.size() + l.weights_f16.size() + l.bias.size(), ++layers;
+      folded = folded || l.kind == trajcast::formats::LayerKind::kFoldedConvPool;
+    }
   }
+  const char* form = folded ? "folded form" : "layer form";
   trajcast::testing::AlignedBytes model(bytes);
   size_t arena1 = 0, arena8 = 0;
   const trajcast::Status st = trajcast::Forecaster::RequiredArenaBytes(model.data(), model.size, 1, &arena1);
@@ -48,17 +53,17 @@ int Report(const char* name, const std::vector<uint8_t>& bytes) {
   f.Forecast(1, out.data(), out.size());
   const double macs = double(f.last_work().multiply_adds);
   std::printf("%s\n", name);
-  std::printf("  strategy %d, alpha %u, beta %u, %zu networks, %zu layers\n", int(spec.strategy), spec.alpha, spec.beta,
-              spec.networks.size(), layers);
-  std::printf("  file %zu bytes; weights %zu floats = %zu bytes fp32, %zu fp16, %zu int8\n", bytes.size(), weights,
+  std::printf("  strategy %d, alpha %u, beta %u, %zu networks, %zu layers (%s)\n", int(spec.strategy), spec.alpha,
+              spec.beta, spec.networks.size(), layers, form);
+  std::printf("  file %zu bytes; weights %zu values = %zu bytes fp32, %zu fp16, %zu int8\n", bytes.size(), weights,
               4 * weights, 2 * weights, weights);
-  std::printf("  fits a 2 MB-flash part: fp32 %s, fp16 %s, int8 %s (weights alone; code adds ~10 kB)\n",
-              bytes.size() <= kFlashBytes ? "yes" : "no", 2 * weights <= kFlashBytes ? "yes" : "no",
+  std::printf("  this %s's weights fit a 2 MB-flash part: fp32 %s, fp16 %s, int8 %s (weights alone; code adds ~10 kB)\n",
+              form, 4 * weights <= kFlashBytes ? "yes" : "no", 2 * weights <= kFlashBytes ? "yes" : "no",
               weights <= kFlashBytes ? "yes" : "no");
   std::printf("  arena: %zu bytes for 1 vehicle, %zu for 8 (scratch %llu)\n", arena1, arena8,
               static_cast<unsigned long long>(f.info().scratch_arena_bytes));
   std::printf("  multiply-adds per forecast: %.0f (%u kernel calls)\n", macs, f.last_work().kernel_calls);
-  std::printf("  Cortex-M7 ESTIMATE, layer by layer: %.0f-%.0f Mcycles per forecast = %.0f-%.0f ms at %.0f MHz\n",
+  std::printf("  Cortex-M7 ESTIMATE, %s: %.0f-%.0f Mcycles per forecast = %.0f-%.0f ms at %.0f MHz\n", form,
               macs * kCyclesPerMacLow / 1e6, macs * kCyclesPerMacHigh / 1e6, macs * kCyclesPerMacLow / kClockHz * 1e3,
               macs * kCyclesPerMacHigh / kClockHz * 1e3, kClockHz / 1e6);
   return 0;
