@@ -141,6 +141,7 @@ TEST_CASE("a report of a training run and a replay shows the paper's numbers bes
   Write(d / "tracks1.scores.json", R"({"sequence":"scene1","tracks":1,"matched":1,"mean_centre_error_px":2.5,
     "median_track_error_px":1.5,"failure_test":{"tp":1,"fp":0,"fn":0,"tn":0,"precision":1.0,"recall":1.0},
     "mil_lost":{"tracks":0},"failure_checks":"kl,static",
+    "combined":{"tp":1,"fp":3,"fn":0,"tn":0,"precision":0.25,"recall":1.0},
     "combinations":{"kl":{"tp":1,"fp":0,"fn":0,"tn":0},"static":{"tp":0,"fp":3,"fn":1,"tn":0},
                     "kl+static":{"tp":1,"fp":3,"fn":0,"tn":0}}})");
   Write(d / "model.inspect.txt", "model: joint, 12 layers <b>\n");
@@ -165,6 +166,10 @@ TEST_CASE("a report of a training run and a replay shows the paper's numbers bes
   CHECK(html.find("Each failure check alone") != std::string::npos);
   CHECK(html.find("<td>kl+static</td>") != std::string::npos);
   CHECK(html.find("<td>0.25</td>") != std::string::npos);
+  // The glance and the per-scene table score the flags applied (kl,static combined), KL alone beside.
+  CHECK(html.find("checks kl,static: tp 1, fp 3, fn 0, tn 0; precision 0.25, recall 1.00 (the paper") != std::string::npos);
+  CHECK(html.find("KL test alone: tp 1, fp 0, fn 0, tn 0; precision 1.00, recall 1.00)") != std::string::npos);
+  CHECK(html.find("<td>kl,static</td>") != std::string::npos);
   // Ours.
   CHECK(html.find("111.2") != std::string::npos);   // kalman MSE (111.25 at one decimal)
   CHECK(html.find("1000.5") != std::string::npos);  // the independent CNN's block sum

@@ -231,23 +231,34 @@ Section Builder::FailureTest() {
            "(toolchain/bootstrap/scoring.h). The paper reported 580 flagged against 553 found by a human, without "
            "precision or recall. The KL test is scored on the tracks it judged: a track MIL itself lost is flagged "
            "without any check and counted apart (MIL lost).");
-    Table t{{"scores", "sequence", "tracks", "matched", "mean centre error px", "median track px", "MIL lost", "KL tp",
-             "fp", "fn", "tn", "precision", "recall", "fps"}, {}};
-    long long tp = 0, fp = 0, fn = 0, tn = 0;
+    // Per scene: the flags the bootstrap applied (its selected checks combined: "combined") and,
+    // beside them, the paper's KL test alone ("failure_test").
+    Table t{{"scores", "sequence", "tracks", "matched", "mean centre error px", "median track px", "MIL lost", "checks",
+             "flags tp", "fp", "fn", "tn", "precision", "recall", "KL alone precision / recall", "fps"}, {}};
+    std::array<long long, 4> all{}, kl{};
+    auto pr = [](long long tp, long long fp, long long fn, bool precision) {
+      const long long d = precision ? tp + fp : tp + fn;
+      return d ? Fmt(double(tp) / double(d), 2) : std::string("undefined");
+    };
     for (const auto& sc : in_.scores) {
-      const Json& f = sc.j["failure_test"];
-      tp += f.value("tp", 0LL);
-      fp += f.value("fp", 0LL);
-      fn += f.value("fn", 0LL);
-      tn += f.value("tn", 0LL);
+      const Json& f = sc.j.contains("combined") ? sc.j["combined"] : sc.j["failure_test"];
+      const Json& k = sc.j["failure_test"];
+      int i = 0;
+      for (const char* n : {"tp", "fp", "fn", "tn"}) {
+        all[i] += f.value(n, 0LL);
+        kl[i++] += k.value(n, 0LL);
+      }
       t.rows.push_back({Rel(sc.path, html_dir_), Str(sc.j, {"sequence"}), Num(sc.j, {"tracks"}, 0), Num(sc.j, {"matched"}, 0),
                         Num(sc.j, {"mean_centre_error_px"}, 2), Num(sc.j, {"median_track_error_px"}, 2),
-                        Num(sc.j, {"mil_lost", "tracks"}, 0, "not counted"), Num(f, {"tp"}, 0), Num(f, {"fp"}, 0), Num(f, {"fn"}, 0), Num(f, {"tn"}, 0),
-                        Num(f, {"precision"}, 2, "undefined"), Num(f, {"recall"}, 2, "undefined"), Num(sc.j, {"fps"}, 1)});
+                        Num(sc.j, {"mil_lost", "tracks"}, 0, "not counted"), Str(sc.j, {"failure_checks"}, "kl"),
+                        Num(f, {"tp"}, 0), Num(f, {"fp"}, 0), Num(f, {"fn"}, 0), Num(f, {"tn"}, 0),
+                        Num(f, {"precision"}, 2, "undefined"), Num(f, {"recall"}, 2, "undefined"),
+                        Num(k, {"precision"}, 2, "undefined") + " / " + Num(k, {"recall"}, 2, "undefined"),
+                        Num(sc.j, {"fps"}, 1)});
     }
-    t.rows.push_back({"all", "", "", "", "", "", "", Int(tp), Int(fp), Int(fn), Int(tn),
-                      tp + fp ? Fmt(double(tp) / double(tp + fp), 2) : "undefined",
-                      tp + fn ? Fmt(double(tp) / double(tp + fn), 2) : "undefined", ""});
+    t.rows.push_back({"all", "", "", "", "", "", "", "", Int(all[0]), Int(all[1]), Int(all[2]), Int(all[3]),
+                      pr(all[0], all[1], all[2], true), pr(all[0], all[1], all[2], false),
+                      pr(kl[0], kl[1], kl[2], true) + " / " + pr(kl[0], kl[1], kl[2], false), ""});
     s.Add(std::move(t));
     // Each check and every combination, summed over the score files that ran it (scoring.h).
     std::vector<std::string> names;
