@@ -26,6 +26,12 @@ static_assert(static_cast<int>(WeightLayout::kPlain) == static_cast<int>(sc::Wei
                   static_cast<int>(WeightLayout::kBlocked16) == static_cast<int>(sc::WeightLayout::Blocked16) &&
                   sc::WeightLayout::MAX == sc::WeightLayout::Blocked16,
               "formats::WeightLayout mirrors the schema's");
+static_assert(static_cast<int>(InputFeature::kX) == static_cast<int>(sc::InputFeature::X) &&
+                  static_cast<int>(InputFeature::kY) == static_cast<int>(sc::InputFeature::Y) &&
+                  static_cast<int>(InputFeature::kBoxWidth) == static_cast<int>(sc::InputFeature::BoxWidth) &&
+                  static_cast<int>(InputFeature::kBoxHeight) == static_cast<int>(sc::InputFeature::BoxHeight) &&
+                  sc::InputFeature::MAX == sc::InputFeature::BoxHeight,
+              "formats::InputFeature mirrors the schema's");
 
 const char* ActivationName(Activation a) { return a == Activation::kRelu ? "relu" : "linear"; }
 
@@ -106,7 +112,7 @@ std::vector<uint8_t> Serialize(const ModelSpec& spec, uint64_t scratch_bytes) {
   }
   const NormalizationSpec& ns = spec.normalization;
   auto norm = s::CreateNormalization(
-      b, ns.relative_to_last, b.CreateVector(ns.input_mean.data(), 2), b.CreateVector(ns.input_std.data(), 2),
+      b, ns.relative_to_last, b.CreateVector(ns.input_mean), b.CreateVector(ns.input_std),
       b.CreateVector(ns.output_mean.data(), 2), b.CreateVector(ns.output_std.data(), 2),
       static_cast<s::ResidualBase>(ns.residual_base), ns.velocity_span);
   const ProvenanceSpec& ps = spec.provenance;
@@ -115,9 +121,15 @@ std::vector<uint8_t> Serialize(const ModelSpec& spec, uint64_t scratch_bytes) {
   auto prov = s::CreateProvenance(b, b.CreateString(ps.tool_version), b.CreateString(ps.created_utc),
                                   b.CreateString(ps.training_data_sha256), b.CreateString(ps.method),
                                   b.CreateString(ps.settings_json), b.CreateVectorOfSortedTables(&metrics));
+  fb::Offset<fb::Vector<s::InputFeature>> features = 0;  // absent when empty (the 1.2 layout)
+  if (!spec.input_features.empty()) {
+    std::vector<s::InputFeature> f;
+    for (InputFeature x : spec.input_features) f.push_back(static_cast<s::InputFeature>(x));
+    features = b.CreateVector(f);
+  }
   auto model = s::CreateModel(b, spec.schema_major, spec.schema_minor, spec.alpha, spec.beta,
                               static_cast<s::Strategy>(spec.strategy), b.CreateVector(networks), norm,
-                              scratch_bytes, prov);
+                              scratch_bytes, prov, features);
   s::FinishModelBuffer(b, model);
   return std::vector<uint8_t>(b.GetBufferPointer(), b.GetBufferPointer() + b.GetSize());
 }
@@ -220,13 +232,20 @@ ModelSpec ParseModelFile(const std::vector<uint8_t>& bytes) {
     auto copy2 = [](const fb::Vector<float>* v, std::array<float, 2>& dst) {
       if (v && v->size() == 2) dst = {v->Get(0), v->Get(1)};
     };
+    // Input statistics: one per input feature, kept whatever their count (the runtime checks it).
+    auto copy_all = [](const fb::Vector<float>* v, std::vector<float>& dst) {
+      if (v) dst.assign(v->begin(), v->end());
+    };
     spec.normalization.relative_to_last = n->relative_to_last();
-    copy2(n->input_mean(), spec.normalization.input_mean);
-    copy2(n->input_std(), spec.normalization.input_std);
+    copy_all(n->input_mean(), spec.normalization.input_mean);
+    copy_all(n->input_std(), spec.normalization.input_std);
     copy2(n->output_mean(), spec.normalization.output_mean);
     copy2(n->output_std(), spec.normalization.output_std);
     spec.normalization.residual_base = static_cast<ResidualBase>(n->residual_base());
     spec.normalization.velocity_span = n->velocity_span();
+  }
+  if (const auto* f = m->input_features()) {
+    for (auto x : *f) spec.input_features.push_back(static_cast<InputFeature>(x));
   }
   if (const s::Provenance* p = m->provenance()) {
     spec.provenance.tool_version = Str(p->tool_version());
@@ -243,9 +262,9 @@ ModelSpec ParseModelFile(const std::vector<uint8_t>& bytes) {
 
 std::vector<LayerSpec> CnnLayerShapes(const std::vector<uint32_t>& filters, uint32_t kernel,
                                       const std::vector<uint32_t>& dense, uint32_t output_steps,
-                                      Activation activation) {
+                                      Activation activation, uint32_t input_channels) {
   std::vector<LayerSpec> layers;
-  uint32_t channels = 2;
+  uint32_t channels = input_channels;
   for (uint32_t f : filters) {
     LayerSpec l;
     l.kind = LayerKind::kConv1D;

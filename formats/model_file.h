@@ -26,6 +26,7 @@ enum class Activation : uint8_t { kLinear = 0, kRelu = 1 };
 enum class WeightType : uint8_t { kFloat32 = 0, kFloat16 = 1 };
 enum class WeightLayout : uint8_t { kPlain = 0, kBlocked16 = 1 };  // schema 1.2
 enum class ResidualBase : uint8_t { kNone = 0, kConstantVelocity = 1 };
+enum class InputFeature : uint8_t { kX = 0, kY = 1, kBoxWidth = 2, kBoxHeight = 3 };  // schema 1.3
 
 const char* ActivationName(Activation a);  // "linear", "relu"
 const char* StrategyName(Strategy s);      // "joint", "independent", "iterative"
@@ -76,7 +77,8 @@ struct NetworkSpec {
 
 struct NormalizationSpec {
   bool relative_to_last = false;
-  std::array<float, 2> input_mean{0, 0}, input_std{1, 1};
+  // One entry per input feature (ModelSpec::input_features): 2 for (x, y), 4 with the box (w, h).
+  std::vector<float> input_mean{0, 0}, input_std{1, 1};
   std::array<float, 2> output_mean{0, 0}, output_std{1, 1};
   // Schema 1.1: the output is a residual on the constant-velocity extrapolation (formula in the
   // schema); velocity_span in [1, alpha - 1].
@@ -99,7 +101,14 @@ struct ModelSpec {
   NormalizationSpec normalization;
   ProvenanceSpec provenance;
   uint64_t scratch_arena_bytes = 0;  // filled by BuildModelFile (or forced, see below)
+  // Schema 1.3: the network input channels; empty = absent = [X, Y]. Box inputs:
+  // BoxInputFeatures(), with normalization.input_mean / input_std of 4 entries.
+  std::vector<InputFeature> input_features;
 };
+
+inline std::vector<InputFeature> BoxInputFeatures() {
+  return {InputFeature::kX, InputFeature::kY, InputFeature::kBoxWidth, InputFeature::kBoxHeight};
+}
 
 // Serialises the spec. Unless force_scratch_bytes is given, the runtime's own planner computes
 // scratch_arena_bytes, and a spec the runtime rejects throws std::runtime_error with the status
@@ -116,7 +125,7 @@ ModelSpec ParseModelFile(const std::vector<uint8_t>& bytes);
 // linear head of 2 * output_steps. Weights are zero-sized: the caller fills them.
 std::vector<LayerSpec> CnnLayerShapes(const std::vector<uint32_t>& filters, uint32_t kernel,
                                       const std::vector<uint32_t>& dense, uint32_t output_steps,
-                                      Activation activation);
+                                      Activation activation, uint32_t input_channels = 2);
 
 }  // namespace trajcast::formats
 

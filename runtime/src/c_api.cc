@@ -16,6 +16,7 @@ static_assert(TC_MAX_HORIZON == trajcast::kMaxHorizon && TC_MAX_ALPHA == trajcas
 static_assert(static_cast<int>(Status::kNonFiniteOutput) == TC_NON_FINITE_OUTPUT, "status values");
 static_assert(static_cast<int>(Status::kArenaTooSmall) == TC_ARENA_TOO_SMALL, "status values");
 static_assert(static_cast<int>(Status::kKernelUnavailable) == TC_KERNEL_UNAVAILABLE, "status values");
+static_assert(static_cast<int>(Status::kBoxRequired) == TC_BOX_REQUIRED, "status values");
 static_assert(static_cast<int>(trajcast::KernelPath::kNeon) == TC_KERNELS_NEON, "kernel path values");
 // tc_forecast_all hands the caller's entries to ForecastAll: the two structs must coincide.
 static_assert(sizeof(tc_forecast_entry) == sizeof(trajcast::ForecastEntry), "entry layout");
@@ -74,12 +75,19 @@ tc_status tc_model_info_get(const tc_forecaster* fc, tc_model_info* info) {
   info->scratch_arena_bytes = m.scratch_arena_bytes;
   info->folded = m.folded ? 1u : 0u;
   info->batch_capacity = m.batch_capacity;
+  info->input_channels = m.input_channels;
   return TC_OK;
 }
 
 tc_status tc_observe(tc_forecaster* fc, uint32_t vehicle_id, uint32_t frame, float x, float y) {
   if (fc == nullptr) return TC_INVALID_ARGUMENT;
   return C(Get(fc)->Observe(vehicle_id, frame, x, y));
+}
+
+tc_status tc_observe_box(tc_forecaster* fc, uint32_t vehicle_id, uint32_t frame, float x, float y, float w,
+                         float h) {
+  if (fc == nullptr) return TC_INVALID_ARGUMENT;
+  return C(Get(fc)->ObserveBox(vehicle_id, frame, x, y, w, h));
 }
 
 tc_status tc_remove(tc_forecaster* fc, uint32_t vehicle_id) {

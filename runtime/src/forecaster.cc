@@ -15,7 +15,7 @@ using internal::OpKind;
 using internal::Plan;
 using internal::VehicleSlot;
 
-// Runs one network on `batch` vehicles: vehicle b's input ([alpha][2], normalised) at
+// Runs one network on `batch` vehicles: vehicle b's input ([alpha][C], normalised) at
 // a + b * stride; returns the buffer holding the outputs ([output_steps][2], normalised, same
 // stride). Work comes from the plan: the network's multiply-adds and one call per layer.
 const float* RunNetwork(const Plan& plan, const NetworkPlan& net, uint32_t batch, float* a, float* b,
@@ -57,15 +57,18 @@ const float* RunNetwork(const Plan& plan, const NetworkPlan& net, uint32_t batch
   return cur;
 }
 
-// window: [alpha][2] pixels, oldest first. Normalises into `dst` and returns the reference point.
+// window: [alpha][C] pixels, oldest first (C = input channels: x, y and with box inputs w, h).
+// Normalises into `dst` ([alpha][C]) and returns the reference point; the box channels are never
+// relative.
 void Normalise(const Plan& plan, const float* window, float* dst, float ref[2]) {
-  const uint32_t alpha = plan.info.alpha;
-  ref[0] = plan.relative_to_last ? window[2 * (alpha - 1)] : 0.0f;
-  ref[1] = plan.relative_to_last ? window[2 * (alpha - 1) + 1] : 0.0f;
+  const uint32_t alpha = plan.info.alpha, ch = plan.input_channels;
+  ref[0] = plan.relative_to_last ? window[ch * (alpha - 1)] : 0.0f;
+  ref[1] = plan.relative_to_last ? window[ch * (alpha - 1) + 1] : 0.0f;
   for (uint32_t t = 0; t < alpha; ++t) {
     for (uint32_t c = 0; c < 2; ++c) {
-      dst[2 * t + c] = (window[2 * t + c] - ref[c] - plan.input_mean[c]) / plan.input_std[c];
+      dst[ch * t + c] = (window[ch * t + c] - ref[c] - plan.input_mean[c]) / plan.input_std[c];
     }
+    for (uint32_t c = 2; c < ch; ++c) dst[ch * t + c] = (window[ch * t + c] - plan.input_mean[c]) / plan.input_std[c];
   }
 }
 
@@ -76,10 +79,10 @@ void Denormalise(const Plan& plan, const float* net_out, uint32_t steps, uint32_
   float base[2] = {ref[0], ref[1]};
   float velocity[2] = {0.0f, 0.0f};
   if (plan.residual == internal::Residual::kConstantVelocity) {
-    const uint32_t last = plan.info.alpha - 1, span = plan.velocity_span;
+    const uint32_t last = plan.info.alpha - 1, span = plan.velocity_span, ch = plan.input_channels;
     for (uint32_t c = 0; c < 2; ++c) {
-      base[c] = window[2 * last + c];
-      velocity[c] = (window[2 * last + c] - window[2 * (last - span) + c]) / static_cast<float>(span);
+      base[c] = window[ch * last + c];
+      velocity[c] = (window[ch * last + c] - window[ch * (last - span) + c]) / static_cast<float>(span);
     }
   }
   for (uint32_t s = 0; s < steps; ++s) {
@@ -182,7 +185,22 @@ internal::VehicleSlot* Forecaster::FindSlot(uint32_t vehicle_id) const {
 
 Status Forecaster::Observe(uint32_t vehicle_id, uint32_t frame, float x, float y) {
   if (plan_ == nullptr) return Status::kNotInitialized;
+  if (info_.input_channels != 2) return Status::kBoxRequired;
   if (!std::isfinite(x) || !std::isfinite(y)) return Status::kNonFiniteInput;
+  const float values[2] = {x, y};
+  return Store(vehicle_id, frame, values);
+}
+
+Status Forecaster::ObserveBox(uint32_t vehicle_id, uint32_t frame, float x, float y, float w, float h) {
+  if (plan_ == nullptr) return Status::kNotInitialized;
+  if (!std::isfinite(x) || !std::isfinite(y)) return Status::kNonFiniteInput;
+  // A box size is a length: negative (or NaN, which fails both tests) is no measurement.
+  if (!(w >= 0.0f) || !(h >= 0.0f) || !std::isfinite(w) || !std::isfinite(h)) return Status::kNonFiniteInput;
+  const float values[4] = {x, y, w, h};
+  return Store(vehicle_id, frame, values);  // a 2-channel model keeps x, y only
+}
+
+Status Forecaster::Store(uint32_t vehicle_id, uint32_t frame, const float* values) {
   VehicleSlot* slot = FindSlot(vehicle_id);
   if (slot == nullptr) {
     for (uint32_t i = 0; i < max_vehicles_ && slot == nullptr; ++i) {
@@ -197,10 +215,9 @@ Status Forecaster::Observe(uint32_t vehicle_id, uint32_t frame, float x, float y
       slot->head = 0;
     }
   }
-  const uint32_t alpha = info_.alpha;
-  float* ring = history_ + static_cast<size_t>(slot - slots_) * alpha * 2;
-  ring[2 * slot->head] = x;
-  ring[2 * slot->head + 1] = y;
+  const uint32_t alpha = info_.alpha, ch = info_.input_channels;
+  float* ring = history_ + static_cast<size_t>(slot - slots_) * alpha * ch;
+  for (uint32_t c = 0; c < ch; ++c) ring[ch * slot->head + c] = values[c];
   slot->head = slot->head + 1 == alpha ? 0 : slot->head + 1;
   if (slot->count < alpha) ++slot->count;
   slot->last_frame = frame;
@@ -252,25 +269,25 @@ void Forecaster::ForecastSlots(const VehicleSlot* const* slots, uint32_t n, floa
   const Plan& plan = *plan_;
   const uint32_t alpha = info_.alpha;
   const size_t act = internal::ActivationStride(plan.activation_floats);
-  const size_t win = internal::WindowStride(alpha);
+  const uint32_t ch = plan.input_channels;
+  const size_t win = internal::WindowStride(alpha, ch);
   float* a = scratch_;                          // [batch][act]
   float* b = scratch_ + plan.batch * act;       // [batch][act]
-  float* windows = scratch_ + 2 * plan.batch * act;  // [batch][win]: [alpha][2] pixels, oldest first
+  float* windows = scratch_ + 2 * plan.batch * act;  // [batch][win]: [alpha][ch] pixels, oldest first
 
   // Unroll the rings: when full, the oldest observation sits at head.
   for (uint32_t v = 0; v < n; ++v) {
     const VehicleSlot& slot = *slots[v];
-    const float* ring = history_ + static_cast<size_t>(&slot - slots_) * alpha * 2;
+    const float* ring = history_ + static_cast<size_t>(&slot - slots_) * alpha * ch;
     float* window = windows + v * win;
     for (uint32_t t = 0; t < alpha; ++t) {
       const uint32_t r = slot.head + t < alpha ? slot.head + t : slot.head + t - alpha;
-      window[2 * t] = ring[2 * r];
-      window[2 * t + 1] = ring[2 * r + 1];
+      for (uint32_t c = 0; c < ch; ++c) window[ch * t + c] = ring[ch * r + c];
     }
   }
 
   float ref[internal::kFoldedBatch][2];
-  if (info_.strategy == Strategy::kIterative) {
+  if (info_.strategy == Strategy::kIterative) {  // 2 input channels (Init refuses box inputs here)
     for (uint32_t step = 0; step < info_.horizon; ++step) {
       for (uint32_t v = 0; v < n; ++v) Normalise(plan, windows + v * win, a + v * act, ref[v]);
       const float* y = RunNetwork(plan, plan.networks[0], n, a, b, act, &work_);

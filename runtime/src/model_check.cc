@@ -1,7 +1,7 @@
 // The only translation unit that reads the generated schema: verification and plan building.
 // Order of checks (the first failure wins): argument, size, alignment, identifier, FlatBuffers
-// verifier, schema version, alpha/beta, strategy tiling, each layer's shapes and values,
-// normalisation, stored scratch size.
+// verifier, schema version, alpha/beta, strategy tiling, input features (1.3), each layer's
+// shapes and values, normalisation, stored scratch size.
 #include <cmath>
 
 #include "ops.h"
@@ -37,13 +37,38 @@ bool AllFinite(const FloatVector* v) {
   return true;
 }
 
-// A [2] vector with finite values (and positive ones when `positive`); absent means default.
-Status CheckPair(const FloatVector* v, bool positive) {
+// A [n] vector with finite values (and positive ones when `positive`); absent means default.
+Status CheckStats(const FloatVector* v, uint32_t n, bool positive) {
   if (v == nullptr) return Status::kOk;
-  if (v->size() != 2) return Status::kModelBadShape;
+  if (v->size() != n) return Status::kModelBadShape;
   if (!AllFinite(v)) return Status::kModelNonFinite;
-  if (positive && !(v->Get(0) > 0.0f && v->Get(1) > 0.0f)) return Status::kModelBadShape;
+  for (uint32_t i = 0; positive && i < n; ++i) {
+    if (!(v->Get(i) > 0.0f)) return Status::kModelBadShape;
+  }
   return Status::kOk;
+}
+
+// Schema 1.3 input_features: absent or empty = [X, Y] (2 channels); [X, Y, BoxWidth, BoxHeight]
+// = 4; any other list is refused.
+Status InputChannels(const s::Model* m, uint32_t* channels) {
+  const auto* f = m->input_features();
+  *channels = 2;
+  if (f == nullptr || f->size() == 0) return Status::kOk;
+  using F = s::InputFeature;
+  const F xy[] = {F::X, F::Y}, box[] = {F::X, F::Y, F::BoxWidth, F::BoxHeight};
+  auto is = [f](const F* want, uint32_t n) {
+    if (f->size() != n) return false;
+    for (uint32_t i = 0; i < n; ++i) {
+      if (f->Get(i) != want[i]) return false;
+    }
+    return true;
+  };
+  if (is(xy, 2)) return Status::kOk;
+  if (is(box, 4)) {
+    *channels = 4;
+    return Status::kOk;
+  }
+  return Status::kModelBadShape;
 }
 
 Status CheckWeights(const FloatVector* weights, const FloatVector* bias, uint64_t weight_count,
@@ -72,8 +97,8 @@ Status CheckLayout(s::WeightLayout layout, uint32_t out_channels) {
 }
 
 // FoldedConvPool (schema 1.1): shapes, index ranges, weight counts and finiteness.
-Status CheckFolded(const s::FoldedConvPool* f, uint32_t alpha) {
-  if (f->steps() != alpha || f->in_channels() != 2) return Status::kModelBadShape;
+Status CheckFolded(const s::FoldedConvPool* f, uint32_t alpha, uint32_t channels) {
+  if (f->steps() != alpha || f->in_channels() != channels) return Status::kModelBadShape;
   if (f->out_channels() == 0 || f->window() == 0 || f->window_left() >= f->window()) return Status::kModelBadShape;
   if (f->out_channels() > kMaxChannels || f->window() > kMaxWindow) return Status::kModelTooLarge;
   const auto* ks = f->kernel_of_step();
@@ -107,15 +132,15 @@ Status CheckActivation(s::Activation a) {
 }
 
 // Walks one network: Conv1D* -> GlobalMaxPool1D -> Dense* or FoldedConvPool -> Dense*, input
-// [alpha][2], output [output_steps][2]. Each op's prepare step gives its output size.
-Status CheckNetwork(const s::Network* net, uint32_t alpha, size_t* activation_floats, uint32_t* num_layers,
-                    bool* has_conv) {
+// [alpha][channels], output [output_steps][2]. Each op's prepare step gives its output size.
+Status CheckNetwork(const s::Network* net, uint32_t alpha, uint32_t channels, size_t* activation_floats,
+                    uint32_t* num_layers, bool* has_conv) {
   const auto* layers = net->layers();
   if (layers == nullptr || layers->size() == 0) return Status::kModelBadShape;
   if (layers->size() > kMaxLayersPerNetwork) return Status::kModelTooLarge;
   bool pooled = false;
-  uint32_t width = 2;  // channels before the pool, features after
-  size_t largest = static_cast<size_t>(alpha) * 2;
+  uint32_t width = channels;  // channels before the pool, features after
+  size_t largest = static_cast<size_t>(alpha) * channels;
   for (const s::Layer* layer : *layers) {
     // The verifier accepts a union type whose table is absent; the accessors then return null.
     if (layer->op() == nullptr) return Status::kModelCorrupt;
@@ -137,8 +162,8 @@ Status CheckNetwork(const s::Network* net, uint32_t alpha, size_t* activation_fl
       }
       case s::LayerOp::FoldedConvPool: {
         const s::FoldedConvPool* f = layer->op_as_FoldedConvPool();
-        if (pooled || width != 2) return Status::kModelBadShape;  // only as the first op
-        TRAJCAST_RETURN_IF_ERROR(CheckFolded(f, alpha));
+        if (pooled || width != channels) return Status::kModelBadShape;  // only as the first op
+        TRAJCAST_RETURN_IF_ERROR(CheckFolded(f, alpha, channels));
         pooled = true;
         width = f->out_channels();
         const size_t floats =
@@ -234,16 +259,20 @@ Status CheckModel(const uint8_t* model, size_t model_size, ModelSizes* sizes) {
   ModelSizes out{};
   out.num_networks = nets->size();
   out.alpha = alpha;
+  TRAJCAST_RETURN_IF_ERROR(InputChannels(m, &out.input_channels));
+  // The rollout appends predicted positions only: it has no box for the steps it adds.
+  if (out.input_channels != 2 && m->strategy() == s::Strategy::Iterative) return Status::kModelBadStrategy;
   bool has_conv = false;
   for (const s::Network* net : *nets) {
-    TRAJCAST_RETURN_IF_ERROR(CheckNetwork(net, alpha, &out.activation_floats, &out.num_layers, &has_conv));
+    TRAJCAST_RETURN_IF_ERROR(
+        CheckNetwork(net, alpha, out.input_channels, &out.activation_floats, &out.num_layers, &has_conv));
   }
   out.all_folded = !has_conv;
   if (const s::Normalization* norm = m->normalization()) {
-    TRAJCAST_RETURN_IF_ERROR(CheckPair(norm->input_mean(), false));
-    TRAJCAST_RETURN_IF_ERROR(CheckPair(norm->input_std(), true));
-    TRAJCAST_RETURN_IF_ERROR(CheckPair(norm->output_mean(), false));
-    TRAJCAST_RETURN_IF_ERROR(CheckPair(norm->output_std(), true));
+    TRAJCAST_RETURN_IF_ERROR(CheckStats(norm->input_mean(), out.input_channels, false));
+    TRAJCAST_RETURN_IF_ERROR(CheckStats(norm->input_std(), out.input_channels, true));
+    TRAJCAST_RETURN_IF_ERROR(CheckStats(norm->output_mean(), 2, false));
+    TRAJCAST_RETURN_IF_ERROR(CheckStats(norm->output_std(), 2, true));
     switch (norm->residual_base()) {
       case s::ResidualBase::None:
         break;
@@ -271,17 +300,19 @@ void BuildPlan(const uint8_t* model, const ModelSizes& sizes, Plan* plan, Networ
   plan->info.scratch_arena_bytes = sizes.scratch_bytes;
   plan->info.folded = sizes.all_folded;
   plan->info.batch_capacity = sizes.batch;
+  plan->info.input_channels = sizes.input_channels;
+  plan->input_channels = sizes.input_channels;
 
   const s::Normalization* norm = m->normalization();
   plan->relative_to_last = norm != nullptr && norm->relative_to_last();
-  auto pair = [](const FloatVector* v, float fallback, float* dst) {
-    dst[0] = v ? v->Get(0) : fallback;
-    dst[1] = v ? v->Get(1) : fallback;
+  auto stats = [](const FloatVector* v, uint32_t n, float fallback, float* dst) {
+    for (uint32_t i = 0; i < n; ++i) dst[i] = v ? v->Get(i) : fallback;
   };
-  pair(norm ? norm->input_mean() : nullptr, 0.0f, plan->input_mean);
-  pair(norm ? norm->input_std() : nullptr, 1.0f, plan->input_std);
-  pair(norm ? norm->output_mean() : nullptr, 0.0f, plan->output_mean);
-  pair(norm ? norm->output_std() : nullptr, 1.0f, plan->output_std);
+  const uint32_t channels = sizes.input_channels;
+  stats(norm ? norm->input_mean() : nullptr, channels, 0.0f, plan->input_mean);
+  stats(norm ? norm->input_std() : nullptr, channels, 1.0f, plan->input_std);
+  stats(norm ? norm->output_mean() : nullptr, 2, 0.0f, plan->output_mean);
+  stats(norm ? norm->output_std() : nullptr, 2, 1.0f, plan->output_std);
   plan->residual = norm != nullptr && norm->residual_base() == s::ResidualBase::ConstantVelocity
                        ? Residual::kConstantVelocity
                        : Residual::kNone;
@@ -291,7 +322,7 @@ void BuildPlan(const uint8_t* model, const ModelSizes& sizes, Plan* plan, Networ
   for (uint32_t n = 0; n < sizes.num_networks; ++n) {
     const s::Network* net = m->networks()->Get(n);
     networks[n] = NetworkPlan{net->first_step(), net->output_steps(), layer_index, net->layers()->size(), 0};
-    uint32_t width = 2;
+    uint32_t width = sizes.input_channels;
     for (const s::Layer* layer : *net->layers()) {
       LayerPlan& lp = layers[layer_index++];
       lp = LayerPlan{};

@@ -6,8 +6,10 @@
 //
 // Arena map (each part 16-byte aligned, in this order):
 //   [Plan][NetworkPlan x networks][LayerPlan x layers][VehicleSlot x max_vehicles]
-//   [history: max_vehicles x alpha x 2 floats][scratch: scratch_arena_bytes]
-// scratch = [activation A x batch][activation B x batch][rollout window (alpha x 2 floats) x batch]
+//   [history: max_vehicles x alpha x C floats][scratch: scratch_arena_bytes]
+// scratch = [activation A x batch][activation B x batch][window (alpha x C floats) x batch]
+//   C = input channels: 2 = (x, y), or 4 = (x, y, w, h) with box inputs (schema 1.3; 2-channel
+//   models plan exactly as before).
 //   batch = 1 for layer-by-layer models (the same scratch as schema 1.0 planned), kFoldedBatch
 //   when every network is folded (ForecastAll then runs up to that many vehicles per call).
 #ifndef TRAJCAST_RUNTIME_PLAN_H_
@@ -62,7 +64,8 @@ struct Plan {
   bool relative_to_last;
   Residual residual;
   uint32_t velocity_span;
-  float input_mean[2], input_std[2], output_mean[2], output_std[2];
+  uint32_t input_channels;  // 2 or 4 (schema 1.3 input_features)
+  float input_mean[4], input_std[4], output_mean[2], output_std[2];  // input_*: [input_channels]
   const NetworkPlan* networks;  // [info.num_networks]
   const LayerPlan* layers;      // all networks' layers, network after network
   uint32_t num_layers;
@@ -87,6 +90,7 @@ struct ModelSizes {
   uint32_t num_networks;
   uint32_t num_layers;
   uint32_t alpha;
+  uint32_t input_channels;   // 2 or 4
   size_t activation_floats;  // largest op output (or the input window), per vehicle
   bool all_folded;           // no Conv1D layer in any network
   uint32_t batch;
@@ -103,7 +107,7 @@ Status CheckModel(const uint8_t* model, size_t model_size, ModelSizes* sizes);
 void PlanScratch(ModelSizes* sizes);
 // Floats between one vehicle's activation buffer and the next (16-byte aligned).
 size_t ActivationStride(size_t activation_floats);
-size_t WindowStride(uint32_t alpha);
+size_t WindowStride(uint32_t alpha, uint32_t channels);
 
 // Bytes of every arena part, in map order.
 struct ArenaLayout {

@@ -7,11 +7,13 @@
 namespace trajcast::internal {
 
 size_t ActivationStride(size_t activation_floats) { return AlignUp(activation_floats * sizeof(float)) / sizeof(float); }
-size_t WindowStride(uint32_t alpha) { return AlignUp(static_cast<size_t>(alpha) * 2 * sizeof(float)) / sizeof(float); }
+size_t WindowStride(uint32_t alpha, uint32_t channels) {
+  return AlignUp(static_cast<size_t>(alpha) * channels * sizeof(float)) / sizeof(float);
+}
 
 void PlanScratch(ModelSizes* sizes) {
   sizes->batch = sizes->all_folded ? kFoldedBatch : 1;
-  sizes->scratch_bytes = sizes->batch * (2 * ActivationStride(sizes->activation_floats) + WindowStride(sizes->alpha)) *
+  sizes->scratch_bytes = sizes->batch * (2 * ActivationStride(sizes->activation_floats) + WindowStride(sizes->alpha, sizes->input_channels)) *
                          sizeof(float);
 }
 
@@ -21,7 +23,7 @@ ArenaLayout LayoutFor(const ModelSizes& sizes, uint32_t max_vehicles) {
   a.networks = AlignUp(sizeof(NetworkPlan) * sizes.num_networks);
   a.layers = AlignUp(sizeof(LayerPlan) * sizes.num_layers);
   a.slots = AlignUp(sizeof(VehicleSlot) * max_vehicles);
-  a.history = AlignUp(sizeof(float) * 2 * static_cast<size_t>(sizes.alpha) * max_vehicles);
+  a.history = AlignUp(sizeof(float) * sizes.input_channels * static_cast<size_t>(sizes.alpha) * max_vehicles);
   a.scratch = static_cast<size_t>(sizes.scratch_bytes);
   a.total = a.plan + a.networks + a.layers + a.slots + a.history + a.scratch;
   return a;

@@ -28,6 +28,7 @@ const char* StatusName(Status status) {
     case Status::kOutputTooSmall: return "output too small";
     case Status::kNonFiniteOutput: return "non-finite output";
     case Status::kKernelUnavailable: return "kernel path unavailable";
+    case Status::kBoxRequired: return "box required";
   }
   return "unknown status";
 }

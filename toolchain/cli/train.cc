@@ -23,7 +23,7 @@ namespace {
 struct TrainOptions {
   train::TrainSettings s;
   std::string strategy = "joint", split = "sequence", normalize = "relative", activation = "relu";
-  std::string config = "default", residual = "cv", loss = "isotropic";
+  std::string config = "default", residual = "cv", loss = "isotropic", inputs = "xy";
   std::vector<uint32_t> filters = train::DefaultCnnOptions().cnn.filters;
   std::vector<uint32_t> dense = train::DefaultCnnOptions().cnn.dense;
   uint32_t stride = 0;  // 0: the default (train::kDefaultTrainStride; beta under --config paper)
@@ -95,6 +95,10 @@ void SetupTrainCommand(CLI::App& app) {
                           ->capture_default_str();
   CLI::Option* wd = cmd->add_option("--weight-decay", ts.cnn.weight_decay, "AdamW decoupled weight decay")->capture_default_str();
   CLI::Option* flip = cmd->add_flag("--flip,!--no-flip", ts.cnn.flip, "add left-right mirrored training windows (default on)");
+  CLI::Option* inputs = cmd->add_option("--inputs", o->inputs,
+                                        "xy (positions), xywh (positions and box width, height) or auto (xywh when "
+                                        "the tracks carry box sizes; iterative always xy)")
+                            ->capture_default_str();
   cmd->add_option("--config", o->config, "default, or paper (raw pixels, random split, batch 3, lr 1e-4)")->capture_default_str();
   cmd->add_flag("--resume", ts.resume, "continue the run in DIR from its checkpoints");
   cmd->add_flag("--overwrite", ts.overwrite, "replace a run already in DIR");
@@ -102,11 +106,11 @@ void SetupTrainCommand(CLI::App& app) {
   cmd->add_flag("--no-progress", o->no_progress, "no progress bar on stderr");
 
   cmd->callback([o, alpha, beta, stride, split, norm, batch, lr, kernel, filters, dense, act, blocks, residual, span,
-                 loss, wd, flip, ensemble] {
+                 loss, wd, flip, ensemble, inputs] {
     train::TrainSettings& s = o->s;
     if (o->config == "paper") {
       for (CLI::Option* fixed : {alpha, beta, stride, split, norm, batch, lr, kernel, filters, dense, act, blocks,
-                                 residual, span, loss, wd, flip, ensemble}) {
+                                 residual, span, loss, wd, flip, ensemble, inputs}) {
         if (fixed->count() > 0) {
           throw CLI::ValidationError(fixed->get_name(), "is fixed by --config paper; drop one of them");
         }
@@ -148,6 +152,15 @@ void SetupTrainCommand(CLI::App& app) {
       s.cnn.isotropic_loss = false;
     } else {
       throw CLI::ValidationError("--loss", "unknown loss '" + o->loss + "' (isotropic, per-axis)");
+    }
+    if (o->inputs == "xy") {
+      s.inputs = train::InputsMode::kXy;
+    } else if (o->inputs == "xywh") {
+      s.inputs = train::InputsMode::kXywh;
+    } else if (o->inputs == "auto") {
+      s.inputs = train::InputsMode::kAuto;
+    } else {
+      throw CLI::ValidationError("--inputs", "unknown inputs '" + o->inputs + "' (xy, xywh, auto)");
     }
     if (o->stride != 0) s.stride = o->stride;
     s.cnn.cnn.filters = o->filters;

@@ -15,12 +15,13 @@ using detail::kMaxLayers;
 using detail::kMaxWidth;
 
 constexpr uint32_t kMagic = 0x4E4E4354;  // "TCNN" little-endian
-constexpr uint32_t kVersion = 1;
+// Version 2 adds input_channels after input_steps; version 1 streams (always 2 channels) are read.
+constexpr uint32_t kVersion = 2;
 constexpr uint64_t kMaxParameters = 1ull << 31;
 
 // Parameters of a valid config, in 64 bits (a corrupt header must not overflow it).
 uint64_t ParameterCount(const CnnConfig& c) {
-  uint64_t total = 0, channels = 2;
+  uint64_t total = 0, channels = c.input_channels;
   for (uint32_t f : c.filters) {
     total += f * (channels * c.kernel + 1);
     channels = f;
@@ -124,6 +125,7 @@ void Cnn::Save(std::ostream& out) const {
   w.Pod<uint32_t>(static_cast<uint32_t>(config_.dense.size()));
   for (uint32_t d : config_.dense) w.Pod<uint32_t>(d);
   w.Pod<uint32_t>(config_.input_steps);
+  w.Pod<uint32_t>(config_.input_channels);
   w.Pod<uint32_t>(config_.output_steps);
   w.Pod<uint32_t>(config_.activation == Activation::kRelu ? 1u : 0u);
   w.Pod<uint64_t>(adam_steps_);
@@ -138,7 +140,7 @@ Cnn Cnn::Load(std::istream& in) {
   Reader r(in);
   if (r.Pod<uint32_t>() != kMagic) throw std::runtime_error("cnn checkpoint: not a TCNN stream");
   const auto version = r.Pod<uint32_t>();
-  if (version != kVersion) {
+  if (version != 1 && version != kVersion) {
     throw std::runtime_error("cnn checkpoint: unknown version " + std::to_string(version));
   }
   Cnn cnn;
@@ -154,6 +156,7 @@ Cnn Cnn::Load(std::istream& in) {
   cnn.config_.dense.resize(num_dense);
   for (uint32_t& d : cnn.config_.dense) d = r.Width("dense width");
   cnn.config_.input_steps = r.Width("input_steps");
+  cnn.config_.input_channels = version >= 2 ? r.Pod<uint32_t>() : 2;
   cnn.config_.output_steps = r.Width("output_steps");
   const auto activation = r.Pod<uint32_t>();
   if (activation > 1) throw std::runtime_error("cnn checkpoint: corrupt activation");

@@ -74,6 +74,10 @@ void ValidateConfig(const CnnConfig& config) {
     throw std::runtime_error("cnn config: input_steps " + std::to_string(config.input_steps) +
                              " out of range");
   }
+  if (config.input_channels != 2 && config.input_channels != 4) {
+    throw std::runtime_error("cnn config: input_channels " + std::to_string(config.input_channels) +
+                             " (2 = x, y or 4 = x, y, w, h)");
+  }
   if (config.output_steps == 0 || config.output_steps > kMaxWidth / 2) {
     throw std::runtime_error("cnn config: output_steps " + std::to_string(config.output_steps) +
                              " out of range");
@@ -110,7 +114,7 @@ Cnn& Cnn::operator=(const Cnn& other) {
 void Cnn::BuildLayers() {
   layers_.clear();
   size_t offset = 0;
-  uint32_t channels = 2;
+  uint32_t channels = config_.input_channels;
   const bool relu = config_.activation == Activation::kRelu;
   auto add = [&](bool conv, uint32_t in, uint32_t out, uint32_t kernel, bool r) {
     Layer l;
@@ -208,16 +212,16 @@ void Cnn::ForwardInto(const Matrix& inputs, Workspace& ws) const {
 }
 
 namespace {
-void CheckWidth(const Matrix& m, uint32_t steps, const char* what) {
-  if (m.cols() != static_cast<Index>(2) * steps) {
+void CheckWidth(const Matrix& m, uint32_t steps, const char* what, uint32_t channels = 2) {
+  if (m.cols() != static_cast<Index>(channels) * steps) {
     throw std::runtime_error(std::string("cnn: ") + what + " have " + std::to_string(m.cols()) +
-                             " columns, expected " + std::to_string(2 * steps));
+                             " columns, expected " + std::to_string(channels * steps));
   }
 }
 }  // namespace
 
 Matrix Cnn::Forward(const Matrix& inputs) const {
-  CheckWidth(inputs, config_.input_steps, "inputs");
+  CheckWidth(inputs, config_.input_steps, "inputs", config_.input_channels);
   Matrix out(inputs.rows(), 2 * config_.output_steps);
   Workspace ws;
   Matrix chunk;
@@ -303,7 +307,7 @@ void Cnn::Backward(const Matrix& inputs, Workspace& ws) {
 }
 
 double Cnn::LossAndGradients(const Matrix& inputs, const Matrix& targets) {
-  CheckWidth(inputs, config_.input_steps, "inputs");
+  CheckWidth(inputs, config_.input_steps, "inputs", config_.input_channels);
   CheckWidth(targets, config_.output_steps, "targets");
   if (targets.rows() != inputs.rows() || inputs.rows() == 0) {
     throw std::runtime_error("cnn: " + std::to_string(inputs.rows()) + " input rows but " +
@@ -353,8 +357,7 @@ formats::NetworkSpec Cnn::ToNetworkSpec(uint32_t first_step) const {
   spec.first_step = first_step;
   spec.output_steps = config_.output_steps;
   spec.layers = formats::CnnLayerShapes(config_.filters, config_.kernel, config_.dense,
-                                        config_.output_steps,
-                                        config_.activation);
+                                        config_.output_steps, config_.activation, config_.input_channels);
   size_t li = 0;
   for (formats::LayerSpec& s : spec.layers) {
     if (s.kind == formats::LayerKind::kGlobalMaxPool1D) continue;

@@ -1,6 +1,6 @@
 // The paper's 1-D CNN on Eigen: forward, backward (MSE), Adam, checkpoints, export layout.
 //
-//   input [input_steps][2] -> Conv1D(filters[0]) -> ... -> Conv1D(filters.back())
+//   input [input_steps][input_channels] -> Conv1D(filters[0]) -> ... -> Conv1D(filters.back())
 //         -> GlobalMaxPool1D over time -> Dense(dense[0]) -> ... -> Dense(dense.back())
 //         -> Dense head (2 * output_steps, always linear) -> output [output_steps][2]
 //
@@ -47,6 +47,7 @@ struct CnnConfig {
   uint32_t kernel = 3;  // any size >= 1, zero 'same' padding, pad_left = (k-1)/2, stride 1
   std::vector<uint32_t> dense{256, 128, 64};  // hidden dense layers (may be empty)
   uint32_t input_steps = 25;                  // alpha
+  uint32_t input_channels = 2;                // per step: 2 = (x, y), 4 = (x, y, w, h)
   uint32_t output_steps = 25;                 // head = 2 * output_steps
   Activation activation = Activation::kLinear;  // conv and hidden dense layers; head is linear
 };
@@ -55,7 +56,8 @@ struct CnnConfig {
 void ValidateConfig(const CnnConfig& config);
 
 // Row-major float matrices; one row per window.
-//   inputs  [batch][input_steps*2]  = (x0,y0,x1,y1,...) in normalised units
+//   inputs  [batch][input_steps*input_channels] = (x0,y0,x1,y1,...), or (x0,y0,w0,h0,x1,...) with
+//           4 input channels, in normalised units
 //   outputs [batch][output_steps*2] = (x0,y0,...) of the predicted steps
 using Matrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
@@ -97,7 +99,7 @@ class Cnn {
   void set_num_threads(uint32_t threads);
   uint32_t num_threads() const;
 
-  // inputs [batch][2*input_steps] -> outputs [batch][2*output_steps]. Throws on a wrong width.
+  // inputs [batch][input_channels*input_steps] -> outputs [batch][2*output_steps]. Throws on a wrong width.
   Matrix Forward(const Matrix& inputs) const;
 
   // Mean squared error over batch, steps and both coordinates, without gradients.

@@ -41,6 +41,7 @@ Json ConfigToJson(const nn::CnnConfig& c) {
           {"kernel", c.kernel},
           {"dense", c.dense},
           {"input_steps", c.input_steps},
+          {"input_channels", c.input_channels},
           {"output_steps", c.output_steps},
           {"activation", formats::ActivationName(c.activation)}};
 }
@@ -51,6 +52,7 @@ nn::CnnConfig ConfigFromJson(const Json& j) {
   c.kernel = j.at("kernel");
   c.dense = j.at("dense").get<std::vector<uint32_t>>();
   c.input_steps = j.at("input_steps");
+  c.input_channels = j.value("input_channels", 2u);  // absent before box inputs
   c.output_steps = j.at("output_steps");
   c.activation = formats::ParseActivation(j.at("activation").get<std::string>());
   return c;
@@ -66,8 +68,8 @@ Json NormalizationToJson(const formats::NormalizationSpec& n) {
 formats::NormalizationSpec NormalizationFromJson(const Json& j) {
   formats::NormalizationSpec n;
   n.relative_to_last = j.at("relative_to_last");
-  n.input_mean = j.at("input_mean");
-  n.input_std = j.at("input_std");
+  n.input_mean = j.at("input_mean").get<std::vector<float>>();
+  n.input_std = j.at("input_std").get<std::vector<float>>();
   n.output_mean = j.at("output_mean");
   n.output_std = j.at("output_std");
   return n;
@@ -75,12 +77,14 @@ formats::NormalizationSpec NormalizationFromJson(const Json& j) {
 
 Matrix PredictWith(CnnStrategy strategy, uint32_t alpha, uint32_t horizon, const formats::NormalizationSpec& norm,
                    const ResidualBase& residual, const std::vector<const nn::Cnn*>& nets, const std::vector<uint32_t>& first_step,
-                   const Matrix& past) {
+                   const Matrix& past, const Matrix& box) {
   if (past.cols() != 2 * static_cast<Index>(alpha)) {
     throw std::runtime_error("cnn: expected " + std::to_string(alpha) + " past steps");
   }
   Matrix out(past.rows(), 2 * static_cast<Index>(horizon));
   if (strategy == CnnStrategy::kIterative) {
+    // The rollout cannot produce box sizes for the steps it appends.
+    if (InputChannels(norm) != 2) throw std::runtime_error("cnn: the iterative strategy takes no box inputs");
     Matrix window = past;
     for (uint32_t s = 0; s < horizon; ++s) {
       const Matrix step =
@@ -97,7 +101,7 @@ Matrix PredictWith(CnnStrategy strategy, uint32_t alpha, uint32_t horizon, const
     }
     return out;
   }
-  const Matrix in = NormalizeInputs(norm, past);
+  const Matrix in = NormalizeInputs(norm, past, box);
   for (size_t i = 0; i < nets.size(); ++i) {
     const Matrix p = DenormalizeOutputs(norm, past, nets[i]->Forward(in), residual, first_step[i]);
     out.middleCols(2 * static_cast<Index>(first_step[i]), p.cols()) = p;
@@ -105,10 +109,10 @@ Matrix PredictWith(CnnStrategy strategy, uint32_t alpha, uint32_t horizon, const
   return out;
 }
 
-Matrix CnnForecaster::Predict(const Matrix& past) const {
+Matrix CnnForecaster::Predict(const Matrix& past, const Matrix& box) const {
   std::vector<const nn::Cnn*> p;
   for (const auto& n : nets) p.push_back(&n);
-  return PredictWith(strategy, alpha, horizon(), normalization, residual, p, first_step, past);
+  return PredictWith(strategy, alpha, horizon(), normalization, residual, p, first_step, past, box);
 }
 
 formats::ModelSpec CnnForecaster::ToModelSpec() const {
@@ -118,6 +122,7 @@ formats::ModelSpec CnnForecaster::ToModelSpec() const {
   spec.strategy = strategy;
   for (size_t i = 0; i < nets.size(); ++i) spec.networks.push_back(nets[i].ToNetworkSpec(first_step[i]));
   spec.normalization = normalization;
+  if (box_inputs()) spec.input_features = formats::BoxInputFeatures();  // schema 1.3
   // The runtime adds the same constant-velocity base (schema Normalization.residual_base).
   if (residual.constant_velocity) {
     spec.normalization.residual_base = formats::ResidualBase::kConstantVelocity;
@@ -342,6 +347,8 @@ CnnCheckpoint LoadCheckpoint(const std::string& path, bool with_current) {
     const auto& cfg = raw.best[i].config();
     const uint32_t end = c.best.first_step[i] + cfg.output_steps;
     if (cfg.input_steps != c.best.alpha || end > c.best.horizon() ||
+        cfg.input_channels != c.best.normalization.input_mean.size() ||
+        c.best.normalization.input_std.size() != c.best.normalization.input_mean.size() ||
         (c.best.strategy == CnnStrategy::kIterative && cfg.output_steps != 1)) {
       throw std::runtime_error(path + ": network " + std::to_string(i) + " does not fit alpha/beta/strategy");
     }
@@ -410,6 +417,16 @@ CnnTrainResult TrainCnn(CnnStrategy strategy, const CnnTrainOptions& options, co
   const uint32_t beta = alpha + horizon;
   if (options.epochs == 0 || options.batch == 0) throw std::runtime_error("epochs and batch must be >= 1");
   if (data.train_past.rows() == 0 || data.val_past.rows() == 0) throw std::runtime_error("no training or validation windows");
+  const bool box = options.box_inputs;
+  if (box && strategy == CnnStrategy::kIterative) {
+    throw std::runtime_error("iterative: box inputs (--inputs xywh) cannot be used: the rollout appends positions "
+                             "only, never box sizes (use --inputs xy or another strategy)");
+  }
+  if (box && (data.train_box.rows() != data.train_past.rows() || data.train_box.cols() != data.train_past.cols() ||
+              data.val_box.rows() != data.val_past.rows() || data.val_box.cols() != data.val_past.cols())) {
+    throw std::runtime_error("box inputs: the training data carry no box sizes");
+  }
+  Matrix train_box = box ? data.train_box : Matrix();
 
   // Samples and normalisation of this strategy.
   Matrix train_series(data.train_past.rows(), 2 * static_cast<Index>(beta));
@@ -426,6 +443,11 @@ CnnTrainResult TrainCnn(CnnStrategy strategy, const CnnTrainOptions& options, co
     Matrix both(2 * train_series.rows(), train_series.cols());
     both << train_series, flipped;
     train_series.swap(both);
+    if (box) {  // a mirrored box keeps its width and height
+      Matrix boxes(2 * train_box.rows(), train_box.cols());
+      boxes << train_box, train_box;
+      train_box.swap(boxes);
+    }
   }
   const Matrix train_past = train_series.leftCols(2 * static_cast<Index>(alpha));
   const Matrix train_future = train_series.rightCols(2 * static_cast<Index>(horizon));
@@ -440,10 +462,12 @@ CnnTrainResult TrainCnn(CnnStrategy strategy, const CnnTrainOptions& options, co
     v_future = data.val_future;
   }
   const ResidualBase& residual = options.residual;
+  const Matrix v_box = box ? data.val_box : Matrix();
   const formats::NormalizationSpec norm =
-      FitNormalization(options.relative, s_past, s_future, residual, options.isotropic_loss);
-  const Matrix in = NormalizeInputs(norm, s_past), tgt = NormalizeTargets(norm, s_past, s_future, residual);
-  const Matrix val_in = NormalizeInputs(norm, v_past), val_tgt = NormalizeTargets(norm, v_past, v_future, residual);
+      FitNormalization(options.relative, s_past, s_future, residual, options.isotropic_loss, train_box);
+  const Matrix in = NormalizeInputs(norm, s_past, train_box), tgt = NormalizeTargets(norm, s_past, s_future, residual);
+  const Matrix val_in = NormalizeInputs(norm, v_past, v_box),
+               val_tgt = NormalizeTargets(norm, v_past, v_future, residual);
 
   std::vector<NetJob> jobs;
   if (strategy == CnnStrategy::kIndependent) {
@@ -479,6 +503,7 @@ CnnTrainResult TrainCnn(CnnStrategy strategy, const CnnTrainOptions& options, co
   header["alpha"] = alpha;
   header["beta"] = beta;
   header["normalization"] = NormalizationToJson(norm);
+  header["inputs"] = box ? "xywh" : "xy";
   header["residual"] = {{"base", residual.constant_velocity ? "constant_velocity" : "none"},
                         {"velocity_span", residual.velocity_span}};
   for (const auto& [k, v] : run_info.items()) header[k] = v;
@@ -512,6 +537,7 @@ CnnTrainResult TrainCnn(CnnStrategy strategy, const CnnTrainOptions& options, co
     for (size_t i = 0; i < jobs.size(); ++i) {
       nn::CnnConfig cfg = options.cnn;
       cfg.input_steps = alpha;
+      cfg.input_channels = box ? 4 : 2;
       cfg.output_steps = jobs[i].steps;
       jobs[i].current = std::make_unique<nn::Cnn>(cfg, MixSeed(options.seed, 100 * static_cast<uint64_t>(strategy) + i));
       jobs[i].best = std::make_unique<nn::Cnn>(*jobs[i].current);
@@ -623,7 +649,8 @@ CnnTrainResult TrainCnn(CnnStrategy strategy, const CnnTrainOptions& options, co
         rec.val_mse = m.mse;
         rec.val_block_mse = {m.mse};
       } else {
-        const Matrix p = PredictWith(strategy, alpha, horizon, norm, residual, {j.current.get()}, {0}, data.val_past);
+        const Matrix p =
+            PredictWith(strategy, alpha, horizon, norm, residual, {j.current.get()}, {0}, data.val_past, v_box);
         const Metrics m = ComputeMetrics(p, data.val_future, options.report_block);
         rec.val_mse = m.mse;
         rec.val_block_mse = m.block_mse;

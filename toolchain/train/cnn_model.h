@@ -43,8 +43,10 @@ struct CnnForecaster {
   std::vector<uint32_t> first_step;  // per network, into the horizon
 
   uint32_t horizon() const { return beta - alpha; }
-  // past [n][2*alpha] pixels -> [n][2*horizon] pixels.
-  Matrix Predict(const Matrix& past) const;
+  bool box_inputs() const { return normalization.input_mean.size() == 4; }
+  // past [n][2*alpha] pixels (and box [n][2*alpha] (w, h) pixels, required with box inputs,
+  // ignored without) -> [n][2*horizon] pixels.
+  Matrix Predict(const Matrix& past, const Matrix& box = Matrix()) const;
   // Networks, strategy, alpha, beta, normalisation (provenance left for the caller).
   formats::ModelSpec ToModelSpec() const;
 };
@@ -53,7 +55,7 @@ struct CnnForecaster {
 Matrix PredictWith(CnnStrategy strategy, uint32_t alpha, uint32_t horizon,
                    const formats::NormalizationSpec& norm, const ResidualBase& residual,
                    const std::vector<const nn::Cnn*>& nets,
-                   const std::vector<uint32_t>& first_step, const Matrix& past);
+                   const std::vector<uint32_t>& first_step, const Matrix& past, const Matrix& box = Matrix());
 
 struct CnnTrainOptions {
   nn::CnnConfig cnn;     // filters, kernel, dense, activation; steps are set per strategy
@@ -74,7 +76,10 @@ struct CnnTrainOptions {
   ResidualBase residual;        // output as a residual on constant velocity (dataset.h)
   bool isotropic_loss = false;  // one output scale for x and y: the loss is the pixel MSE / const
   float weight_decay = 0;       // AdamW's decoupled decay
-  bool flip = false;            // add every training window mirrored left-right (x -> 2 x_last - x)
+  bool flip = false;            // add every training window mirrored left-right (x -> 2 x_last - x;
+                                // w, h unchanged)
+  bool box_inputs = false;      // --inputs xywh: box width and height as 2 more input channels
+                                // (TrainData's *_box); not with the iterative strategy
 };
 
 // One epoch of one network: mean training loss (normalised units, mean of batch losses weighted
@@ -99,6 +104,7 @@ using ProgressFn = std::function<void(const ProgressInfo&)>;
 
 struct TrainData {
   Matrix train_past, train_future, val_past, val_future;  // pixels
+  Matrix train_box, val_box;  // [n][2*alpha] (w, h) of the past steps, pixels; used with box_inputs
 };
 
 struct CnnTrainResult {

@@ -82,13 +82,14 @@ void PrintIntervalTable(const Json& table, std::ostream& out, const std::string&
 
 }  // namespace internal
 
-Json RunCrossVal(const TrainSettings& s, std::ostream& out) {
+Json RunCrossVal(const TrainSettings& s_flags, std::ostream& out) {
   using namespace internal;  // NOLINT: the run's shared pieces
-  ValidateSettings(s);
-  if (s.folds < 2) throw std::runtime_error("--folds must be at least 2");
-  if (s.split.mode != SplitMode::kSequence) throw std::runtime_error("--folds splits by sequence; drop --split random");
+  ValidateSettings(s_flags);
+  if (s_flags.folds < 2) throw std::runtime_error("--folds must be at least 2");
+  if (s_flags.split.mode != SplitMode::kSequence) throw std::runtime_error("--folds splits by sequence; drop --split random");
   const double t0 = Now();
-  Protocol p = CutProtocol(s);
+  Protocol p = CutProtocol(s_flags);
+  const TrainSettings s = ResolveInputs(s_flags, p.test_windows, out);
   const auto folds = FoldSequences(p.test_windows, s.folds, s.split.seed);
   formats::EnsureDirectory(s.out);
   const std::string run_path = (fs::path(s.out) / "run.json").string();

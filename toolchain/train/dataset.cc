@@ -1,5 +1,6 @@
 #include "toolchain/train/dataset.h"
 
+#include <array>
 #include <cmath>
 #include <stdexcept>
 
@@ -14,6 +15,28 @@ Matrix Steps(const std::vector<Window>& windows, const std::vector<size_t>& inde
     for (uint32_t k = 0; k < 2 * steps; ++k) m(static_cast<Eigen::Index>(r), k) = w.xy[2 * first + k];
   }
   return m;
+}
+
+Matrix BoxSteps(const std::vector<Window>& windows, const std::vector<size_t>& index, uint32_t first,
+                uint32_t steps) {
+  Matrix m(static_cast<Eigen::Index>(index.size()), 2 * static_cast<Eigen::Index>(steps));
+  for (size_t r = 0; r < index.size(); ++r) {
+    const Window& w = windows.at(index[r]);
+    if (w.wh.empty()) {  // a window made without box sizes: none known
+      m.row(static_cast<Eigen::Index>(r)).setZero();
+      continue;
+    }
+    if (w.wh.size() < 2 * static_cast<size_t>(first + steps)) throw std::runtime_error("window too short");
+    for (uint32_t k = 0; k < 2 * steps; ++k) m(static_cast<Eigen::Index>(r), k) = w.wh[2 * first + k];
+  }
+  return m;
+}
+
+uint32_t InputChannels(const formats::NormalizationSpec& n) {
+  if ((n.input_mean.size() != 2 && n.input_mean.size() != 4) || n.input_std.size() != n.input_mean.size()) {
+    throw std::runtime_error("normalisation: input_mean and input_std must both hold 2 or 4 entries");
+  }
+  return static_cast<uint32_t>(n.input_mean.size());
 }
 
 namespace {
@@ -70,14 +93,27 @@ Matrix ResidualBaseForecast(const ResidualBase& base, const Matrix& past, uint32
 }
 
 formats::NormalizationSpec FitNormalization(bool relative, const Matrix& past, const Matrix& future,
-                                            const ResidualBase& base, bool isotropic_output) {
+                                            const ResidualBase& base, bool isotropic_output, const Matrix& past_box) {
   formats::NormalizationSpec n;
+  const bool box = past_box.size() > 0;
+  if (box && (past_box.rows() != past.rows() || past_box.cols() != past.cols())) {
+    throw std::runtime_error("normalisation: box sizes do not match the positions' shape");
+  }
   if (!relative) {
     if (base.constant_velocity) throw std::runtime_error("a residual base needs relative normalisation");
+    if (box) n.input_mean = {0, 0, 0, 0}, n.input_std = {1, 1, 1, 1};
     return n;
   }
   n.relative_to_last = true;
-  Stats(past, past, true, &n.input_mean, &n.input_std);
+  std::array<float, 2> mean{}, stddev{};
+  Stats(past, past, true, &mean, &stddev);
+  n.input_mean = {mean[0], mean[1]};
+  n.input_std = {stddev[0], stddev[1]};
+  if (box) {
+    Stats(past_box, past_box, false, &mean, &stddev);
+    n.input_mean.insert(n.input_mean.end(), mean.begin(), mean.end());
+    n.input_std.insert(n.input_std.end(), stddev.begin(), stddev.end());
+  }
   if (base.constant_velocity) {
     // future - base + last = the residual, with the stats' own "- last".
     Matrix resid = future - ResidualBaseForecast(base, past, 0, static_cast<uint32_t>(future.cols() / 2));
@@ -93,14 +129,23 @@ formats::NormalizationSpec FitNormalization(bool relative, const Matrix& past, c
   return n;
 }
 
-Matrix NormalizeInputs(const formats::NormalizationSpec& n, const Matrix& past) {
-  Matrix out(past.rows(), past.cols());
+Matrix NormalizeInputs(const formats::NormalizationSpec& n, const Matrix& past, const Matrix& box) {
+  const uint32_t channels = InputChannels(n);
+  if (channels == 4 && (box.rows() != past.rows() || box.cols() != past.cols())) {
+    throw std::runtime_error("this model takes box sizes as inputs: the windows' (w, h) are missing");
+  }
+  const Eigen::Index steps = past.cols() / 2;
+  Matrix out(past.rows(), channels * steps);
   for (Eigen::Index r = 0; r < past.rows(); ++r) {
     float ref[2];
     Ref(n, past, r, &ref[0], &ref[1]);
-    for (Eigen::Index k = 0; k < past.cols(); ++k) {
-      const int c = static_cast<int>(k & 1);
-      out(r, k) = (past(r, k) - ref[c] - n.input_mean[c]) / n.input_std[c];
+    for (Eigen::Index t = 0; t < steps; ++t) {
+      for (int c = 0; c < 2; ++c) {
+        out(r, channels * t + c) = (past(r, 2 * t + c) - ref[c] - n.input_mean[c]) / n.input_std[c];
+      }
+      for (uint32_t c = 2; c < channels; ++c) {
+        out(r, channels * t + c) = (box(r, 2 * t + c - 2) - n.input_mean[c]) / n.input_std[c];
+      }
     }
   }
   return out;

@@ -147,11 +147,16 @@ PartData MakePartData(const TrainSettings& s, const Protocol& p, const Split& sp
   d.data.val_future = Steps(tw, d.val_idx, s.alpha, horizon);
   d.test_past = Steps(p.test_windows, d.test_idx, 0, s.alpha);
   d.test_future = Steps(p.test_windows, d.test_idx, s.alpha, horizon);
+  d.data.train_box = BoxSteps(tw, d.train_idx, 0, s.alpha);
+  d.data.val_box = BoxSteps(tw, d.val_idx, 0, s.alpha);
+  d.test_box = BoxSteps(p.test_windows, d.test_idx, 0, s.alpha);
   // The paper's row trains on its own protocol's windows: stride beta, the same sequences.
   d.paper.train_past = Steps(p.test_windows, split.train, 0, s.alpha);
   d.paper.train_future = Steps(p.test_windows, split.train, s.alpha, horizon);
   d.paper.val_past = Steps(p.test_windows, split.val, 0, s.alpha);
   d.paper.val_future = Steps(p.test_windows, split.val, s.alpha, horizon);
+  d.paper.train_box = BoxSteps(p.test_windows, split.train, 0, s.alpha);
+  d.paper.val_box = BoxSteps(p.test_windows, split.val, 0, s.alpha);
   return d;
 }
 
@@ -175,6 +180,7 @@ FoldOutcome FitAndScore(const TrainSettings& s, const PartData& d, const std::st
   }
   Json info = run_info;
   info["test_past"] = MatrixToJson(d.test_past);
+  if (s.cnn.box_inputs) info["test_box"] = MatrixToJson(d.test_box);
   ProgressBar bar;
   struct Job {
     std::string name;
@@ -183,7 +189,11 @@ FoldOutcome FitAndScore(const TrainSettings& s, const PartData& d, const std::st
     const TrainData* data;
   };
   std::vector<Job> jobs;
-  for (CnnStrategy st : s.strategies) jobs.push_back({MethodName(st), st, s.cnn, &d.data});
+  for (CnnStrategy st : s.strategies) {
+    CnnTrainOptions o = s.cnn;
+    if (st == CnnStrategy::kIterative) o.box_inputs = false;  // --inputs auto: its rollout has no boxes
+    jobs.push_back({MethodName(st), st, o, &d.data});
+  }
   if (s.paper_row && s.config != "paper") {
     CnnTrainOptions paper = PaperCnnOptions(s.cnn);
     paper.epochs = std::min(paper.epochs, s.paper_epochs);
@@ -202,7 +212,7 @@ FoldOutcome FitAndScore(const TrainSettings& s, const PartData& d, const std::st
                    s.progress ? ProgressFn([&bar](const ProgressInfo& pi) { bar(pi); }) : ProgressFn());
     if (s.progress) bar.Finish();
     const double te = Now();
-    t.pred = t.r.best.Predict(d.test_past);
+    t.pred = t.r.best.Predict(d.test_past, d.test_box);
     t.eval_seconds = Now() - te;
     t.header = t.r.header;
     t.header["test_metrics"] = MetricsToJson(ComputeMetrics(t.pred, d.test_future, block));
@@ -250,7 +260,7 @@ FoldOutcome FitAndScore(const TrainSettings& s, const PartData& d, const std::st
       o.seed = job.options.seed + m;
       const std::string mpath = (fs::path(dir) / (job.name + ".member" + std::to_string(m + 1) + ".ckpt")).string();
       Trained t = train_one(job, o, mpath);
-      const Matrix val_pred = t.r.best.Predict(job.data->val_past);
+      const Matrix val_pred = t.r.best.Predict(job.data->val_past, job.data->val_box);
       const double val_mse = ComputeMetrics(val_pred, job.data->val_future, block).mse;
       sum += t.pred;
       seconds += t.r.seconds;
@@ -292,11 +302,12 @@ FoldOutcome FitAndScore(const TrainSettings& s, const PartData& d, const std::st
 
 }  // namespace internal
 
-Json RunTrain(const TrainSettings& s, std::ostream& out) {
-  if (s.folds >= 2) return RunCrossVal(s, out);
-  ValidateSettings(s);
+Json RunTrain(const TrainSettings& s_flags, std::ostream& out) {
+  if (s_flags.folds >= 2) return RunCrossVal(s_flags, out);
+  ValidateSettings(s_flags);
   const double t0 = Now();
-  const Protocol p = CutProtocol(s);
+  const Protocol p = CutProtocol(s_flags);
+  const TrainSettings s = ResolveInputs(s_flags, p.test_windows, out);
   const std::string& sha = p.sha;
   const WindowCounts& counts = p.counts;
   SplitOptions so = s.split;
@@ -414,8 +425,10 @@ namespace {
 // Every method saved in `dir` (baselines.json, cnn_*.ckpt; an ensemble's members
 // cnn_<s>.member<k>.ckpt give cnn_<s> as their mean and cnn_<s>.ckpt is cnn_<s>_best_member)
 // forecast on `past`.
+// box: the windows' (w, h) past steps, for models with box inputs; has_boxes false (the tracks
+// carry no box sizes) refuses such a model.
 std::map<std::string, Evaluated> PredictSaved(const std::string& dir, uint32_t alpha, uint32_t beta, const Matrix& past,
-                                              const Matrix& future, uint32_t block) {
+                                              const Matrix& box, bool has_boxes, const Matrix& future, uint32_t block) {
   std::map<std::string, Evaluated> results;
   const std::string baselines_path = (fs::path(dir) / "baselines.json").string();
   if (fs::exists(baselines_path)) {
@@ -433,7 +446,10 @@ std::map<std::string, Evaluated> PredictSaved(const std::string& dir, uint32_t a
   auto predict = [&](const std::string& path) {
     const CnnCheckpoint ck = LoadCheckpoint(path);
     if (ck.best.alpha != alpha || ck.best.beta != beta) throw std::runtime_error(path + ": alpha/beta differ from run.json");
-    return ck.best.Predict(past);
+    if (ck.best.box_inputs() && !has_boxes) {
+      throw std::runtime_error(path + ": takes box sizes as inputs (--inputs xywh), but the tracks carry none (w = h = 0)");
+    }
+    return ck.best.Predict(past, box);
   };
   std::vector<std::string> names;
   for (CnnStrategy st : {CnnStrategy::kJoint, CnnStrategy::kIndependent, CnnStrategy::kIterative}) {
@@ -488,6 +504,8 @@ Json RunEval(const std::string& tracks_path, const std::string& run_dir, const s
   std::vector<size_t> all(windows.size());
   for (size_t i = 0; i < all.size(); ++i) all[i] = i;
   const Matrix past = Steps(windows, all, 0, alpha), future = Steps(windows, all, alpha, beta - alpha);
+  const Matrix box = BoxSteps(windows, all, 0, alpha);
+  const bool has_boxes = WindowsCarryBoxes(windows);
   std::vector<std::string> cluster;
   for (const auto& w : windows) cluster.push_back(w.sequence);
 
@@ -502,7 +520,7 @@ Json RunEval(const std::string& tracks_path, const std::string& run_dir, const s
   Matrix truth = future;
   std::vector<std::string> stacked_cluster = cluster;
   if (!folded) {
-    results = PredictSaved(run_dir, alpha, beta, past, future, block);
+    results = PredictSaved(run_dir, alpha, beta, past, box, has_boxes, future, block);
     for (const auto& [name, e] : results) preds[name] = e.pred;
   } else {
     const size_t k_folds = run.at("folds").size();
@@ -512,7 +530,7 @@ Json RunEval(const std::string& tracks_path, const std::string& run_dir, const s
       const std::string dir = (fs::path(run_dir) / ("fold" + std::to_string(k))).string();
       if (!fs::is_directory(dir)) throw std::runtime_error(run_dir + ": run.json lists " + std::to_string(k_folds) +
                                                            " folds but " + dir + " is missing");
-      const std::map<std::string, Evaluated> r = PredictSaved(dir, alpha, beta, past, future, block);
+      const std::map<std::string, Evaluated> r = PredictSaved(dir, alpha, beta, past, box, has_boxes, future, block);
       Json fj = {{"fold", k}, {"methods", Json::object()}};
       for (const auto& [name, e] : r) {
         parts[name].push_back(e.pred);

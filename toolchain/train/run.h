@@ -69,6 +69,11 @@ inline CnnTrainOptions DefaultCnnOptions() {
   return o;
 }
 
+// --inputs: what the CNN sees per past step. kAuto: (x, y, w, h) when the tracks carry box sizes
+// (some w or h > 0), else (x, y); the iterative strategy always takes (x, y) (its rollout cannot
+// produce boxes). kXywh on tracks without box sizes, or with the iterative strategy, is refused.
+enum class InputsMode { kAuto, kXy, kXywh };
+
 struct TrainSettings {
   std::string tracks, out;
   std::vector<CnnStrategy> strategies{CnnStrategy::kJoint};
@@ -90,6 +95,7 @@ struct TrainSettings {
   // k = 1..N. 1: one network, cnn_<s>.ckpt only.
   uint32_t ensemble = 1;
   uint32_t bootstrap = 2000;  // resamples for the intervals
+  InputsMode inputs = InputsMode::kXy;  // resolved into cnn.box_inputs by ResolveInputs
 };
 
 // The defaults (TrainSettings{}) and the paper's configuration (--config paper: the paper's
@@ -97,6 +103,11 @@ struct TrainSettings {
 TrainSettings PaperSettings(TrainSettings s);
 // The paper's CNN training options with epochs, patience, threads, seed, report_block of `base`.
 CnnTrainOptions PaperCnnOptions(const CnnTrainOptions& base);
+
+// s with cnn.box_inputs set from s.inputs and the windows (throws when --inputs xywh meets tracks
+// without box sizes); `out` gets one line saying what was chosen under kAuto.
+TrainSettings ResolveInputs(const TrainSettings& s, const std::vector<Window>& windows, std::ostream& out);
+const char* InputsName(InputsMode m);  // "auto", "xy", "xywh"
 
 // Throws std::runtime_error naming the flag when settings are invalid.
 void ValidateSettings(const TrainSettings& s);

@@ -40,6 +40,7 @@ struct PartData {
   TrainData data;                     // train and val at --stride
   TrainData paper;                    // train and val at stride beta (the paper's row)
   Matrix test_past, test_future;
+  Matrix test_box;  // [n][2*alpha] (w, h) of the test windows' past steps
   std::vector<size_t> train_idx, val_idx;  // into train_windows (test_windows under --split random)
   std::vector<size_t> test_idx;            // into test_windows
 };

@@ -1,4 +1,6 @@
+#include <algorithm>
 #include <cmath>
+#include <ostream>
 #include <filesystem>
 #include <stdexcept>
 
@@ -65,6 +67,35 @@ void ValidateSettings(const TrainSettings& s) {
     if (d == 0) throw std::runtime_error("--dense: a layer with 0 units");
   }
   if (s.resume && s.overwrite) throw std::runtime_error("--resume and --overwrite exclude each other");
+  if (s.inputs == InputsMode::kXywh &&
+      std::find(s.strategies.begin(), s.strategies.end(), CnnStrategy::kIterative) != s.strategies.end()) {
+    throw std::runtime_error("--inputs xywh: the iterative strategy cannot take box sizes (its rollout appends "
+                             "positions only); use --inputs xy or auto, or another --strategy");
+  }
+}
+
+const char* InputsName(InputsMode m) {
+  switch (m) {
+    case InputsMode::kAuto: return "auto";
+    case InputsMode::kXy: return "xy";
+    case InputsMode::kXywh: return "xywh";
+  }
+  return "?";
+}
+
+TrainSettings ResolveInputs(const TrainSettings& s, const std::vector<Window>& windows, std::ostream& out) {
+  TrainSettings r = s;
+  const bool boxes = WindowsCarryBoxes(windows);
+  if (s.inputs == InputsMode::kXywh && !boxes) {
+    throw std::runtime_error("--inputs xywh: " + s.tracks + " carries no box sizes (w = h = 0 on every row); "
+                             "use --inputs xy");
+  }
+  r.cnn.box_inputs = s.inputs == InputsMode::kXywh || (s.inputs == InputsMode::kAuto && boxes);
+  if (s.inputs == InputsMode::kAuto) {
+    out << "inputs: " << (r.cnn.box_inputs ? "x, y, box w, h (the tracks carry box sizes)"
+                                           : "x, y (the tracks carry no box sizes)") << "\n";
+  }
+  return r;
 }
 
 Json SettingsToJson(const TrainSettings& s) {
@@ -97,6 +128,8 @@ Json SettingsToJson(const TrainSettings& s) {
           {"loss", s.cnn.isotropic_loss ? "isotropic" : "per_axis"},
           {"weight_decay", s.cnn.weight_decay},
           {"flip", s.cnn.flip},
+          {"inputs", s.cnn.box_inputs ? "xywh" : "xy"},
+          {"inputs_flag", InputsName(s.inputs)},
           {"folds", s.folds},
           {"paper_row", s.paper_row},
           {"paper_epochs", s.paper_epochs},
@@ -122,6 +155,7 @@ TrainSettings PaperSettings(TrainSettings s) {
   const CnnTrainOptions paper = PaperCnnOptions(s.cnn);
   s.cnn = paper;
   s.config = "paper";
+  s.inputs = InputsMode::kXy;
   s.split.mode = SplitMode::kRandom;
   s.stride = s.beta;
   return s;

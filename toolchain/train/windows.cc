@@ -45,10 +45,13 @@ std::vector<Window> CutWindows(const formats::TracksFile& file, uint32_t alpha, 
       w.track_id = track.track_id;
       w.first_frame = track.observations[run.first + start].frame;
       w.xy.resize(2 * static_cast<size_t>(beta));
+      w.wh.resize(2 * static_cast<size_t>(beta));
       for (size_t t = 0; t < beta; ++t) {
         const auto& o = track.observations[run.first + start + t];
         w.xy[2 * t] = o.cx;
         w.xy[2 * t + 1] = o.cy;
+        w.wh[2 * t] = o.w;
+        w.wh[2 * t + 1] = o.h;
       }
       out.push_back(std::move(w));
     }
@@ -56,6 +59,15 @@ std::vector<Window> CutWindows(const formats::TracksFile& file, uint32_t alpha, 
   c.windows = out.size();
   if (counts) *counts = c;
   return out;
+}
+
+bool WindowsCarryBoxes(const std::vector<Window>& windows) {
+  for (const Window& w : windows) {
+    for (float v : w.wh) {
+      if (v > 0) return true;
+    }
+  }
+  return false;
 }
 
 namespace {

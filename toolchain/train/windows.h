@@ -1,6 +1,6 @@
 // Windows of beta consecutive steps cut from the runs of each track, and the train/val/test split.
 //
-// A window holds positions [beta][2] = (cx, cy) in pixels: steps 0..alpha-1 are the past the
+// A window holds positions [beta][2] = (cx, cy) and box sizes [beta][2] = (w, h) in pixels: steps 0..alpha-1 are the past the
 // forecaster sees, alpha..beta-1 the future it must predict. Windows start at run.first +
 // k * stride (k = 0, 1, ...) while they fit inside the run; stride == beta gives the paper's
 // non-overlapping windows.
@@ -21,12 +21,17 @@ struct Window {
   int64_t track_id = 0;
   int64_t first_frame = 0;
   std::vector<float> xy;  // [beta][2]
+  std::vector<float> wh;  // [beta][2], the box width and height (0 where the tracks carry none)
 };
 
 struct WindowCounts {
   size_t tracks = 0, runs = 0, windows = 0;  // runs: of at least beta frames
   size_t skipped_failed_tracks = 0;          // tracks with failed = 1 (not windowed)
 };
+
+// True when some observation of a window has a box size (w > 0 or h > 0): the tracks carry
+// boxes, and --inputs xywh can use them.
+bool WindowsCarryBoxes(const std::vector<Window>& windows);
 
 // Cuts windows; tracks flagged failed are skipped. Throws std::runtime_error on alpha == 0,
 // alpha >= beta or stride == 0.

@@ -9,8 +9,13 @@
 // identifier, version, shape chain, sizes, finite weights, arena size), so that Observe and
 // Forecast run bounded loops over data already known to be good.
 //
-// Vehicles: at most max_vehicles ids at once, each with a ring buffer of its last alpha positions.
+// Vehicles: at most max_vehicles ids at once, each with a ring buffer of its last alpha positions
+// (and box sizes, for a model with box inputs).
 //  - Observe(id, frame, x, y) on an unknown id takes a free slot, or returns kCapacityFull.
+//  - A model with box inputs (schema 1.3 input_features [X, Y, BoxWidth, BoxHeight];
+//    info().input_channels == 4) is fed with ObserveBox(id, frame, x, y, w, h); Observe returns
+//    kBoxRequired there and stores nothing. On a 2-channel model ObserveBox checks the box and
+//    stores x, y only. Non-finite or negative w, h return kNonFiniteInput, nothing stored.
 //  - Frames must increase per vehicle (kOutOfOrderFrame otherwise, nothing stored); a gap
 //    (frame > last + 1) restarts the history with this observation, as the trainer cuts tracks
 //    at gaps. Non-finite positions return kNonFiniteInput and are not stored.
@@ -36,9 +41,10 @@ enum class KernelPath : uint8_t { kAuto = 0, kScalar = 1, kAvx2 = 2, kAvx512 = 3
 
 // Version of the model schema this runtime reads (schemas/trajcast_model.fbs). Minor 1 added the
 // folded network form (FoldedConvPool) and the constant-velocity residual base; minor 2 the
-// folded kernels' blocked layout (FoldedConvPool.weight_layout).
+// folded kernels' blocked layout (FoldedConvPool.weight_layout); minor 3 box inputs
+// (Model.input_features).
 inline constexpr uint16_t kSchemaMajor = 1;
-inline constexpr uint16_t kSchemaMinor = 2;
+inline constexpr uint16_t kSchemaMinor = 3;
 
 // Limits checked at Init; they bound every loop.
 inline constexpr uint32_t kMaxAlpha = 256;
@@ -60,6 +66,7 @@ struct ModelInfo {
   uint64_t scratch_arena_bytes = 0;  // per-model part of the arena
   bool folded = false;               // every network is in the folded form (schema 1.1)
   uint32_t batch_capacity = 1;       // vehicles ForecastAll runs together per network call
+  uint32_t input_channels = 2;       // per observed step: 2 = (x, y), 4 = (x, y, w, h) (ObserveBox)
 };
 
 // Work done by the last Forecast (all vehicles for ForecastAll), taken from the plan Init made
@@ -113,6 +120,8 @@ class Forecaster {
   size_t arena_used_bytes() const { return arena_used_; }
 
   Status Observe(uint32_t vehicle_id, uint32_t frame, float x, float y);
+  // x, y: box centre; w, h: box width and height, pixels (finite, >= 0).
+  Status ObserveBox(uint32_t vehicle_id, uint32_t frame, float x, float y, float w, float h);
   Status Remove(uint32_t vehicle_id);
   Status EvictStale(uint32_t frame, uint32_t max_age, uint32_t* evicted);
 
@@ -141,10 +150,12 @@ class Forecaster {
   void ForecastSlots(const internal::VehicleSlot* const* slots, uint32_t n, float* const* out,
                      Status* statuses);
   internal::VehicleSlot* FindSlot(uint32_t vehicle_id) const;
+  // Stores one observation ([input_channels] values) after the caller's checks.
+  Status Store(uint32_t vehicle_id, uint32_t frame, const float* values);
 
   const internal::Plan* plan_ = nullptr;  // lives in the arena
   internal::VehicleSlot* slots_ = nullptr;  // [max_vehicles_], in the arena
-  float* history_ = nullptr;                // [max_vehicles_][alpha][2], in the arena
+  float* history_ = nullptr;                // [max_vehicles_][alpha][input_channels], in the arena
   float* scratch_ = nullptr;                // scratch_arena_bytes, in the arena
   uint32_t max_vehicles_ = 0;
   size_t arena_used_ = 0;

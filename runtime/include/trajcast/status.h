@@ -31,6 +31,7 @@ enum class Status : int32_t {
   kOutputTooSmall = 21,
   kNonFiniteOutput = 22,
   kKernelUnavailable = 23,  // the requested kernel path is not compiled in or the CPU lacks it
+  kBoxRequired = 24,        // Observe on a model with box inputs: use ObserveBox (nothing stored)
 };
 
 // A stable, human-readable name ("model corrupt"); never null.

@@ -18,6 +18,7 @@
  *   if (tc_required_arena_bytes(model, model_size, 8, &need) != TC_OK || need > sizeof arena) ...
  *   if (tc_init(&fc, model, model_size, arena, sizeof arena, 8) != TC_OK) ...
  *   tc_observe(&fc, vehicle_id, frame, x, y);                    each frame, each vehicle
+ *     (tc_observe_box(&fc, vehicle_id, frame, x, y, w, h) when info.input_channels == 4)
  *   float out[2 * TC_MAX_HORIZON];
  *   if (tc_forecast(&fc, vehicle_id, out, 2 * TC_MAX_HORIZON) == TC_OK) ...  out = [step][x, y]
  */
@@ -57,6 +58,7 @@ typedef enum tc_status {
   TC_OUTPUT_TOO_SMALL = 21,     /* output buffer cannot hold the forecast */
   TC_NON_FINITE_OUTPUT = 22,    /* the forecast overflowed (inputs far outside any training range) */
   TC_KERNEL_UNAVAILABLE = 23,   /* requested kernel path not compiled in, or this CPU lacks it */
+  TC_BOX_REQUIRED = 24,         /* tc_observe on a model with box inputs: use tc_observe_box; not stored */
   /* Not a status: makes tc_status 32 bits wide on ABIs with short enums (arm-none-eabi), so that
    * tc_forecast_entry has the C++ ForecastEntry's layout on every target. */
   TC_STATUS_FORCE_INT32 = 0x7fffffff
@@ -100,6 +102,7 @@ typedef struct tc_model_info {
   uint64_t scratch_arena_bytes;
   uint32_t folded;          /* 1 when every network is in the folded form (schema 1.1) */
   uint32_t batch_capacity;  /* vehicles run together per network call by tc_forecast_all */
+  uint32_t input_channels;  /* 2: (x, y); 4: (x, y, box w, h), observe with tc_observe_box (schema 1.3) */
 } tc_model_info;
 
 /* Work done by the last forecast; it depends on the model only, never on the values. */
@@ -140,6 +143,12 @@ tc_status tc_model_info_get(const tc_forecaster* fc, tc_model_info* info);
 /* Records the vehicle's position at a frame. A new id takes a free slot (TC_CAPACITY_FULL if
  * none). Frames must increase per vehicle; a gap (frame > last + 1) restarts its history. */
 tc_status tc_observe(tc_forecaster* fc, uint32_t vehicle_id, uint32_t frame, float x, float y);
+
+/* tc_observe with the vehicle's box width and height in pixels (finite, >= 0; else
+ * TC_NON_FINITE_INPUT, nothing stored). Models with input_channels == 4 need it (tc_observe
+ * returns TC_BOX_REQUIRED); on a 2-channel model the box is checked and not used. */
+tc_status tc_observe_box(tc_forecaster* fc, uint32_t vehicle_id, uint32_t frame, float x, float y, float w,
+                         float h);
 
 /* Forgets one vehicle, or every vehicle whose last frame is older than frame - max_age.
  * *evicted (may be NULL) receives how many were removed. */

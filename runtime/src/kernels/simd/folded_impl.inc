@@ -25,8 +25,8 @@ struct FoldedRows {
 
 // Channels [c0, c0 + NV * kW) of the folded op for every vehicle: the block's kernels (num_kernels
 // x R x Cin x NV*kW floats) are read once per vehicle and stay in L1/L2 across the batch.
-// CIN > 0: the input channel count known at compile time (2, what Init verifies), so the inner
-// loop is straight-line code; CIN = 0 reads it from p.
+// CIN > 0: the input channel count known at compile time (2 = x, y or 4 = x, y, w, h, the
+// counts Init accepts), so the inner loop is straight-line code; CIN = 0 reads it from p.
 template <WeightLayout L, int NV, int CIN, typename Wt>
 inline void FoldedBlock(const FoldedParams& p, const Wt* weights, uint32_t c0, uint32_t batch, const float* input,
                         size_t in_stride, float* output, size_t out_stride) {
@@ -174,22 +174,31 @@ inline void FoldedTail(const FoldedParams& p, const Wt* weights, uint32_t c, uin
   }
 }
 
+// Channel blocks of 4 vectors with a compile-time input width, vehicles in pairs; returns the
+// first channel left for the generic loops.
+template <WeightLayout L, int CIN, typename Wt>
+uint32_t FoldedWide(const FoldedParams& p, const Wt* weights, uint32_t batch, const float* input, size_t in_stride,
+                    float* output, size_t out_stride) {
+  uint32_t c = 0;
+  for (; c + 4 * kW <= p.out_channels; c += 4 * kW) {
+    uint32_t b = 0;
+    for (; b + 2 <= batch; b += 2) {
+      FoldedPairBlock<L, 4, CIN>(p, weights, c, input + b * in_stride, input + (b + 1) * in_stride,
+                                 output + b * out_stride, output + (b + 1) * out_stride);
+    }
+    if (b < batch) {
+      FoldedBlock<L, 4, CIN>(p, weights, c, 1, input + b * in_stride, in_stride, output + b * out_stride, out_stride);
+    }
+  }
+  return c;
+}
+
 template <WeightLayout L, typename Wt>
 void Folded(const FoldedParams& p, const Wt* weights, uint32_t batch, const float* input, size_t in_stride,
             float* output, size_t out_stride) {
   uint32_t c = 0;
-  if (p.in_channels == 2) {
-    for (; c + 4 * kW <= p.out_channels; c += 4 * kW) {
-      uint32_t b = 0;
-      for (; b + 2 <= batch; b += 2) {
-        FoldedPairBlock<L, 4, 2>(p, weights, c, input + b * in_stride, input + (b + 1) * in_stride,
-                                 output + b * out_stride, output + (b + 1) * out_stride);
-      }
-      if (b < batch) {
-        FoldedBlock<L, 4, 2>(p, weights, c, 1, input + b * in_stride, in_stride, output + b * out_stride, out_stride);
-      }
-    }
-  }
+  if (p.in_channels == 2) c = FoldedWide<L, 2>(p, weights, batch, input, in_stride, output, out_stride);
+  if (p.in_channels == 4) c = FoldedWide<L, 4>(p, weights, batch, input, in_stride, output, out_stride);
   for (; c + 4 * kW <= p.out_channels; c += 4 * kW) {
     FoldedBlock<L, 4, 0>(p, weights, c, batch, input, in_stride, output, out_stride);
   }
