@@ -119,7 +119,7 @@ Feed BuildFeed(const formats::TracksFile& tracks, const FaultOptions& faults) {
         continue;
       }
       const uint64_t replay = seq_first_replay[s] + static_cast<uint64_t>(obs.frame - seq_min[s]);
-      FeedObservation o{current, static_cast<uint32_t>(replay), obs.cx, obs.cy};
+      FeedObservation o{current, static_cast<uint32_t>(replay), obs.cx, obs.cy, obs.w, obs.h};
       if (u_nan < faults.nan) {
         o.x = std::numeric_limits<float>::quiet_NaN();
         ++feed.injected.nan;
@@ -143,12 +143,16 @@ Feed BuildFeed(const formats::TracksFile& tracks, const FaultOptions& faults) {
     }
     float x_lo = std::numeric_limits<float>::max(), x_hi = std::numeric_limits<float>::lowest();
     float y_lo = x_lo, y_hi = x_hi;
+    double w_sum = 0, h_sum = 0, n_obs = 0;
     for (const formats::Track& track : tracks.tracks) {
       for (const formats::Observation& obs : track.observations) {
         x_lo = std::min(x_lo, obs.cx), x_hi = std::max(x_hi, obs.cx);
         y_lo = std::min(y_lo, obs.cy), y_hi = std::max(y_hi, obs.cy);
+        w_sum += obs.w, h_sum += obs.h, n_obs += 1;
       }
     }
+    const float bw = n_obs > 0 ? static_cast<float>(w_sum / n_obs) : 0.0f;
+    const float bh = n_obs > 0 ? static_cast<float>(h_sum / n_obs) : 0.0f;
     Rng burst_rng(faults.seed ^ 0xD1B54A32D192ED03ull);
     const uint32_t s = feed.frames[static_cast<size_t>(b)].sequence;
     for (uint32_t k = 0; k < faults.burst; ++k) {
@@ -160,7 +164,7 @@ Feed BuildFeed(const formats::TracksFile& tracks, const FaultOptions& faults) {
         const uint64_t r = static_cast<uint64_t>(b) + j;
         if (r >= total_frames || feed.frames[r].sequence != s) break;
         on_time[r].push_back(FeedObservation{id, static_cast<uint32_t>(r), static_cast<float>(x0 + vx * j),
-                                             static_cast<float>(y0 + vy * j)});
+                                             static_cast<float>(y0 + vy * j), bw, bh});
         ++feed.injected.burst_observations;
       }
       ++feed.injected.burst_vehicles;

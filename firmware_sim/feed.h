@@ -22,8 +22,9 @@
 //  - duplicate P: the observation arrives twice in a row (kOutOfOrderFrame for the copy).
 //  - burst N:     at replay frame burst_frame (default: the middle frame) N extra vehicles appear
 //                 at once, each moving at a constant random velocity from a random position inside
-//                 the data's bounding box for burst_length frames (cut at the sequence end). Burst
-//                 vehicles get no other faults and draw from their own generator stream.
+//                 the data's bounding box for burst_length frames (cut at the sequence end), with
+//                 the data's mean box size. Burst vehicles get no other faults and draw from
+//                 their own generator stream.
 // Dropped observations are counted but not in the feed; the injected counts are in Feed::injected.
 #ifndef TRAJCAST_FIRMWARE_SIM_FEED_H_
 #define TRAJCAST_FIRMWARE_SIM_FEED_H_
@@ -57,6 +58,7 @@ struct FeedObservation {
   uint32_t vehicle = 0;  // runtime vehicle id, index into Feed::vehicles
   uint32_t frame = 0;    // frame stamp (replay frame index) handed to the runtime
   float x = 0, y = 0;    // box centre, pixels (x may be NaN when injected)
+  float w = 0, h = 0;    // box width and height, pixels (fed through ObserveBox to box-input models)
 };
 
 struct FeedFrame {

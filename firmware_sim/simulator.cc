@@ -54,12 +54,14 @@ class Replay {
   // also times ForecastAll with 1 .. batch ready warm-up vehicles (one estimate per group size).
   Status WarmUp(Forecaster& fc) {
     batch_ = options_.batch ? std::max<uint32_t>(1, std::min(fc.info().batch_capacity, capacity_)) : 1;
+    box_ = fc.info().input_channels == 4;
     const uint32_t n = std::max<uint32_t>(options_.warmup_forecasts, 1) + 1;
     Status st = Status::kOk;
     for (uint32_t g = 1; g <= batch_ && st == Status::kOk; ++g) {
       const uint32_t id = kWarmupVehicle - (g - 1);
       for (uint32_t i = 0; i < alpha_ && st == Status::kOk; ++i) {
-        st = fc.Observe(id, i, 100.0f + 2.0f * static_cast<float>(i) + static_cast<float>(g), 50.0f);
+        const float x = 100.0f + 2.0f * static_cast<float>(i) + static_cast<float>(g);
+        st = box_ ? fc.ObserveBox(id, i, x, 50.0f, 40.0f, 30.0f) : fc.Observe(id, i, x, 50.0f);
       }
       for (uint32_t i = 0; g == 1 && i < n && st == Status::kOk; ++i) {
         const auto t0 = Clock::now();
@@ -191,7 +193,8 @@ class Replay {
   void ObserveArrivals(Forecaster& fc, const FeedObservation* arrivals, uint32_t count, uint32_t frame_index) {
     for (uint32_t i = 0; i < count; ++i) {
       const FeedObservation& o = arrivals[i];
-      const Status s = fc.Observe(o.vehicle, o.frame, o.x, o.y);
+      // A box-input model (schema 1.3) takes the box size with every observation.
+      const Status s = box_ ? fc.ObserveBox(o.vehicle, o.frame, o.x, o.y, o.w, o.h) : fc.Observe(o.vehicle, o.frame, o.x, o.y);
       statuses_[i] = s;
       if (s == Status::kOk) {
         Mirror(o, frame_index);
@@ -478,6 +481,7 @@ class Replay {
   int64_t network_ns_now_ = 0;
   uint32_t network_vehicles_now_ = 0;
   uint32_t batch_ = 1;  // ForecastAll's group size (the model's batch_capacity, at most capacity)
+  bool box_ = false;    // the model takes box sizes: observations go through ObserveBox
   std::vector<Status> statuses_;  // this frame's Observe answers
   std::vector<int64_t> latency_ns_;
   std::vector<uint32_t> forecasts_in_frame_, degraded_in_frame_;
@@ -537,6 +541,14 @@ SimResult Simulate(const uint8_t* model, size_t model_size, const Feed& feed, co
                        st);
   }
   if (st != Status::kOk) throw RuntimeError(std::string("the runtime rejects the model: ") + StatusName(st), st);
+  if (fc.info().input_channels == 4) {  // a box-input model on positions alone would forecast from zeros
+    bool boxes = false;
+    for (const FeedObservation& o : feed.observations) boxes = boxes || o.w > 0 || o.h > 0;
+    if (!boxes) {
+      throw RuntimeError("the model takes box sizes as inputs (schema 1.3), but the tracks carry none (w = h = 0)",
+                         Status::kBoxRequired);
+    }
+  }
   const AllocationCounts alloc_before = CurrentAllocations();
   r.model = fc.info();
   r.arena_used_bytes = fc.arena_used_bytes();

@@ -112,6 +112,19 @@ TEST_SUITE("nn.torch") {
     }
     {
       Case c;
+      c.name = "box_inputs";  // 4 input channels per step (x, y, w, h), the --inputs xywh network
+      c.config.filters = {8, 6};
+      c.config.kernel = 3;
+      c.config.dense = {7};
+      c.config.input_steps = 9;
+      c.config.input_channels = 4;
+      c.config.output_steps = 4;
+      c.config.activation = Activation::kRelu;
+      c.adam.lr = 1e-3f;
+      cases.push_back(c);
+    }
+    {
+      Case c;
       c.name = "kernel1";
       c.config.filters = {7, 9};
       c.config.kernel = 1;
@@ -130,13 +143,14 @@ TEST_SUITE("nn.torch") {
     for (size_t i = 0; i < cases.size(); ++i) {
       const Case& c = cases[i];
       nets.emplace_back(c.config, 100 + i);
-      xs.push_back(RandomMatrix(c.batch, 2 * c.config.input_steps, 200 + i));
+      xs.push_back(RandomMatrix(c.batch, c.config.input_channels * c.config.input_steps, 200 + i));
       ys.push_back(RandomMatrix(c.batch, 2 * c.config.output_steps, 300 + i));
       const fs::path dir = root / (std::to_string(i) + "_" + c.name);
       fs::create_directories(dir);
       std::ofstream cfg(dir / "config.txt");
       cfg << "filters" << Join(c.config.filters) << "\nkernel " << c.config.kernel << "\ndense"
-          << Join(c.config.dense) << "\ninput_steps " << c.config.input_steps
+          << Join(c.config.dense) << "\ninput_steps " << c.config.input_steps << "\ninput_channels "
+          << c.config.input_channels
           << "\noutput_steps " << c.config.output_steps << "\nactivation "
           << (c.config.activation == Activation::kRelu ? "relu" : "linear") << "\nbatch "
           << c.batch << "\nadam_steps " << c.adam_steps << "\n";

@@ -3,9 +3,10 @@
 
 Usage: torch_reference.py ROOT. Every subdirectory of ROOT is one case written by the test:
   config.txt   lines "key v1 v2 ...": filters, kernel, dense, input_steps, output_steps,
-               activation (linear|relu), batch, adam_steps, lr, beta1, beta2, eps
+               activation (linear|relu), batch, adam_steps, lr, beta1, beta2, eps, and
+               optionally input_channels (2 = x, y, the default; 4 = x, y, w, h)
   params.bin   float32, all tensors in trajcast order and layout (conv [out][kernel][in])
-  inputs.bin   float32 [batch][input_steps*2];  targets.bin float32 [batch][output_steps*2]
+  inputs.bin   float32 [batch][input_steps*input_channels];  targets.bin float32 [batch][output_steps*2]
 Writes, in float64 computed from those float32 values:
   forward.bin  [batch][output_steps*2]; loss.txt; grads.bin (trajcast order and layout);
   params_after.bin after adam_steps torch.optim.Adam steps on the same batch.
@@ -37,11 +38,12 @@ def read_config(path):
 
 
 class Net(torch.nn.Module):
-    def __init__(self, filters, kernel, dense, input_steps, output_steps, relu):
+    def __init__(self, filters, kernel, dense, input_steps, output_steps, relu, input_channels=2):
         super().__init__()
         self.input_steps = input_steps
+        self.input_channels = input_channels
         self.relu = relu
-        convs, c = [], 2
+        convs, c = [], input_channels
         for f in filters:
             convs.append(torch.nn.Conv1d(c, f, kernel, padding="same"))
             c = f
@@ -54,7 +56,7 @@ class Net(torch.nn.Module):
         self.head = torch.nn.Linear(c, 2 * output_steps)
 
     def forward(self, x):
-        h = x.view(x.shape[0], self.input_steps, 2).transpose(1, 2)  # [batch][channel][time]
+        h = x.view(x.shape[0], self.input_steps, self.input_channels).transpose(1, 2)  # [batch][channel][time]
         for conv in self.convs:
             h = conv(h)
             if self.relu:
@@ -94,7 +96,8 @@ def run_case(d):
     cfg = read_config(os.path.join(d, "config.txt"))
     ints = lambda k: [int(v) for v in cfg.get(k, [])]
     net = Net(ints("filters"), ints("kernel")[0], ints("dense"), ints("input_steps")[0],
-              ints("output_steps")[0], cfg["activation"][0] == "relu").double()
+              ints("output_steps")[0], cfg["activation"][0] == "relu",
+              ints("input_channels")[0] if "input_channels" in cfg else 2).double()
     batch = ints("batch")[0]
     flat = np.fromfile(os.path.join(d, "params.bin"), dtype=np.float32).astype(np.float64)
     offset = 0

@@ -43,6 +43,7 @@ struct SmallModelOptions {
   uint32_t block = 2;  // independent: steps per network (the last one takes the rest)
   uint32_t seed = 1;
   bool relative = true;
+  bool box_inputs = false;  // schema 1.3: 4 input channels (x, y, w, h)
 };
 
 // A complete model spec for a strategy, with random weights and non-trivial normalisation.
@@ -56,7 +57,7 @@ inline formats::ModelSpec SmallModel(const SmallModelOptions& o) {
     formats::NetworkSpec n;
     n.first_step = first;
     n.output_steps = steps;
-    n.layers = formats::CnnLayerShapes(o.filters, o.kernel, o.dense, steps, o.activation);
+    n.layers = formats::CnnLayerShapes(o.filters, o.kernel, o.dense, steps, o.activation, o.box_inputs ? 4 : 2);
     FillRandom(n, seed);
     return n;
   };
@@ -74,6 +75,11 @@ inline formats::ModelSpec SmallModel(const SmallModelOptions& o) {
   spec.normalization.input_std = {20.0f, 8.0f};
   spec.normalization.output_mean = {2.0f, -1.0f};
   spec.normalization.output_std = {15.0f, 6.0f};
+  if (o.box_inputs) {
+    spec.input_features = formats::BoxInputFeatures();
+    spec.normalization.input_mean = {-3.0f, 1.5f, 60.0f, 40.0f};
+    spec.normalization.input_std = {20.0f, 8.0f, 25.0f, 12.0f};
+  }
   spec.provenance.tool_version = "test";
   spec.provenance.method = "test";
   return spec;
@@ -172,19 +178,24 @@ inline std::vector<double> RefDense(const formats::LayerSpec& l, const std::vect
   return RefNetwork(n, x, 1);
 }
 
-// past: [alpha][2] pixels, oldest first -> [horizon][2] pixels.
-inline std::vector<double> RefForecast(const formats::ModelSpec& spec, const std::vector<double>& past) {
+// past: [alpha][2] pixels, oldest first -> [horizon][2] pixels. box: [alpha][2] (w, h) pixels,
+// read when the spec has box inputs (schema 1.3: the network sees (x, y, w, h) per step, the box
+// channels standardised by input_mean/std[2..3], never relative).
+inline std::vector<double> RefForecast(const formats::ModelSpec& spec, const std::vector<double>& past,
+                                       const std::vector<double>& box = {}) {
   const auto& nz = spec.normalization;
   const size_t alpha = spec.alpha, horizon = spec.beta - spec.alpha;
+  const size_t ch = spec.input_features.size() == 4 ? 4 : 2;
   std::vector<double> out(2 * horizon);
   const bool cv = nz.residual_base == formats::ResidualBase::kConstantVelocity;
   auto run = [&](const formats::NetworkSpec& net, const std::vector<double>& window, double* dst, size_t first) {
     const double rx = nz.relative_to_last ? window[2 * (alpha - 1)] : 0.0;
     const double ry = nz.relative_to_last ? window[2 * (alpha - 1) + 1] : 0.0;
-    std::vector<double> in(2 * alpha);
+    std::vector<double> in(ch * alpha);
     for (size_t t = 0; t < alpha; ++t) {
-      in[2 * t] = (window[2 * t] - rx - nz.input_mean[0]) / nz.input_std[0];
-      in[2 * t + 1] = (window[2 * t + 1] - ry - nz.input_mean[1]) / nz.input_std[1];
+      in[ch * t] = (window[2 * t] - rx - nz.input_mean[0]) / nz.input_std[0];
+      in[ch * t + 1] = (window[2 * t + 1] - ry - nz.input_mean[1]) / nz.input_std[1];
+      for (size_t c = 2; c < ch; ++c) in[ch * t + c] = (box.at(2 * t + c - 2) - nz.input_mean[c]) / nz.input_std[c];
     }
     const std::vector<double> y = RefNetwork(net, in, alpha);
     // Schema 1.1 residual base: the constant-velocity extrapolation of the window.

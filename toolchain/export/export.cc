@@ -50,7 +50,8 @@ void Check(Status s, const char* what) {
 
 }  // namespace
 
-RoundTrip CheckWithRuntime(const std::vector<uint8_t>& model, const CnnForecaster& forecaster, const Matrix& past) {
+RoundTrip CheckWithRuntime(const std::vector<uint8_t>& model, const CnnForecaster& forecaster, const Matrix& past,
+                           const Matrix& box) {
   AlignedBuffer m(model.size());
   std::memcpy(m.data(), model.data(), model.size());
   size_t arena_bytes = 0;
@@ -64,14 +65,26 @@ RoundTrip CheckWithRuntime(const std::vector<uint8_t>& model, const CnnForecaste
                              std::to_string(fc.info().horizon) + ", the checkpoint has " + std::to_string(alpha) +
                              "/" + std::to_string(horizon));
   }
-  const Matrix expected = forecaster.Predict(past);
+  const bool with_box = forecaster.box_inputs();
+  if (fc.info().input_channels != (with_box ? 4u : 2u)) {
+    throw std::runtime_error("runtime reads " + std::to_string(fc.info().input_channels) +
+                             " input channels, the checkpoint has " + (with_box ? "4" : "2"));
+  }
+  if (with_box && (box.rows() != past.rows() || box.cols() != past.cols())) {
+    throw std::runtime_error("the round trip of a box-input model needs the test windows' box sizes");
+  }
+  const Matrix expected = forecaster.Predict(past, box);
   RoundTrip rt;
   rt.arena_bytes = arena_bytes;
   std::vector<float> out(2 * static_cast<size_t>(horizon));
   for (Eigen::Index r = 0; r < past.rows(); ++r) {
     const uint32_t id = 7;
     for (uint32_t t = 0; t < alpha; ++t) {
-      Check(fc.Observe(id, t, past(r, 2 * t), past(r, 2 * t + 1)), "Observe");
+      if (with_box) {
+        Check(fc.ObserveBox(id, t, past(r, 2 * t), past(r, 2 * t + 1), box(r, 2 * t), box(r, 2 * t + 1)), "ObserveBox");
+      } else {
+        Check(fc.Observe(id, t, past(r, 2 * t), past(r, 2 * t + 1)), "Observe");
+      }
     }
     Check(fc.Forecast(id, out.data(), out.size()), "Forecast");
     for (size_t k = 0; k < out.size(); ++k) {
@@ -125,7 +138,14 @@ ExportResult ExportCheckpoint(const std::string& checkpoint, const std::string& 
     throw std::runtime_error(checkpoint + ": test windows have the wrong shape");
   }
   const Matrix past = Eigen::Map<const Matrix>(data.data(), rows, cols);
-  r.round_trip = CheckWithRuntime(r.bytes, ck.best, past);
+  Matrix box;
+  if (ck.best.box_inputs()) {  // the test windows' box sizes, stored beside them by train
+    if (!h.contains("test_box")) throw std::runtime_error(checkpoint + ": holds no test box sizes to check the export on");
+    const std::vector<float> bd = h.at("test_box").at("data");
+    if (static_cast<Eigen::Index>(bd.size()) != rows * cols) throw std::runtime_error(checkpoint + ": test box sizes have the wrong shape");
+    box = Eigen::Map<const Matrix>(bd.data(), rows, cols);
+  }
+  r.round_trip = CheckWithRuntime(r.bytes, ck.best, past, box);
   if (!(r.round_trip.max_abs_error <= tolerance)) {
     std::ostringstream msg;
     msg << "export round trip failed: runtime and Eigen forecasts differ by up to " << r.round_trip.max_abs_error
@@ -143,10 +163,27 @@ bool InspectModel(const std::vector<uint8_t>& bytes, std::ostream& out) {
   out << "strategy " << formats::StrategyName(spec.strategy) << ", alpha " << spec.alpha << ", beta " << spec.beta
       << " (horizon " << (spec.beta - spec.alpha) << ")\n";
   const auto& n = spec.normalization;
+  auto list = [](const std::vector<float>& v) {
+    std::ostringstream o;
+    o << "(";
+    for (size_t i = 0; i < v.size(); ++i) o << (i ? ", " : "") << v[i];
+    return o.str() + ")";
+  };
+  out << "inputs: ";
+  if (spec.input_features.empty()) {
+    out << "x, y (schema 1.2 form: no input_features)";
+  } else {
+    const char* names[] = {"x", "y", "box width", "box height"};
+    for (size_t i = 0; i < spec.input_features.size(); ++i) {
+      const auto f = static_cast<size_t>(spec.input_features[i]);
+      out << (i ? ", " : "") << (f < 4 ? names[f] : "unknown");
+    }
+  }
+  out << "\n";
   out << "normalisation: " << (n.relative_to_last ? "relative to the last position" : "absolute pixels")
-      << ", input mean (" << n.input_mean[0] << ", " << n.input_mean[1] << ") std (" << n.input_std[0] << ", "
-      << n.input_std[1] << "), output mean (" << n.output_mean[0] << ", " << n.output_mean[1] << ") std ("
-      << n.output_std[0] << ", " << n.output_std[1] << ")\n";
+      << ", input mean " << list(n.input_mean) << " std " << list(n.input_std) << ", output mean ("
+      << n.output_mean[0] << ", " << n.output_mean[1] << ") std (" << n.output_std[0] << ", " << n.output_std[1]
+      << ")\n";
   bool folded = !spec.networks.empty();
   for (const auto& net : spec.networks) {
     folded = folded && !net.layers.empty() && net.layers[0].kind == formats::LayerKind::kFoldedConvPool;

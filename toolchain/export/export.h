@@ -19,10 +19,11 @@ struct RoundTrip {
 };
 
 // Loads `model` with trajcast::Forecaster (one vehicle), feeds each row of past [n][2*alpha] as
-// alpha observations and compares its forecast with forecaster.Predict. Throws
-// std::runtime_error with the runtime's status name when the runtime rejects the file or a call.
+// alpha observations (with box inputs through ObserveBox, the sizes from box [n][2*alpha]) and
+// compares its forecast with forecaster.Predict. Throws std::runtime_error with the runtime's
+// status name when the runtime rejects the file or a call.
 RoundTrip CheckWithRuntime(const std::vector<uint8_t>& model, const train::CnnForecaster& forecaster,
-                           const train::Matrix& past);
+                           const train::Matrix& past, const train::Matrix& box = train::Matrix());
 
 struct ExportResult {
   std::vector<uint8_t> bytes;

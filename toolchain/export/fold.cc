@@ -16,7 +16,8 @@ using formats::LayerSpec;
 using formats::NetworkSpec;
 
 // The affine map of every position of one layer's output, over the final input window:
-// a[((t * C + c) * R + d) * 2 + j] is the weight of input x[t - left + d][j], b[t * C + c] the offset.
+// a[((t * C + c) * R + d) * J + j] is the weight of input x[t - left + d][j], b[t * C + c] the offset;
+// J = the network's input channels (2 = x, y; 4 with the box w, h).
 struct AffineSeq {
   uint32_t channels = 0;
   std::vector<double> a, b;
@@ -37,12 +38,13 @@ Folded FoldConvs(const NetworkSpec& net, uint32_t steps, const FoldOptions& o) {
     right += int64_t{l.kernel_size} - 1 - (int64_t{l.kernel_size} - 1) / 2;
   }
   const int64_t T = steps, R = left + right + 1;
+  const size_t J = net.layers.at(0).in;
   AffineSeq cur;
-  cur.channels = 2;
-  cur.a.assign(size_t(T) * 2 * size_t(R) * 2, 0.0);
-  cur.b.assign(size_t(T) * 2, 0.0);
+  cur.channels = uint32_t(J);
+  cur.a.assign(size_t(T) * J * size_t(R) * J, 0.0);
+  cur.b.assign(size_t(T) * J, 0.0);
   for (int64_t t = 0; t < T; ++t)
-    for (int64_t j = 0; j < 2; ++j) cur.a[((size_t(t) * 2 + size_t(j)) * size_t(R) + size_t(left)) * 2 + size_t(j)] = 1.0;
+    for (size_t j = 0; j < J; ++j) cur.a[((size_t(t) * J + j) * size_t(R) + size_t(left)) * J + j] = 1.0;
   // Nonzero window of the current layer's maps, in final-window coordinates: [lo, hi].
   int64_t lo = left, hi = left;
   for (size_t li = 0; li < n_conv; ++li) {
@@ -51,12 +53,12 @@ Folded FoldConvs(const NetworkSpec& net, uint32_t steps, const FoldOptions& o) {
     const size_t cin = l.in, cout = l.out;
     AffineSeq next;
     next.channels = l.out;
-    next.a.assign(size_t(T) * cout * size_t(R) * 2, 0.0);
+    next.a.assign(size_t(T) * cout * size_t(R) * J, 0.0);
     next.b.assign(size_t(T) * cout, 0.0);
     for (int64_t t = 0; t < T; ++t) {
       for (size_t oc = 0; oc < cout; ++oc) {
         double bias = l.bias[oc];
-        double* dst = &next.a[(size_t(t) * cout + oc) * size_t(R) * 2];
+        double* dst = &next.a[(size_t(t) * cout + oc) * size_t(R) * J];
         for (int64_t k = 0; k < K; ++k) {
           const int64_t s = t + k - pad;
           if (s < 0 || s >= T) continue;  // zero padding: that activation is 0, not its affine value
@@ -64,10 +66,9 @@ Folded FoldConvs(const NetworkSpec& net, uint32_t steps, const FoldOptions& o) {
           for (size_t i = 0; i < cin; ++i) {
             const double w = l.weights[(oc * size_t(K) + size_t(k)) * cin + i];
             bias += w * cur.b[size_t(s) * cin + i];
-            const double* src = &cur.a[(size_t(s) * cin + i) * size_t(R) * 2];
-            for (int64_t d = lo; d <= hi; ++d) {
-              dst[size_t(d + shift) * 2] += w * src[size_t(d) * 2];  // source offset d is d + shift from t
-              dst[size_t(d + shift) * 2 + 1] += w * src[size_t(d) * 2 + 1];
+            const double* src = &cur.a[(size_t(s) * cin + i) * size_t(R) * J];
+            for (int64_t d = lo; d <= hi; ++d) {  // source offset d is d + shift from t
+              for (size_t j = 0; j < J; ++j) dst[size_t(d + shift) * J + j] += w * src[size_t(d) * J + j];
             }
           }
         }
@@ -80,13 +81,13 @@ Folded FoldConvs(const NetworkSpec& net, uint32_t steps, const FoldOptions& o) {
   }
   // One kernel per distinct map; interior positions are computed by identical arithmetic, so
   // they compare equal bit for bit and share one kernel.
-  const size_t C = cur.channels, per_a = C * size_t(R) * 2;
+  const size_t C = cur.channels, per_a = C * size_t(R) * J;
   std::vector<int64_t> rep;  // representative position of each kernel
   Folded f;
   LayerSpec& fc = f.conv;
   fc.kind = LayerKind::kFoldedConvPool;
   fc.steps = steps;
-  fc.in = 2;
+  fc.in = uint32_t(J);
   fc.out = cur.channels;
   fc.window = uint32_t(R);
   fc.window_left = uint32_t(left);
@@ -103,16 +104,16 @@ Folded FoldConvs(const NetworkSpec& net, uint32_t steps, const FoldOptions& o) {
     if (k == rep.size()) rep.push_back(t);
     fc.kernel_of_step.push_back(k);
   }
-  // Plain [num_kernels][R][2][C] or Blocked16 [C/16][num_kernels][R][2][16]: the order the kernels read.
+  // Plain [num_kernels][R][J][C] or Blocked16 [C/16][num_kernels][R][J][16]: the order the kernels read.
   fc.weight_layout = o.layout == formats::WeightLayout::kBlocked16 && C % 16 == 0 ? formats::WeightLayout::kBlocked16
                                                                                  : formats::WeightLayout::kPlain;
-  std::vector<double> w(rep.size() * size_t(R) * 2 * C);
+  std::vector<double> w(rep.size() * size_t(R) * J * C);
   for (size_t k = 0; k < rep.size(); ++k)
     for (int64_t d = 0; d < R; ++d)
-      for (size_t j = 0; j < 2; ++j)
+      for (size_t j = 0; j < J; ++j)
         for (size_t c = 0; c < C; ++c)
-          w[formats::FoldedWeightIndex(fc.weight_layout, rep.size(), size_t(R), 2, C, k, size_t(d), j, c)] =
-              cur.a[((size_t(rep[k]) * C + c) * size_t(R) + size_t(d)) * 2 + j];
+          w[formats::FoldedWeightIndex(fc.weight_layout, rep.size(), size_t(R), J, C, k, size_t(d), j, c)] =
+              cur.a[((size_t(rep[k]) * C + c) * size_t(R) + size_t(d)) * J + j];
   for (size_t k = 0; k < rep.size(); ++k)
     for (size_t c = 0; c < C; ++c) fc.bias.push_back(float(cur.b[size_t(rep[k]) * C + c]));
   if (o.weights == formats::WeightType::kFloat16) {
