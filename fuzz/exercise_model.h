@@ -44,9 +44,16 @@ inline std::vector<ForecastRecord> ForecastFixedPasts(const uint8_t* model, size
   FUZZ_CHECK(info.alpha >= 1 && info.alpha <= kMaxAlpha);
   FUZZ_CHECK(info.beta > info.alpha && info.horizon == info.beta - info.alpha && info.horizon <= kMaxHorizon);
   FUZZ_CHECK(info.num_networks >= 1 && info.num_networks <= kMaxNetworks);
+  FUZZ_CHECK(info.input_channels == 2 || info.input_channels == 4);
+  const bool box = info.input_channels == 4;  // schema 1.3: observed with the box size
+  if (box) FUZZ_CHECK(f.Observe(7, 0, 1.0f, 1.0f) == Status::kBoxRequired);
+  auto observe = [&](uint32_t id, uint32_t frame, float x, float y, float w) {
+    return box ? f.ObserveBox(id, frame, x, y, w, 0.75f * w) : f.Observe(id, frame, x, y);
+  };
   for (uint32_t t = 0; t < info.alpha; ++t) {
-    FUZZ_CHECK(f.Observe(7, t, 100.0f + 3.0f * static_cast<float>(t), 50.0f - 1.5f * static_cast<float>(t)) == Status::kOk);
-    FUZZ_CHECK(f.Observe(9, 1000 + t, -20.0f + 0.5f * static_cast<float>(t * t), 300.0f) == Status::kOk);
+    const float ft = static_cast<float>(t);
+    FUZZ_CHECK(observe(7, t, 100.0f + 3.0f * ft, 50.0f - 1.5f * ft, 40.0f + ft) == Status::kOk);
+    FUZZ_CHECK(observe(9, 1000 + t, -20.0f + 0.5f * ft * ft, 300.0f, 80.0f - ft) == Status::kOk);
   }
   FUZZ_CHECK(f.ready_count() == 2);
   const size_t floats = 2 * static_cast<size_t>(info.horizon);

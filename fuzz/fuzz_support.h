@@ -54,7 +54,7 @@ class ExactBuffer {
 
 inline bool IsValidStatus(Status s) {
   const auto v = static_cast<int32_t>(s);
-  return v >= static_cast<int32_t>(Status::kOk) && v <= static_cast<int32_t>(Status::kNonFiniteOutput);
+  return v >= static_cast<int32_t>(Status::kOk) && v <= static_cast<int32_t>(Status::kBoxRequired);  // the last value
 }
 
 // Reads fuzzer input front to back; past the end every read yields zero.
@@ -122,6 +122,19 @@ inline std::vector<formats::ModelSpec> SeedModelSpecs() {
   one.strategy = Strategy::kIndependent;
   one.block = 1;
   specs.push_back(SmallModel(one));
+  // Box inputs (schema 1.3, input_features [X, Y, BoxWidth, BoxHeight]): a ReLU joint model and
+  // a linear independent one (folded below).
+  for (Strategy st : {Strategy::kJoint, Strategy::kIndependent}) {
+    SmallModelOptions box;
+    box.strategy = st;
+    box.alpha = 4;
+    box.beta = 7;
+    box.filters = {3};
+    box.dense = {4};
+    box.box_inputs = true;
+    box.activation = st == Strategy::kJoint ? formats::Activation::kRelu : formats::Activation::kLinear;
+    specs.push_back(SmallModel(box));
+  }
   // The folded form (schema 1.1, FoldedConvPool) of every linear model, fp32 and fp16 kernels.
   const size_t layer_form = specs.size();
   for (size_t i = 0; i < layer_form; ++i) {

@@ -374,7 +374,7 @@ void MutateOnce(Rng& r, fs::ModelT& m) {
       }
       break;
     }
-    case 14: {  // normalisation: absent, wrong lengths, zero / negative / NaN / denormal std
+    case 14: {  // normalisation: absent, wrong lengths, zero / negative / NaN / denormal std; input features
       if (r.OneIn(5)) {
         m.normalization.reset();
         break;
@@ -383,11 +383,25 @@ void MutateOnce(Rng& r, fs::ModelT& m) {
       fs::NormalizationT& z = *m.normalization;
       std::vector<float>* v[] = {&z.input_mean, &z.input_std, &z.output_mean, &z.output_std};
       std::vector<float>& x = *v[r.Below(4)];
-      switch (r.Below(4)) {
+      switch (r.Below(5)) {
         case 0: x.resize(r.Below(4)); break;
         case 1: if (!x.empty()) x[r.Below(static_cast<uint32_t>(x.size()))] = OddFloat(r); break;
         case 2: x = {OddFloat(r), OddFloat(r)}; break;
         case 3: z.relative_to_last = !z.relative_to_last; break;
+        case 4: {  // schema 1.3 input features: the box list (with 4 statistics), one dropped, an odd one, none
+          auto& f = m.input_features;
+          switch (r.Below(4)) {
+            case 0:
+              f = {fs::InputFeature::X, fs::InputFeature::Y, fs::InputFeature::BoxWidth, fs::InputFeature::BoxHeight};
+              z.input_mean.resize(4, 0.0f);
+              z.input_std.resize(4, 1.0f);
+              break;
+            case 1: if (!f.empty()) f.pop_back(); break;
+            case 2: f.push_back(static_cast<fs::InputFeature>(r.Raw())); break;
+            case 3: f.clear(); break;
+          }
+          break;
+        }
       }
       break;
     }

@@ -3,7 +3,7 @@
 // The packer writes a mutated object-API model back to bytes, and can write what the object API
 // cannot: a vector present but empty, absent, one short or one long; a table absent; a union
 // type that disagrees with its table. It packs every op of the schema, the folded op
-// (FoldedConvPool, schema 1.1) included.
+// (FoldedConvPool, schema 1.1) and the input features (schema 1.3) included.
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
@@ -75,8 +75,9 @@ class Packer {
       const auto mv = TableVector(metrics);
       prov = fs::CreateProvenance(b_, tv, cu, sha, me, sj, mv);
     }
+    const auto features = Vec(m.input_features);  // schema 1.3, packed last: earlier twist indices keep their meaning
     const auto model = fs::CreateModel(b_, m.schema_major, m.schema_minor, m.alpha, m.beta, m.strategy, nets_vec,
-                                       norm, m.scratch_arena_bytes, prov);
+                                       norm, m.scratch_arena_bytes, prov, features);
     fs::FinishModelBuffer(b_, model);
     return std::vector<uint8_t>(b_.GetBufferPointer(), b_.GetBufferPointer() + b_.GetSize());
   }
@@ -89,6 +90,7 @@ class Packer {
 
   float Odd(float) { return OddFloat(rng_); }
   uint32_t Odd(uint32_t) { return LimitValue(rng_, 0); }
+  fs::InputFeature Odd(fs::InputFeature) { return static_cast<fs::InputFeature>(rng_.Raw()); }  // any byte
   uint16_t Odd(uint16_t) {  // NaN, infinity, the largest finite half, a subnormal, or raw bits
     const uint16_t h[] = {0x7E00, 0xFC00, 0x7C00, 0x7BFF, 0x0001, 0x8000, static_cast<uint16_t>(rng_.Raw())};
     return h[rng_.Below(7)];

@@ -62,21 +62,27 @@ class Harness {
     FUZZ_CHECK(f_.Init(model_, size_, arena_->data(), arena_->size(), max_vehicles_) == Status::kOk);
     shadow_.clear();
     alpha_ = f_.info().alpha;
+    ch_ = f_.info().input_channels;
     floats_ = 2 * static_cast<size_t>(f_.info().horizon);
     work_set_ = false;
   }
 
-  void Observe(uint32_t id, uint32_t frame, float x, float y) {
+  // with_box: ObserveBox(x, y, w, h), else Observe(x, y) (kBoxRequired on a box model). The
+  // shadow keeps what the model reads: (x, y), or (x, y, w, h) with box inputs.
+  void Observe(uint32_t id, uint32_t frame, float x, float y, bool with_box = false, float w = 0, float h = 0) {
     Status expect = Status::kOk;
     auto it = shadow_.find(id);
-    if (!std::isfinite(x) || !std::isfinite(y)) {
+    const bool bad_box = with_box && !(w >= 0.0f && h >= 0.0f && std::isfinite(w) && std::isfinite(h));
+    if (!with_box && ch_ == 4) {
+      expect = Status::kBoxRequired;
+    } else if (!std::isfinite(x) || !std::isfinite(y) || bad_box) {
       expect = Status::kNonFiniteInput;
     } else if (it == shadow_.end()) {
       if (shadow_.size() == max_vehicles_) expect = Status::kCapacityFull;
     } else if (frame <= it->second.last_frame) {
       expect = Status::kOutOfOrderFrame;
     }
-    const Status got = f_.Observe(id, frame, x, y);
+    const Status got = with_box ? f_.ObserveBox(id, frame, x, y, w, h) : f_.Observe(id, frame, x, y);
     FUZZ_CHECK(trajcast::fuzz::IsValidStatus(got));
     FUZZ_CHECK(got == expect);
     if (got != Status::kOk) return;
@@ -84,20 +90,24 @@ class Harness {
     if (it != shadow_.end() && frame != v.last_frame + 1) v.window.clear();
     v.window.push_back(x);
     v.window.push_back(y);
-    if (v.window.size() > 2 * alpha_) v.window.erase(v.window.begin(), v.window.begin() + 2);
+    if (ch_ == 4) v.window.push_back(w), v.window.push_back(h);
+    if (v.window.size() > ch_ * alpha_) v.window.erase(v.window.begin(), v.window.begin() + ch_);
     v.last_frame = frame;
   }
 
   bool ShadowReady(uint32_t id) const {
     auto it = shadow_.find(id);
-    return it != shadow_.end() && it->second.window.size() == 2 * alpha_;
+    return it != shadow_.end() && it->second.window.size() == ch_ * alpha_;
   }
 
   // What a fresh forecaster says for this window: the reference for every forecast.
   Status Reference(const std::vector<float>& window, std::vector<float>* out) {
     Forecaster r;
     FUZZ_CHECK(r.Init(model_, size_, ref_arena_->data(), ref_arena_->size(), 1) == Status::kOk);
-    for (uint32_t t = 0; t < alpha_; ++t) FUZZ_CHECK(r.Observe(1, t, window[2 * t], window[2 * t + 1]) == Status::kOk);
+    for (uint32_t t = 0; t < alpha_; ++t) {
+      const float* s = &window[ch_ * t];
+      FUZZ_CHECK((ch_ == 4 ? r.ObserveBox(1, t, s[0], s[1], s[2], s[3]) : r.Observe(1, t, s[0], s[1])) == Status::kOk);
+    }
     out->assign(floats_, 0.0f);
     return r.Forecast(1, out->data(), floats_);
   }
@@ -228,6 +238,7 @@ class Harness {
     return it == shadow_.end() ? fallback : it->second.last_frame;
   }
   bool Knows(uint32_t id) const { return shadow_.count(id) != 0; }
+  bool BoxModel() const { return ch_ == 4; }
 
  private:
   const uint8_t* model_;
@@ -237,6 +248,7 @@ class Harness {
   Forecaster f_;
   std::map<uint32_t, ShadowVehicle> shadow_;
   uint32_t alpha_ = 0;
+  uint32_t ch_ = 2;  // input channels per observation (schema 1.3: 4 with box inputs)
   size_t floats_ = 0;
   bool work_set_ = false;
   uint64_t per_forecast_work_ = 0;
@@ -276,7 +288,13 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
           frame = in.U32();
         }
         if (frame > clock) clock = frame;
-        h.Observe(id, frame, in.Coordinate(), in.Coordinate());
+        const float x = in.Coordinate(), y = in.Coordinate();
+        if (how % 4 == 3) {  // with a box (box models need it; (x, y) models check and drop it)
+          const float w = in.Coordinate(), bh = in.Coordinate();
+          h.Observe(id, frame, x, y, true, w, bh);
+        } else {
+          h.Observe(id, frame, x, y, h.BoxModel() && how % 8 != 1, 40.0f, 30.0f);
+        }
         break;
       }
       case 4: h.Forecast(PickId(in), in.U8() == 0); break;
