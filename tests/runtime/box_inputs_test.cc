@@ -188,7 +188,7 @@ TEST_SUITE("runtime.box_inputs") {
     CHECK(MaxRel(b, RefForecast(spec, w.xy, w.wh)) < 2e-5);
   }
 
-  TEST_CASE("Observe on a box model is refused with kBoxRequired; a bad box is refused; nothing is stored") {
+  TEST_CASE("Observe on a box model is refused with kBoxRequired, a bad box is refused, nothing is stored") {
     const ModelSpec spec = BoxModel(Strategy::kJoint, trajcast::formats::Activation::kRelu);
     Rig rig(spec, 2);
     REQUIRE(rig.init == Status::kOk);
@@ -309,7 +309,7 @@ TEST_SUITE("runtime.box_inputs") {
     CHECK(Forecaster::RequiredArenaBytes(m2.data(), m2.size, 1, &need) == Status::kModelBadShape);
   }
 
-  TEST_CASE("the arena holds [vehicles][alpha][4] history and a 4-channel window; planned == used") {
+  TEST_CASE("the arena holds vehicles x alpha x 4 floats of history and a 4-channel window, planned == used") {
     const ModelSpec box = BoxModel(Strategy::kJoint, trajcast::formats::Activation::kRelu);
     for (uint32_t vehicles : {1u, 5u, 64u}) {
       Rig rig(box, vehicles);

@@ -78,7 +78,7 @@ tt::TrainSettings Tiny(const std::string& tracks, const std::string& out) {
 }  // namespace
 
 TEST_SUITE("train.box_inputs") {
-  TEST_CASE("box channels: mean and std over every past step, never relative; inputs interleaved (x, y, w, h)") {
+  TEST_CASE("box channels: mean and std over every past step, never relative, inputs interleaved (x, y, w, h)") {
     // Two windows of 2 past steps. Positions relative to the last step; boxes as they are.
     tt::Matrix past(2, 4), future(2, 2), box(2, 4);
     past << 0, 0, 2, 1,   10, 10, 14, 12;
@@ -179,7 +179,7 @@ TEST_SUITE("train.box_inputs") {
     fs::remove_all(dir);
   }
 
-  TEST_CASE("refusals: --inputs xywh without box sizes or with the iterative strategy; auto falls back to xy") {
+  TEST_CASE("refusals: --inputs xywh without box sizes or with the iterative strategy, auto falls back to xy") {
     const fs::path dir = TempDir("refuse");
     const std::string nobox = WriteTracks(dir, 0.0f);
     std::ostringstream log;

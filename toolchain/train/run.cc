@@ -189,10 +189,9 @@ FoldOutcome FitAndScore(const TrainSettings& s, const PartData& d, const std::st
     const TrainData* data;
   };
   std::vector<Job> jobs;
-  for (CnnStrategy st : s.strategies) {
-    CnnTrainOptions o = s.cnn;
-    if (st == CnnStrategy::kIterative) o.box_inputs = false;  // --inputs auto: its rollout has no boxes
-    jobs.push_back({MethodName(st), st, o, &d.data});
+  for (CnnStrategy st : s.strategies) {  // under --inputs auto the iterative rollout stays on (x, y)
+    jobs.push_back({MethodName(st), st, s.cnn, &d.data});
+    if (st == CnnStrategy::kIterative) jobs.back().options.box_inputs = false;
   }
   if (s.paper_row && s.config != "paper") {
     CnnTrainOptions paper = PaperCnnOptions(s.cnn);
@@ -425,8 +424,7 @@ namespace {
 // Every method saved in `dir` (baselines.json, cnn_*.ckpt; an ensemble's members
 // cnn_<s>.member<k>.ckpt give cnn_<s> as their mean and cnn_<s>.ckpt is cnn_<s>_best_member)
 // forecast on `past`.
-// box: the windows' (w, h) past steps, for models with box inputs; has_boxes false (the tracks
-// carry no box sizes) refuses such a model.
+// box: the windows' (w, h); has_boxes false (tracks without box sizes) refuses a box model.
 std::map<std::string, Evaluated> PredictSaved(const std::string& dir, uint32_t alpha, uint32_t beta, const Matrix& past,
                                               const Matrix& box, bool has_boxes, const Matrix& future, uint32_t block) {
   std::map<std::string, Evaluated> results;
