@@ -1,13 +1,19 @@
 // The folded op (FoldedConvPool) of every SIMD kernel set, in both weight layouts; included by
 // simd_impl.inc (same helpers: V, kW, Load, LoadHalf, Set1, Fma, Max, Store, TRAJCAST_UNROLL).
 // kW divides 16, so a vector of channels never straddles a 16-channel block of the blocked layout.
-// Each channel's sum runs in the same order in both layouts, whatever the batch, so the layout
-// changes where a weight is read, never the result.
+// Each channel's sum runs in the same order in both layouts, whatever the batch, and the maximum
+// over positions folds in one order (FoldOrder) on every path, so neither the layout nor the
+// grouping of positions and vehicles changes a result.
 
 inline V LoadW(const float* p) { return Load(p); }
 inline V LoadW(const uint16_t* p) { return LoadHalf(p); }
 inline float ScalarW(const float* p) { return *p; }
 inline float ScalarW(const uint16_t* p) { return HalfToFloat(*p); }
+
+// Positions computed together in the interior (same kernel, whole window inside): each weight
+// vector loaded (and, for fp16, converted) once feeds kGroup x NV independent FMA chains. AVX2 has
+// 16 vector registers (2 positions x 4 accumulators + 4 maxima + broadcasts fit), AVX-512 and NEON 32.
+constexpr int kGroup = kW == 8 ? 2 : 4;
 
 // Where channel c's weight of row 0 is, and how far apart rows (k, d, i) are, in elements.
 // Plain: rows are C wide. Blocked16: a 16-wide row inside its block of num_kernels x R x Cin rows.
@@ -20,20 +26,159 @@ struct FoldedRows {
   size_t Col(size_t c) const { return L == WeightLayout::kPlain ? c : (c / kLayoutBlock) * block + c % kLayoutBlock; }
 };
 
-// No software prefetch: the blocked layout's 16-channel blocks are consecutive streams the hardware
-// prefetchers follow (a prefetch of the next kernel's rows measured no faster, warm, on Zen 5).
+// The taps [begin, end) of position t that fall inside the sequence.
+struct Taps {
+  int64_t begin, end;
+};
+inline Taps TapsOf(const FoldedParams& p, int64_t t) {
+  const int64_t steps = p.steps, window = p.window, left = p.window_left;
+  return {left - t > 0 ? left - t : 0, steps - t + left < window ? steps - t + left : window};
+}
+inline bool FullWindow(const FoldedParams& p, int64_t t) {
+  const Taps r = TapsOf(p, t);
+  return r.begin == 0 && r.end == int64_t{p.window};
+}
+
+// The order the maximum over positions folds in. When the e leading positions cut by the start of
+// the sequence and the e trailing ones cut by its end pair up tap count for tap count (the paper
+// model: 7 and 7 edge kernels of 8..14 taps), the order is 0, T-1, 1, T-2, ..., e-1, T-e, then
+// e .. T-1-e ascending, so each edge pair runs as two interleaved FMA streams of one length;
+// otherwise (e = 0) it is 0 .. T-1.
+struct FoldOrder {
+  int64_t steps, edges;
+  explicit FoldOrder(const FoldedParams& p) : steps(p.steps), edges(0) {
+    int64_t lead = 0, trail = 0;
+    while (lead < steps && !FullWindow(p, lead)) ++lead;
+    while (trail < steps - lead && !FullWindow(p, steps - 1 - trail)) ++trail;
+    if (lead == steps || lead != trail) return;
+    for (int64_t i = 0; i < lead; ++i) {
+      const Taps a = TapsOf(p, i), b = TapsOf(p, steps - 1 - i);
+      if (a.end - a.begin != b.end - b.begin) return;
+    }
+    edges = lead;
+  }
+  int64_t At(int64_t j) const { return j < 2 * edges ? (j % 2 == 0 ? j / 2 : steps - 1 - j / 2) : j - edges; }
+};
+
+// Software prefetch, fp32 only: the edge kernels' rows (1.26 MB for the paper model, more than the
+// 1 MB L2 of the Zen 5 this was measured on) are each read once per forecast in short runs of 16 to
+// 28 rows. While an edge pair runs, the next pair's rows are prefetched non-temporally (locality 0),
+// so they do not push the interior kernel and the dense weights out of L2: about 4 % faster warm
+// there. A plain prefetch (locality 3) measured no faster, and for fp16 (0.63 MB) neither helped.
+
+// acc[q][v] = bias + the sums of P positions t0 .. t0+P-1 that share kernel k and tap range
+// [d0, d0 + n): x points at position t0's first tap input, row at its first weight row (k, d0, 0).
+// Each position's sum runs tap by tap, channel by channel, as for one position alone.
+template <int NV, int P, int CIN, typename Wt>
+inline void GroupSums(const Wt* const* wc, size_t stride, size_t row, int64_t n, size_t cin_rt, const float* x,
+                      const float* bias, V (&acc)[P][NV]) {
+  const size_t cin = CIN > 0 ? size_t{CIN} : cin_rt;
+  TRAJCAST_UNROLL
+  for (int v = 0; v < NV; ++v) {
+    const V b = Load(bias + v * kW);
+    TRAJCAST_UNROLL
+    for (int q = 0; q < P; ++q) acc[q][v] = b;
+  }
+  for (int64_t d = 0; d < n; ++d) {
+    const float* xr = x + static_cast<size_t>(d) * cin;
+    const size_t r = row + static_cast<size_t>(d) * cin;
+    for (size_t i = 0; i < cin; ++i) {
+      V xs[P];
+      TRAJCAST_UNROLL
+      for (int q = 0; q < P; ++q) xs[q] = Set1(xr[q * cin + i]);
+      TRAJCAST_UNROLL
+      for (int v = 0; v < NV; ++v) {
+        const V wv = LoadW(wc[v] + (r + i) * stride);
+        TRAJCAST_UNROLL
+        for (int q = 0; q < P; ++q) acc[q][v] = Fma(wv, xs[q], acc[q][v]);
+      }
+    }
+  }
+}
+
+template <typename Wt>
+struct PrefetchRows {
+  static constexpr bool kOn = false;
+};
+template <>
+struct PrefetchRows<float> {
+  static constexpr bool kOn = true;
+};
+
+// Two positions with different kernels and the same number of taps n (an edge pair): their sums
+// interleaved, 2 x NV independent chains instead of NV. pf (or null): prefetch rows pf_a and pf_b
+// onward, pf_rows of each, from the same channel columns.
+template <int NV, int CIN, typename Wt>
+inline void EdgePairSums(const Wt* const* wc, size_t stride, size_t row_a, size_t row_b, int64_t n, size_t cin_rt,
+                         const float* xa, const float* xb, const float* bias_a, const float* bias_b, V (&a)[NV],
+                         V (&b)[NV], const Wt* const* pf, size_t pf_a, size_t pf_b, size_t pf_rows) {
+  const size_t cin = CIN > 0 ? size_t{CIN} : cin_rt;
+  TRAJCAST_UNROLL
+  for (int v = 0; v < NV; ++v) {
+    a[v] = Load(bias_a + v * kW);
+    b[v] = Load(bias_b + v * kW);
+  }
+  const size_t rows_n = static_cast<size_t>(n) * cin;
+  for (size_t s = 0; s < rows_n; ++s) {
+    if (pf != nullptr) {
+      TRAJCAST_UNROLL
+      for (int v = 0; v < NV; ++v) {
+        __builtin_prefetch(pf[v] + (pf_a + s) * stride, 0, 0);
+        __builtin_prefetch(pf[v] + (pf_b + s) * stride, 0, 0);
+      }
+    }
+    const V xsa = Set1(xa[s]), xsb = Set1(xb[s]);
+    TRAJCAST_UNROLL
+    for (int v = 0; v < NV; ++v) {
+      a[v] = Fma(LoadW(wc[v] + (row_a + s) * stride), xsa, a[v]);
+      b[v] = Fma(LoadW(wc[v] + (row_b + s) * stride), xsb, b[v]);
+    }
+  }
+  if (pf != nullptr) {
+    for (size_t s = rows_n; s < pf_rows; ++s) {
+      TRAJCAST_UNROLL
+      for (int v = 0; v < NV; ++v) {
+        __builtin_prefetch(pf[v] + (pf_a + s) * stride, 0, 0);
+        __builtin_prefetch(pf[v] + (pf_b + s) * stride, 0, 0);
+      }
+    }
+  }
+}
+
+template <int NV>
+inline void FoldMax(V (&m)[NV], const V (&a)[NV], bool first) {
+  TRAJCAST_UNROLL
+  for (int v = 0; v < NV; ++v) m[v] = first ? a[v] : Max(m[v], a[v]);
+}
+
+// Interior positions t .. t+g-1 (g <= P, same kernel, whole window) folded into m.
+template <int NV, int P, int CIN, typename Wt>
+inline void InteriorGroup(const FoldedParams& p, const Wt* const* wc, size_t stride, int64_t t, int g, const float* x,
+                          uint32_t c0, V (&m)[NV], bool first) {
+  if (g < P) {
+    if constexpr (P > 1) InteriorGroup<NV, P - 1, CIN>(p, wc, stride, t, g, x, c0, m, first);
+    return;
+  }
+  const size_t cin = CIN > 0 ? size_t{CIN} : p.in_channels;
+  const size_t k = p.kernel_of_step[t];
+  V acc[P][NV];
+  GroupSums<NV, P, CIN>(wc, stride, k * p.window * cin, p.window, cin, x + static_cast<size_t>(t - p.window_left) * cin,
+                        p.bias + k * p.out_channels + c0, acc);
+  TRAJCAST_UNROLL
+  for (int q = 0; q < P; ++q) FoldMax(m, acc[q], first && q == 0);
+}
 
 // Channels [c0, c0 + NV * kW) of the folded op for every vehicle: the block's kernels (num_kernels
 // x R x Cin x NV*kW floats) are read once per vehicle and stay in L1/L2 across the batch.
 // CIN > 0: the input channel count known at compile time (2, what Init verifies), so the inner
 // loop is straight-line code; CIN = 0 reads it from p.
 template <WeightLayout L, int NV, int CIN, typename Wt>
-inline void FoldedBlock(const FoldedParams& p, const Wt* weights, uint32_t c0, uint32_t batch, const float* input,
-                        size_t in_stride, float* output, size_t out_stride) {
-  const int64_t steps = p.steps, window = p.window, left = p.window_left;
+inline void FoldedBlock(const FoldedParams& p, const FoldOrder& order, const Wt* weights, uint32_t c0, uint32_t batch,
+                        const float* input, size_t in_stride, float* output, size_t out_stride) {
+  const int64_t steps = p.steps, left = p.window_left;
   const size_t cin = CIN > 0 ? size_t{CIN} : p.in_channels, channels = p.out_channels;
   const FoldedRows<L> rows(p);
-  const size_t stride = rows.stride, per_kernel = static_cast<size_t>(window) * cin;
+  const size_t stride = rows.stride, per_kernel = size_t{p.window} * cin;
   const Wt* wc[NV];
   TRAJCAST_UNROLL
   for (int v = 0; v < NV; ++v) wc[v] = weights + rows.Col(c0 + v * kW);
@@ -41,57 +186,49 @@ inline void FoldedBlock(const FoldedParams& p, const Wt* weights, uint32_t c0, u
     const float* x = input + b * in_stride;
     V m[NV];
     TRAJCAST_UNROLL
-    for (int v = 0; v < NV; ++v) m[v] = Zero();
-    int64_t t = 0;
-    while (t < steps) {
+    for (int v = 0; v < NV; ++v) m[v] = Zero();  // every path below sets it at the first position
+    for (int64_t i = 0; i < order.edges; ++i) {
+      const int64_t ta = i, tb = steps - 1 - i;
+      const size_t ka = p.kernel_of_step[ta], kb = p.kernel_of_step[tb];
+      const Taps ra = TapsOf(p, ta), rb = TapsOf(p, tb);
+      V a[NV], bb[NV];
+      // Prefetch the next pair's rows (or the interior kernel's, after the last pair).
+      size_t pf_a, pf_b, pf_rows;
+      if (i + 1 < order.edges) {
+        pf_a = p.kernel_of_step[i + 1] * per_kernel + static_cast<size_t>(TapsOf(p, i + 1).begin) * cin;
+        pf_b = p.kernel_of_step[steps - 2 - i] * per_kernel + static_cast<size_t>(TapsOf(p, steps - 2 - i).begin) * cin;
+        pf_rows = static_cast<size_t>(TapsOf(p, i + 1).end - TapsOf(p, i + 1).begin) * cin;
+      } else {
+        pf_a = p.kernel_of_step[order.edges] * per_kernel;
+        pf_b = pf_a + per_kernel / 2;
+        pf_rows = per_kernel / 2 + 1;
+      }
+      EdgePairSums<NV, CIN>(wc, stride, ka * per_kernel + static_cast<size_t>(ra.begin) * cin,
+                            kb * per_kernel + static_cast<size_t>(rb.begin) * cin, ra.end - ra.begin, cin,
+                            x + static_cast<size_t>(ta - left + ra.begin) * cin,
+                            x + static_cast<size_t>(tb - left + rb.begin) * cin, p.bias + ka * channels + c0,
+                            p.bias + kb * channels + c0, a, bb, PrefetchRows<Wt>::kOn ? wc : nullptr, pf_a, pf_b, pf_rows);
+      FoldMax(m, a, i == 0);
+      FoldMax(m, bb, false);
+    }
+    int64_t t = order.edges;
+    const int64_t end = steps - order.edges;
+    while (t < end) {
       const size_t k = p.kernel_of_step[t];
-      const int64_t d_begin = left - t > 0 ? left - t : 0;
-      const int64_t d_end = steps - t + left < window ? steps - t + left : window;
-      // Two neighbouring positions with the same kernel and the whole window inside (the
-      // interior) share every weight load and give the FMA units twice the independent chains.
-      // Each position's sum runs in the same order as alone, so the result is the same.
-      const bool pair = t + 1 < steps && p.kernel_of_step[t + 1] == k && d_begin == 0 && d_end == window &&
-                        steps - (t + 1) + left >= window;
-      V acc[NV], acc2[NV];
-      TRAJCAST_UNROLL
-      for (int v = 0; v < NV; ++v) {
-        acc[v] = Load(p.bias + k * channels + c0 + v * kW);
-        acc2[v] = acc[v];
+      const bool first = t == order.edges && order.edges == 0;
+      if (!FullWindow(p, t)) {  // only without the edge-pair order (short sequences, odd windows)
+        const Taps r = TapsOf(p, t);
+        V acc[1][NV];
+        GroupSums<NV, 1, CIN>(wc, stride, k * per_kernel + static_cast<size_t>(r.begin) * cin, r.end - r.begin, cin,
+                              x + static_cast<size_t>(t - left + r.begin) * cin, p.bias + k * channels + c0, acc);
+        FoldMax(m, acc[0], first);
+        ++t;
+        continue;
       }
-      if (pair) {
-        for (int64_t d = 0; d < window; ++d) {
-          const float* xr = x + static_cast<size_t>(t - left + d) * cin;
-          const size_t row = k * per_kernel + static_cast<size_t>(d) * cin;
-          for (size_t i = 0; i < cin; ++i) {
-            const V xs = Set1(xr[i]), xs2 = Set1(xr[i + cin]);
-            TRAJCAST_UNROLL
-            for (int v = 0; v < NV; ++v) {
-              const V wv = LoadW(wc[v] + (row + i) * stride);
-              acc[v] = Fma(wv, xs, acc[v]);
-              acc2[v] = Fma(wv, xs2, acc2[v]);
-            }
-          }
-        }
-      } else {
-        for (int64_t d = d_begin; d < d_end; ++d) {
-          const float* xr = x + static_cast<size_t>(t - left + d) * cin;
-          const size_t row = k * per_kernel + static_cast<size_t>(d) * cin;
-          for (size_t i = 0; i < cin; ++i) {
-            const V xs = Set1(xr[i]);
-            TRAJCAST_UNROLL
-            for (int v = 0; v < NV; ++v) acc[v] = Fma(LoadW(wc[v] + (row + i) * stride), xs, acc[v]);
-          }
-        }
-      }
-      TRAJCAST_UNROLL
-      for (int v = 0; v < NV; ++v) m[v] = t == 0 ? acc[v] : Max(m[v], acc[v]);
-      if (pair) {
-        TRAJCAST_UNROLL
-        for (int v = 0; v < NV; ++v) m[v] = Max(m[v], acc2[v]);
-        t += 2;
-      } else {
-        t += 1;
-      }
+      int g = 1;
+      while (g < kGroup && t + g < end && p.kernel_of_step[t + g] == k && FullWindow(p, t + g)) ++g;
+      InteriorGroup<NV, kGroup, CIN>(p, wc, stride, t, g, x, c0, m, first);
+      t += g;
     }
     TRAJCAST_UNROLL
     for (int v = 0; v < NV; ++v) Store(output + b * out_stride + c0 + v * kW, m[v]);
@@ -100,28 +237,28 @@ inline void FoldedBlock(const FoldedParams& p, const Wt* weights, uint32_t c0, u
 
 // Two vehicles at once, channels [c0, c0 + NV * kW): both read each weight vector once from the
 // same load (the batch's second use of the weights costs no load at all). Each vehicle's sums
-// run in the same order as alone, so results do not depend on the pairing.
+// run in the same order as alone and fold in FoldOrder, so results do not depend on the pairing.
 template <WeightLayout L, int NV, int CIN, typename Wt>
-inline void FoldedPairBlock(const FoldedParams& p, const Wt* weights, uint32_t c0, const float* x0, const float* x1,
-                            float* y0, float* y1) {
-  const int64_t steps = p.steps, window = p.window, left = p.window_left;
+inline void FoldedPairBlock(const FoldedParams& p, const FoldOrder& order, const Wt* weights, uint32_t c0,
+                            const float* x0, const float* x1, float* y0, float* y1) {
+  const int64_t steps = p.steps, left = p.window_left;
   const size_t cin = CIN > 0 ? size_t{CIN} : p.in_channels, channels = p.out_channels;
   const FoldedRows<L> rows(p);
-  const size_t stride = rows.stride, per_kernel = static_cast<size_t>(window) * cin;
+  const size_t stride = rows.stride, per_kernel = size_t{p.window} * cin;
   const Wt* wc[NV];
   TRAJCAST_UNROLL
   for (int v = 0; v < NV; ++v) wc[v] = weights + rows.Col(c0 + v * kW);
   V m0[NV], m1[NV];
   TRAJCAST_UNROLL
   for (int v = 0; v < NV; ++v) m0[v] = m1[v] = Zero();
-  for (int64_t t = 0; t < steps; ++t) {
+  for (int64_t j = 0; j < steps; ++j) {
+    const int64_t t = order.At(j);
     const size_t k = p.kernel_of_step[t];
-    const int64_t d_begin = left - t > 0 ? left - t : 0;
-    const int64_t d_end = steps - t + left < window ? steps - t + left : window;
+    const Taps r = TapsOf(p, t);
     V a0[NV], a1[NV];
     TRAJCAST_UNROLL
     for (int v = 0; v < NV; ++v) a0[v] = a1[v] = Load(p.bias + k * channels + c0 + v * kW);
-    for (int64_t d = d_begin; d < d_end; ++d) {
+    for (int64_t d = r.begin; d < r.end; ++d) {
       const size_t xrow = static_cast<size_t>(t - left + d) * cin;
       const size_t row = k * per_kernel + static_cast<size_t>(d) * cin;
       for (size_t i = 0; i < cin; ++i) {
@@ -134,11 +271,8 @@ inline void FoldedPairBlock(const FoldedParams& p, const Wt* weights, uint32_t c
         }
       }
     }
-    TRAJCAST_UNROLL
-    for (int v = 0; v < NV; ++v) {
-      m0[v] = t == 0 ? a0[v] : Max(m0[v], a0[v]);
-      m1[v] = t == 0 ? a1[v] : Max(m1[v], a1[v]);
-    }
+    FoldMax(m0, a0, j == 0);
+    FoldMax(m1, a1, j == 0);
   }
   TRAJCAST_UNROLL
   for (int v = 0; v < NV; ++v) {
@@ -147,10 +281,10 @@ inline void FoldedPairBlock(const FoldedParams& p, const Wt* weights, uint32_t c
   }
 }
 
-// One channel at a time (the plain layout's last C % kW channels).
+// One channel at a time (the plain layout's last C % kW channels), folding in the same order.
 template <WeightLayout L, typename Wt>
-inline void FoldedTail(const FoldedParams& p, const Wt* weights, uint32_t c, uint32_t batch, const float* input,
-                       size_t in_stride, float* output, size_t out_stride) {
+inline void FoldedTail(const FoldedParams& p, const FoldOrder& order, const Wt* weights, uint32_t c, uint32_t batch,
+                       const float* input, size_t in_stride, float* output, size_t out_stride) {
   const int64_t steps = p.steps, window = p.window, left = p.window_left;
   const size_t cin = p.in_channels, channels = p.out_channels;
   const FoldedRows<L> rows(p);
@@ -158,17 +292,17 @@ inline void FoldedTail(const FoldedParams& p, const Wt* weights, uint32_t c, uin
   for (uint32_t b = 0; b < batch; ++b) {
     const float* x = input + b * in_stride;
     float m = 0.0f;
-    for (int64_t t = 0; t < steps; ++t) {
+    for (int64_t j = 0; j < steps; ++j) {
+      const int64_t t = order.At(j);
       const size_t k = p.kernel_of_step[t];
       float acc = p.bias[k * channels + c];
-      const int64_t d_begin = left - t > 0 ? left - t : 0;
-      const int64_t d_end = steps - t + left < window ? steps - t + left : window;
-      for (int64_t d = d_begin; d < d_end; ++d) {
+      const Taps r = TapsOf(p, t);
+      for (int64_t d = r.begin; d < r.end; ++d) {
         const float* xr = x + static_cast<size_t>(t - left + d) * cin;
         const size_t row = (k * static_cast<size_t>(window) + static_cast<size_t>(d)) * cin;
         for (size_t i = 0; i < cin; ++i) acc += ScalarW(wc + (row + i) * rows.stride) * xr[i];
       }
-      if (t == 0 || acc > m) m = acc;
+      if (j == 0 || acc > m) m = acc;
     }
     output[b * out_stride + c] = m;
   }
@@ -177,24 +311,28 @@ inline void FoldedTail(const FoldedParams& p, const Wt* weights, uint32_t c, uin
 template <WeightLayout L, typename Wt>
 void Folded(const FoldedParams& p, const Wt* weights, uint32_t batch, const float* input, size_t in_stride,
             float* output, size_t out_stride) {
+  const FoldOrder order(p);
   uint32_t c = 0;
   if (p.in_channels == 2) {
     for (; c + 4 * kW <= p.out_channels; c += 4 * kW) {
       uint32_t b = 0;
       for (; b + 2 <= batch; b += 2) {
-        FoldedPairBlock<L, 4, 2>(p, weights, c, input + b * in_stride, input + (b + 1) * in_stride,
+        FoldedPairBlock<L, 4, 2>(p, order, weights, c, input + b * in_stride, input + (b + 1) * in_stride,
                                  output + b * out_stride, output + (b + 1) * out_stride);
       }
       if (b < batch) {
-        FoldedBlock<L, 4, 2>(p, weights, c, 1, input + b * in_stride, in_stride, output + b * out_stride, out_stride);
+        FoldedBlock<L, 4, 2>(p, order, weights, c, 1, input + b * in_stride, in_stride, output + b * out_stride,
+                             out_stride);
       }
     }
   }
   for (; c + 4 * kW <= p.out_channels; c += 4 * kW) {
-    FoldedBlock<L, 4, 0>(p, weights, c, batch, input, in_stride, output, out_stride);
+    FoldedBlock<L, 4, 0>(p, order, weights, c, batch, input, in_stride, output, out_stride);
   }
-  for (; c + kW <= p.out_channels; c += kW) FoldedBlock<L, 1, 0>(p, weights, c, batch, input, in_stride, output, out_stride);
-  for (; c < p.out_channels; ++c) FoldedTail<L>(p, weights, c, batch, input, in_stride, output, out_stride);
+  for (; c + kW <= p.out_channels; c += kW) {
+    FoldedBlock<L, 1, 0>(p, order, weights, c, batch, input, in_stride, output, out_stride);
+  }
+  for (; c < p.out_channels; ++c) FoldedTail<L>(p, order, weights, c, batch, input, in_stride, output, out_stride);
 }
 
 void FoldedF32(const FoldedParams& p, uint32_t batch, const float* input, size_t in_stride, float* output,
