@@ -60,11 +60,13 @@ struct FoldOrder {
   int64_t At(int64_t j) const { return j < 2 * edges ? (j % 2 == 0 ? j / 2 : steps - 1 - j / 2) : j - edges; }
 };
 
-// Software prefetch, fp32 only: the edge kernels' rows (1.26 MB for the paper model, more than the
-// 1 MB L2 of the Zen 5 this was measured on) are each read once per forecast in short runs of 16 to
-// 28 rows. While an edge pair runs, the next pair's rows are prefetched non-temporally (locality 0),
-// so they do not push the interior kernel and the dense weights out of L2: about 4 % faster warm
-// there. A plain prefetch (locality 3) measured no faster, and for fp16 (0.63 MB) neither helped.
+// Software prefetch: the edge kernels' rows (1.26 MB fp32 for the paper model, more than the 1 MB
+// L2 of the Zen 5 this was measured on; 0.63 MB fp16) are each read once per forecast in short runs
+// of 16 to 28 rows. While an edge pair runs, the next pair's rows (after the last pair, the interior
+// kernel's) are prefetched non-temporally (locality 0), so they do not push the interior kernel and
+// the dense weights out of L2. Measured warm in bench/runtime on that Zen 5: fp32 median about 40 ->
+// 28 us against the same code without it; fp16 about 2 % faster. A plain prefetch (locality 3)
+// measured no faster.
 
 // acc[q][v] = bias + the sums of P positions t0 .. t0+P-1 that share kernel k and tap range
 // [d0, d0 + n): x points at position t0's first tap input, row at its first weight row (k, d0, 0).
@@ -96,18 +98,9 @@ inline void GroupSums(const Wt* const* wc, size_t stride, size_t row, int64_t n,
   }
 }
 
-template <typename Wt>
-struct PrefetchRows {
-  static constexpr bool kOn = false;
-};
-template <>
-struct PrefetchRows<float> {
-  static constexpr bool kOn = true;
-};
-
 // Two positions with different kernels and the same number of taps n (an edge pair): their sums
 // interleaved, 2 x NV independent chains instead of NV. pf (or null): prefetch rows pf_a and pf_b
-// onward, pf_rows of each, from the same channel columns.
+// onward, pf_rows of each, from the same channel columns (in-bounds rows only).
 template <int NV, int CIN, typename Wt>
 inline void EdgePairSums(const Wt* const* wc, size_t stride, size_t row_a, size_t row_b, int64_t n, size_t cin_rt,
                          const float* xa, const float* xb, const float* bias_a, const float* bias_b, V (&a)[NV],
@@ -120,7 +113,7 @@ inline void EdgePairSums(const Wt* const* wc, size_t stride, size_t row_a, size_
   }
   const size_t rows_n = static_cast<size_t>(n) * cin;
   for (size_t s = 0; s < rows_n; ++s) {
-    if (pf != nullptr) {
+    if (pf != nullptr && s < pf_rows) {
       TRAJCAST_UNROLL
       for (int v = 0; v < NV; ++v) {
         __builtin_prefetch(pf[v] + (pf_a + s) * stride, 0, 0);
@@ -199,15 +192,15 @@ inline void FoldedBlock(const FoldedParams& p, const FoldOrder& order, const Wt*
         pf_b = p.kernel_of_step[steps - 2 - i] * per_kernel + static_cast<size_t>(TapsOf(p, steps - 2 - i).begin) * cin;
         pf_rows = static_cast<size_t>(TapsOf(p, i + 1).end - TapsOf(p, i + 1).begin) * cin;
       } else {
+        pf_rows = (per_kernel + 1) / 2;  // two halves that cover the kernel's rows
         pf_a = p.kernel_of_step[order.edges] * per_kernel;
-        pf_b = pf_a + per_kernel / 2;
-        pf_rows = per_kernel / 2 + 1;
+        pf_b = pf_a + per_kernel - pf_rows;
       }
       EdgePairSums<NV, CIN>(wc, stride, ka * per_kernel + static_cast<size_t>(ra.begin) * cin,
                             kb * per_kernel + static_cast<size_t>(rb.begin) * cin, ra.end - ra.begin, cin,
                             x + static_cast<size_t>(ta - left + ra.begin) * cin,
                             x + static_cast<size_t>(tb - left + rb.begin) * cin, p.bias + ka * channels + c0,
-                            p.bias + kb * channels + c0, a, bb, PrefetchRows<Wt>::kOn ? wc : nullptr, pf_a, pf_b, pf_rows);
+                            p.bias + kb * channels + c0, a, bb, wc, pf_a, pf_b, pf_rows);
       FoldMax(m, a, i == 0);
       FoldMax(m, bb, false);
     }
