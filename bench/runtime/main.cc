@@ -4,7 +4,8 @@
 //
 //   runtime_bench [--seconds S] [--rounds R] [--min-iters N] [--kernels 3,5] [--acts linear,relu]
 //                 [--vehicles 1,16] [--caches warm,cold] [--evict-mb 64] [--only KEY,KEY]
-//                 [--clock wall|cpu] [--paths scalar,avx2,avx512] [--json PATH]
+//                 [--clock wall|cpu] [--paths scalar,avx2,avx512] [--json PATH] [--pin CPU|none]
+//                 [--mlock]
 //
 // Per case (kernel x activation x vehicles x cache) every row is prepared once (untimed), checked
 // against the float64 reference, again after timing (a failure is printed and makes the exit status 1), then timed:
@@ -12,6 +13,10 @@
 // on a shared machine hits all rows alike. Warm: Runs back to back (the first of each round is
 // not counted). Cold: before each Run, a buffer of --evict-mb MB (larger than L2 + L3) is
 // written through, untimed.
+// --pin CPU: the process runs on that CPU only (sched_setaffinity, before any peer starts a thread);
+// --mlock: mlockall(current and future), so no page of the rows is reclaimed or faulted mid-run.
+#include <sched.h>
+#include <sys/mman.h>
 #include <sys/utsname.h>
 #include <unistd.h>
 
@@ -20,6 +25,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cerrno>
 #include <cstring>
 #include <ctime>
 #include <fstream>
@@ -54,6 +60,8 @@ struct Options {
   std::string json = "runtime_bench.json";
   std::vector<std::string> paths;  // --paths: trajcast rows with a forced kernel path too
   bool cpu_clock = false;  // --clock cpu: ratios, GFLOP/s and targets from thread CPU time
+  int pin = -1;            // --pin: the CPU to run on, -1 = wherever the scheduler puts it
+  bool mlock = false;      // --mlock
 };
 
 std::vector<std::string> Split(const std::string& s) {
@@ -94,6 +102,11 @@ Options Parse(int argc, char** argv) {
       if (c != "wall" && c != "cpu") throw std::runtime_error("--clock wall|cpu");
       o.cpu_clock = c == "cpu";
     }
+    else if (a == "--pin") {
+      const std::string c = value();
+      o.pin = c == "none" ? -1 : std::stoi(c);
+    }
+    else if (a == "--mlock") o.mlock = true;
     else throw std::runtime_error("unknown option " + a + " (see the header of bench/runtime/main.cc)");
   }
   return o;
@@ -261,6 +274,19 @@ struct Target {
 
 int Main(int argc, char** argv) {
   const Options opt = Parse(argc, argv);
+  std::string placement = "not pinned";
+  if (opt.pin >= 0) {
+    cpu_set_t set;
+    CPU_ZERO(&set);
+    CPU_SET(opt.pin, &set);
+    if (sched_setaffinity(0, sizeof(set), &set) != 0)
+      throw std::runtime_error("--pin " + std::to_string(opt.pin) + ": sched_setaffinity failed: " + std::strerror(errno));
+    placement = "pinned to CPU " + std::to_string(opt.pin);
+  }
+  if (opt.mlock) {
+    if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) throw std::runtime_error(std::string("--mlock: mlockall failed: ") + std::strerror(errno));
+    placement += ", mlockall";
+  }
   std::vector<PeerEntry> entries;
   std::vector<PeerEntry> known = TrajcastPeers(opt.paths);
   for (auto fn : {OnednnPeers, XnnpackPeers, OrtPeers, TorchPeers, EigenPeers})
@@ -289,7 +315,8 @@ int Main(int argc, char** argv) {
        << " (fp32) / " << kTolReduced << " (reduced precision)\n"
        << "ratio = row median / median of the trajcast row marked * in the same case (peer/trajcast)\n"
        << "times: " << (opt.cpu_clock ? "thread CPU time (--clock cpu)" : "wall clock")
-       << " per run; 'cpu med' is the median thread CPU time (wall minus the time other processes held the core)\n";
+       << " per run; 'cpu med' is the median thread CPU time (wall minus the time other processes held the core)\n"
+       << "placement: " << placement << " (--pin CPU, --mlock)\n";
   double load1 = 0;
   if (std::ifstream la("/proc/loadavg"); la >> load1, load1 > sysconf(_SC_NPROCESSORS_ONLN))
     head << "WARNING: load " << load1 << " > " << sysconf(_SC_NPROCESSORS_ONLN)
@@ -548,7 +575,7 @@ int Main(int argc, char** argv) {
   {
     std::ofstream js(opt.json);
     js << "{\n  \"date_utc\": " << JsonString(UtcNow()) << ",\n  \"cpu\": " << JsonString(CpuModel())
-       << ",\n  \"uptime\": " << JsonString(Command("uptime")) << ",\n  \"threads\": 1,\n  \"rounds\": " << opt.rounds
+       << ",\n  \"uptime\": " << JsonString(Command("uptime")) << ",\n  \"placement\": " << JsonString(placement) << ",\n  \"threads\": 1,\n  \"rounds\": " << opt.rounds
        << ",\n  \"clock\": " << (opt.cpu_clock ? "\"cpu\"" : "\"wall\"") << ",\n  \"seconds_per_row\": " << opt.seconds << ",\n  \"evict_mb\": " << opt.evict_mb
        << ",\n  \"multiply_adds_per_vehicle\": {\"k3\": " << paper.MultiplyAdds()
        << ", \"k5\": " << PaperModel(5, Act::kLinear, kWeightSeed).MultiplyAdds() << "},\n  \"rows\": [\n";
