@@ -326,6 +326,80 @@ TEST_SUITE("runtime.kernels") {
     CHECK(in::ValidTaps(11, 5, 2) == 11u * 5 - 6);  // 3 taps missing at each end
   }
 
+  TEST_CASE("the folded op groups positions (edge pairs, interior runs) without changing a bit, on every path") {
+    // Shapes that take each branch of the SIMD schedule: edges that pair up (window 5, 2 left),
+    // edges that do not (window 4, 1 left: 1 cut at the start, 2 at the end), no whole window at
+    // all (3 steps, window 7), every window whole (window 1), interior runs broken by a change of
+    // kernel, and 3 input channels (the generic inner loop). Each against the double formula, and
+    // a vehicle alone against the same vehicle inside batches of 2 and 3, plain against blocked.
+    struct Shape {
+      uint32_t steps, window, left, cin;
+      std::vector<uint32_t> kos;
+    };
+    const std::vector<Shape> shapes = {
+        {11, 5, 2, 2, {0, 2, 1, 1, 1, 1, 1, 1, 1, 3, 4}},
+        {12, 4, 1, 2, {0, 1, 1, 1, 1, 1, 1, 1, 1, 1, 2, 3}},
+        {3, 7, 3, 2, {0, 1, 2}},
+        {6, 1, 0, 2, {0, 0, 0, 0, 0, 0}},
+        {20, 5, 2, 2, {0, 1, 2, 2, 2, 3, 3, 2, 2, 2, 2, 2, 3, 2, 2, 2, 2, 2, 1, 0}},
+        {11, 5, 2, 3, {0, 1, 2, 2, 2, 2, 2, 2, 2, 1, 0}},
+    };
+    const uint32_t cout = 80, nk = 5;
+    for (const Shape& sh : shapes) {
+      CAPTURE(sh.steps);
+      CAPTURE(sh.window);
+      CAPTURE(sh.cin);
+      const size_t stride = size_t{sh.steps} * sh.cin + 3;
+      const std::vector<float> x = RandomVector(3 * stride, 31 + sh.steps);
+      const std::vector<float> w = RandomVector(size_t{nk} * sh.window * sh.cin * cout, 32 + sh.window);
+      const std::vector<float> bias = RandomVector(size_t{nk} * cout, 33);
+      std::vector<float> blocked(w.size());
+      for (size_t k = 0; k < nk; ++k)
+        for (size_t d = 0; d < sh.window; ++d)
+          for (size_t i = 0; i < sh.cin; ++i)
+            for (size_t c = 0; c < cout; ++c)
+              blocked[trajcast::formats::FoldedWeightIndex(trajcast::formats::WeightLayout::kBlocked16, nk, sh.window,
+                                                           sh.cin, cout, k, d, i, c)] =
+                  w[((k * sh.window + d) * sh.cin + i) * cout + c];
+      for (const in::KernelSet* set : Sets()) {
+        CAPTURE(set->name);
+        const in::FoldedParams plain{sh.steps, sh.cin,      cout, sh.window, sh.left, sh.kos.data(),
+                                     w.data(), nullptr,     bias.data(), nk, in::WeightLayout::kPlain};
+        in::FoldedParams blk = plain;
+        blk.kernels = blocked.data();
+        blk.layout = in::WeightLayout::kBlocked16;
+        std::vector<float> y3(3 * size_t{cout}), y2(2 * size_t{cout}), y1(cout), yb(3 * size_t{cout});
+        set->folded_f32(plain, 3, x.data(), stride, y3.data(), cout);
+        set->folded_f32(plain, 2, x.data() + stride, stride, y2.data(), cout);
+        set->folded_f32(plain, 1, x.data() + 2 * stride, stride, y1.data(), cout);
+        set->folded_f32_blocked(blk, 3, x.data(), stride, yb.data(), cout);
+        CHECK(std::memcmp(y3.data(), yb.data(), y3.size() * sizeof(float)) == 0);
+        CHECK(std::memcmp(y3.data() + cout, y2.data(), cout * sizeof(float)) == 0);
+        CHECK(std::memcmp(y3.data() + 2 * cout, y2.data() + cout, cout * sizeof(float)) == 0);
+        CHECK(std::memcmp(y3.data() + 2 * cout, y1.data(), cout * sizeof(float)) == 0);
+        double worst = 0;
+        for (uint32_t b = 0; b < 3; ++b) {
+          for (uint32_t c = 0; c < cout; ++c) {
+            double m = -1e300;
+            for (int64_t t = 0; t < sh.steps; ++t) {
+              const uint32_t k = sh.kos[size_t(t)];
+              double acc = bias[k * cout + c];
+              for (int64_t d = 0; d < sh.window; ++d) {
+                const int64_t u = t - sh.left + d;
+                if (u < 0 || u >= sh.steps) continue;
+                for (uint32_t i = 0; i < sh.cin; ++i)
+                  acc += double(w[((k * sh.window + size_t(d)) * sh.cin + i) * cout + c]) * x[b * stride + size_t(u) * sh.cin + i];
+              }
+              m = std::max(m, acc);
+            }
+            worst = std::max(worst, std::abs(m - y3[b * cout + c]));
+          }
+        }
+        CHECK(worst < kTol);
+      }
+    }
+  }
+
   TEST_CASE("binary16 bits convert to the float they denote") {
     CHECK(in::HalfToFloat(0x3c00) == 1.0f);
     CHECK(in::HalfToFloat(0xc000) == -2.0f);

@@ -14,6 +14,7 @@ inline float ScalarW(const uint16_t* p) { return HalfToFloat(*p); }
 // vector loaded (and, for fp16, converted) once feeds kGroup x NV independent FMA chains. AVX2 has
 // 16 vector registers (2 positions x 4 accumulators + 4 maxima + broadcasts fit), AVX-512 and NEON 32.
 constexpr int kGroup = kW == 8 ? 2 : 4;
+constexpr int kPairGroup = kW == 8 ? 1 : 2;  // the same for two vehicles at once
 
 // Where channel c's weight of row 0 is, and how far apart rows (k, d, i) are, in elements.
 // Plain: rows are C wide. Blocked16: a 16-wide row inside its block of num_kernels x R x Cin rows.
@@ -248,6 +249,37 @@ inline void FoldedPairBlock(const FoldedParams& p, const FoldOrder& order, const
     const int64_t t = order.At(j);
     const size_t k = p.kernel_of_step[t];
     const Taps r = TapsOf(p, t);
+    // Two interior positions (next in the order, same kernel, whole windows) for both vehicles:
+    // each weight vector feeds 4 FMAs. Not on AVX2 (16 registers).
+    if (kPairGroup > 1 && j + 1 < steps && j >= 2 * order.edges && order.At(j + 1) == t + 1 &&
+        p.kernel_of_step[t + 1] == k && FullWindow(p, t) && FullWindow(p, t + 1)) {
+      V a0[NV], a1[NV], b0[NV], b1[NV];
+      TRAJCAST_UNROLL
+      for (int v = 0; v < NV; ++v) a0[v] = a1[v] = b0[v] = b1[v] = Load(p.bias + k * channels + c0 + v * kW);
+      const size_t window = p.window;
+      for (size_t d = 0; d < window; ++d) {
+        const size_t xrow = static_cast<size_t>(t - left + static_cast<int64_t>(d)) * cin;
+        const size_t row = k * per_kernel + d * cin;
+        for (size_t i = 0; i < cin; ++i) {
+          const V s0 = Set1(x0[xrow + i]), s1 = Set1(x1[xrow + i]);
+          const V u0 = Set1(x0[xrow + cin + i]), u1 = Set1(x1[xrow + cin + i]);
+          TRAJCAST_UNROLL
+          for (int v = 0; v < NV; ++v) {
+            const V wv = LoadW(wc[v] + (row + i) * stride);
+            a0[v] = Fma(wv, s0, a0[v]);
+            a1[v] = Fma(wv, s1, a1[v]);
+            b0[v] = Fma(wv, u0, b0[v]);
+            b1[v] = Fma(wv, u1, b1[v]);
+          }
+        }
+      }
+      FoldMax(m0, a0, j == 0);
+      FoldMax(m1, a1, j == 0);
+      FoldMax(m0, b0, false);
+      FoldMax(m1, b1, false);
+      ++j;
+      continue;
+    }
     V a0[NV], a1[NV];
     TRAJCAST_UNROLL
     for (int v = 0; v < NV; ++v) a0[v] = a1[v] = Load(p.bias + k * channels + c0 + v * kW);
