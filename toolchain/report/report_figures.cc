@@ -235,19 +235,12 @@ Section Builder::FailureTest() {
     // beside them, the paper's KL test alone ("failure_test").
     Table t{{"scores", "sequence", "tracks", "matched", "mean centre error px", "median track px", "MIL lost", "checks",
              "flags tp", "fp", "fn", "tn", "precision", "recall", "KL alone precision / recall", "fps"}, {}};
-    std::array<long long, 4> all{}, kl{};
-    auto pr = [](long long tp, long long fp, long long fn, bool precision) {
-      const long long d = precision ? tp + fp : tp + fn;
-      return d ? Fmt(double(tp) / double(d), 2) : std::string("undefined");
-    };
+    Confusion all{}, kl{};
     for (const auto& sc : in_.scores) {
       const Json& f = sc.j.contains("combined") ? sc.j["combined"] : sc.j["failure_test"];
       const Json& k = sc.j["failure_test"];
-      int i = 0;
-      for (const char* n : {"tp", "fp", "fn", "tn"}) {
-        all[i] += f.value(n, 0LL);
-        kl[i++] += k.value(n, 0LL);
-      }
+      const Confusion fc = FlagCounts(sc.j, false), kc = FlagCounts(sc.j, true);
+      for (int i = 0; i < 4; ++i) all[i] += fc[i], kl[i] += kc[i];
       t.rows.push_back({Rel(sc.path, html_dir_), Str(sc.j, {"sequence"}), Num(sc.j, {"tracks"}, 0), Num(sc.j, {"matched"}, 0),
                         Num(sc.j, {"mean_centre_error_px"}, 2), Num(sc.j, {"median_track_error_px"}, 2),
                         Num(sc.j, {"mil_lost", "tracks"}, 0, "not counted"), Str(sc.j, {"failure_checks"}, "kl"),
@@ -257,8 +250,7 @@ Section Builder::FailureTest() {
                         Num(sc.j, {"fps"}, 1)});
     }
     t.rows.push_back({"all", "", "", "", "", "", "", "", Int(all[0]), Int(all[1]), Int(all[2]), Int(all[3]),
-                      pr(all[0], all[1], all[2], true), pr(all[0], all[1], all[2], false),
-                      pr(kl[0], kl[1], kl[2], true) + " / " + pr(kl[0], kl[1], kl[2], false), ""});
+                      Precision(all), Recall(all), Precision(kl) + " / " + Recall(kl), ""});
     s.Add(std::move(t));
     // Each check and every combination, summed over the score files that ran it (scoring.h).
     std::vector<std::string> names;

@@ -155,6 +155,16 @@ Inputs Discover(const std::vector<std::string>& paths) {
 }
 
 // ---------------------------------------------------------------- formatting
+Confusion FlagCounts(const Json& score, bool kl_alone) {
+  const Json& j = !kl_alone && score.contains("combined") ? score["combined"] : score["failure_test"];
+  Confusion c{};
+  int i = 0;
+  for (const char* n : {"tp", "fp", "fn", "tn"}) c[i++] = j.value(n, 0LL);
+  return c;
+}
+std::string Precision(const Confusion& c) { return c[0] + c[1] ? Fmt(double(c[0]) / double(c[0] + c[1]), 2) : "undefined"; }
+std::string Recall(const Confusion& c) { return c[0] + c[2] ? Fmt(double(c[0]) / double(c[0] + c[2]), 2) : "undefined"; }
+
 std::string Fmt(double v, int prec) {
   if (!std::isfinite(v)) return "—";
   char buf[64];

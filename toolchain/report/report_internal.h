@@ -118,6 +118,12 @@ std::string Str(const Json& j, std::initializer_list<const char*> path, const ch
 std::string Cell(const Json& v);
 std::string Rel(const fs::path& p, const fs::path& base);
 std::string Png(const plot::Image& img);
+// A bootstrap score file's confusion counts {tp, fp, fn, tn}: the flags it applied (its selected
+// checks combined, "combined"; older files: the KL test) or the KL test alone ("failure_test").
+using Confusion = std::array<long long, 4>;
+Confusion FlagCounts(const Json& score, bool kl_alone);
+std::string Precision(const Confusion& c);  // "0.75", or "undefined" without a positive call
+std::string Recall(const Confusion& c);
 
 // ---------------------------------------------------------------- rendering (report_render.cc)
 std::string RenderHtml(const std::string& title, const std::vector<Section>& sections);

@@ -52,23 +52,17 @@ Section Builder::Glance() {
   }
   // The flags the bootstrap applied (its selected checks combined, "combined" in the score file)
   // and, beside them, the paper's KL test alone ("failure_test").
-  std::array<long long, 4> flags{}, kl{};
+  Confusion flags{}, kl{};
   std::set<std::string> checks;
   for (const auto& sc : in_.scores) {
-    const Json& c = sc.j.contains("combined") ? sc.j["combined"] : sc.j["failure_test"];
-    const Json& k = sc.j["failure_test"];
-    int i = 0;
-    for (const char* f : {"tp", "fp", "fn", "tn"}) {
-      flags[i] += c.value(f, 0LL);
-      kl[i++] += k.value(f, 0LL);
-    }
+    const Confusion fc = FlagCounts(sc.j, false), kc = FlagCounts(sc.j, true);
+    for (int i = 0; i < 4; ++i) flags[i] += fc[i], kl[i] += kc[i];
     checks.insert(sc.j.contains("failure_checks") && sc.j["failure_checks"].is_string()
                       ? sc.j["failure_checks"].get<std::string>() : "kl");
   }
-  auto pr = [](const std::array<long long, 4>& a) {
+  auto pr = [](const Confusion& a) {
     return "tp " + Int(a[0]) + ", fp " + Int(a[1]) + ", fn " + Int(a[2]) + ", tn " + Int(a[3]) + "; precision " +
-           (a[0] + a[1] ? Fmt(double(a[0]) / double(a[0] + a[1]), 2) : std::string("undefined")) + ", recall " +
-           (a[0] + a[2] ? Fmt(double(a[0]) / double(a[0] + a[2]), 2) : std::string("undefined"));
+           Precision(a) + ", recall " + Recall(a);
   };
   if (!in_.scores.empty()) {
     std::string names;
