@@ -247,6 +247,13 @@ ModelSpec ParseModelFile(const std::vector<uint8_t>& bytes) {
   if (const auto* f = m->input_features()) {
     for (auto x : *f) spec.input_features.push_back(static_cast<InputFeature>(x));
   }
+  // An absent input statistic means 0 (mean) or 1 (std) for every input channel (as the runtime
+  // reads it), so a box model without them must not come back with the 2-channel defaults:
+  // rebuilt, those would be refused (fuzz_model_loader found it).
+  const size_t channels = spec.input_features.empty() ? 2 : spec.input_features.size();
+  const s::Normalization* norm = m->normalization();
+  if (norm == nullptr || norm->input_mean() == nullptr) spec.normalization.input_mean.assign(channels, 0.0f);
+  if (norm == nullptr || norm->input_std() == nullptr) spec.normalization.input_std.assign(channels, 1.0f);
   if (const s::Provenance* p = m->provenance()) {
     spec.provenance.tool_version = Str(p->tool_version());
     spec.provenance.created_utc = Str(p->created_utc());

@@ -53,7 +53,8 @@ inline std::vector<ForecastRecord> ForecastFixedPasts(const uint8_t* model, size
   for (uint32_t t = 0; t < info.alpha; ++t) {
     const float ft = static_cast<float>(t);
     FUZZ_CHECK(observe(7, t, 100.0f + 3.0f * ft, 50.0f - 1.5f * ft, 40.0f + ft) == Status::kOk);
-    FUZZ_CHECK(observe(9, 1000 + t, -20.0f + 0.5f * ft * ft, 300.0f, 80.0f - ft) == Status::kOk);
+    // Box sizes stay positive for any alpha (up to kMaxAlpha): a negative one is refused.
+    FUZZ_CHECK(observe(9, 1000 + t, -20.0f + 0.5f * ft * ft, 300.0f, 80.0f + 0.25f * ft) == Status::kOk);
   }
   FUZZ_CHECK(f.ready_count() == 2);
   const size_t floats = 2 * static_cast<size_t>(info.horizon);
