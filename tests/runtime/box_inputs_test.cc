@@ -28,17 +28,10 @@ using trajcast::formats::WeightLayout;
 using trajcast::formats::WeightType;
 using trajcast::testing::AlignedBytes;
 using trajcast::testing::Arena;
+using trajcast::testing::KernelPaths;
 using trajcast::testing::RefForecast;
 using trajcast::testing::SmallModel;
 using trajcast::testing::SmallModelOptions;
-
-std::vector<KernelPath> Paths() {
-  std::vector<KernelPath> paths;
-  for (KernelPath p : {KernelPath::kScalar, KernelPath::kAvx2, KernelPath::kAvx512, KernelPath::kNeon}) {
-    if (Forecaster::KernelPathAvailable(p)) paths.push_back(p);
-  }
-  return paths;
-}
 
 struct Window {
   std::vector<double> xy, wh;  // [alpha][2] each
@@ -124,7 +117,7 @@ TEST_SUITE("runtime.box_inputs") {
         ModelSpec blocked = spec;
         trajcast::exporter::PackConvLayers(&blocked, WeightLayout::kBlocked16);  // 16, 32 filters: blocked convs
         for (const ModelSpec* s : {&spec, static_cast<const ModelSpec*>(&blocked)}) {
-          for (KernelPath path : Paths()) {
+          for (KernelPath path : KernelPaths()) {
             CAPTURE(Forecaster::KernelPathName(path));
             CAPTURE(cv);
             Rig rig(*s, 1, path);
@@ -153,7 +146,7 @@ TEST_SUITE("runtime.box_inputs") {
         const ModelSpec folded = trajcast::exporter::FoldModel(spec, fo);
         REQUIRE(folded.networks[0].layers[0].in == 4u);
         CHECK(folded.input_features == spec.input_features);
-        for (KernelPath path : Paths()) {
+        for (KernelPath path : KernelPaths()) {
           CAPTURE(Forecaster::KernelPathName(path));
           CAPTURE(int(wt));
           Rig rig(folded, 4, path);

@@ -29,17 +29,10 @@ using trajcast::formats::WeightLayout;
 using trajcast::formats::WeightType;
 using trajcast::testing::AlignedBytes;
 using trajcast::testing::Arena;
+using trajcast::testing::KernelPaths;
 using trajcast::testing::RefForecast;
 using trajcast::testing::SmallModel;
 using trajcast::testing::SmallModelOptions;
-
-std::vector<KernelPath> Paths() {
-  std::vector<KernelPath> paths;
-  for (KernelPath p : {KernelPath::kScalar, KernelPath::kAvx2, KernelPath::kAvx512, KernelPath::kNeon}) {
-    if (Forecaster::KernelPathAvailable(p)) paths.push_back(p);
-  }
-  return paths;
-}
 
 struct Rig {
   AlignedBytes model;
@@ -134,7 +127,7 @@ TEST_SUITE("runtime.folded") {
     Rig layers(spec, 1, KernelPath::kScalar);
     double layer_err = 0;
     for (size_t i = 0; i < pasts.size(); ++i) layer_err = std::max(layer_err, MaxAbs(layers.Run(pasts[i]), refs[i]));
-    for (KernelPath path : Paths()) {
+    for (KernelPath path : KernelPaths()) {
       CAPTURE(Forecaster::KernelPathName(path));
       Rig rig(folded, 1, path);
       CHECK(rig.f.info().folded);
@@ -168,7 +161,7 @@ TEST_SUITE("runtime.folded") {
       // The same numbers in another order, and the same float64 reference.
       if (wt == WeightType::kFloat32) CHECK(blocked.networks[0].layers[0].weights != plain.networks[0].layers[0].weights);
       CHECK(RefForecast(blocked, past) == RefForecast(plain, past));
-      for (KernelPath path : Paths()) {
+      for (KernelPath path : KernelPaths()) {
         CAPTURE(Forecaster::KernelPathName(path));
         Rig b(blocked, 1, path), p(plain, 1, path);
         const auto out_b = b.Run(past), out_p = p.Run(past);
@@ -191,7 +184,7 @@ TEST_SUITE("runtime.folded") {
     CHECK(!half.networks[0].layers[0].weights_f16.empty());
     const auto past = Past(25, 640, 360);
     const auto ref = RefForecast(spec, past);
-    for (KernelPath path : Paths()) {
+    for (KernelPath path : KernelPaths()) {
       CAPTURE(Forecaster::KernelPathName(path));
       Rig rig(half, 1, path);
       const auto out = rig.Run(past);
@@ -218,7 +211,7 @@ TEST_SUITE("runtime.folded") {
         const ModelSpec folded = FoldModel(spec);
         const auto past = Past(o.alpha, 600, 300);
         const auto ref = RefForecast(spec, past);
-        for (KernelPath path : Paths()) {
+        for (KernelPath path : KernelPaths()) {
           CAPTURE(Forecaster::KernelPathName(path));
           CAPTURE(int(s));
           Rig rig(folded, 2, path);
@@ -256,7 +249,7 @@ TEST_SUITE("runtime.folded") {
     CHECK(RefForecast(blocked, past) == ref);
     Rig scalar_plain(plain, 1, KernelPath::kScalar);
     const double plain_err = MaxAbs(scalar_plain.Run(past), ref);
-    for (KernelPath path : Paths()) {
+    for (KernelPath path : KernelPaths()) {
       CAPTURE(Forecaster::KernelPathName(path));
       Rig rig(blocked, 1, path);
       CHECK_FALSE(rig.f.info().folded);
@@ -288,7 +281,7 @@ TEST_SUITE("runtime.folded") {
 
   TEST_CASE("ForecastAll runs the ready vehicles of a folded model in batches, each exactly as Forecast does") {
     const ModelSpec folded = FoldModel(Paper());
-    for (KernelPath path : Paths()) {
+    for (KernelPath path : KernelPaths()) {
       CAPTURE(Forecaster::KernelPathName(path));
       const uint32_t vehicles = 21;  // a batch of 16 and one of 5
       Rig rig(folded, vehicles, path);

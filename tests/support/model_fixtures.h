@@ -11,9 +11,19 @@
 #include <vector>
 
 #include "formats/model_file.h"
+#include "trajcast/forecaster.h"
 #include "tests/support/reference_cnn.h"
 
 namespace trajcast::testing {
+
+// Every kernel path this build carries and this CPU runs (tests run each against the reference).
+inline std::vector<KernelPath> KernelPaths() {
+  std::vector<KernelPath> paths;
+  for (KernelPath p : {KernelPath::kScalar, KernelPath::kAvx2, KernelPath::kAvx512, KernelPath::kNeon}) {
+    if (Forecaster::KernelPathAvailable(p)) paths.push_back(p);
+  }
+  return paths;
+}
 
 // Fills every layer's weights and biases with uniform values in [-scale/sqrt(fan_in), +...].
 inline void FillRandom(formats::NetworkSpec& net, uint32_t seed, double scale = 1.0) {
