@@ -26,6 +26,11 @@ static_assert(static_cast<int>(WeightLayout::kPlain) == static_cast<int>(sc::Wei
                   static_cast<int>(WeightLayout::kBlocked16) == static_cast<int>(sc::WeightLayout::Blocked16) &&
                   sc::WeightLayout::MAX == sc::WeightLayout::Blocked16,
               "formats::WeightLayout mirrors the schema's");
+static_assert(static_cast<int>(WeightType::kFloat32) == static_cast<int>(sc::WeightType::Float32) &&
+                  static_cast<int>(WeightType::kFloat16) == static_cast<int>(sc::WeightType::Float16) &&
+                  static_cast<int>(WeightType::kInt8) == static_cast<int>(sc::WeightType::Int8) &&
+                  sc::WeightType::MAX == sc::WeightType::Int8,
+              "formats::WeightType mirrors the schema's");
 static_assert(static_cast<int>(InputFeature::kX) == static_cast<int>(sc::InputFeature::X) &&
                   static_cast<int>(InputFeature::kY) == static_cast<int>(sc::InputFeature::Y) &&
                   static_cast<int>(InputFeature::kBoxWidth) == static_cast<int>(sc::InputFeature::BoxWidth) &&
@@ -94,15 +99,20 @@ std::vector<uint8_t> Serialize(const ModelSpec& spec, uint64_t scratch_bytes) {
           auto steps = b.CreateVector(l.kernel_of_step);
           fb::Offset<fb::Vector<float>> w32;
           fb::Offset<fb::Vector<uint16_t>> w16;
+          fb::Offset<fb::Vector<int8_t>> w8;
+          fb::Offset<fb::Vector<float>> scales;
           if (l.weight_type == WeightType::kFloat16) {
             w16 = b.CreateVector(l.weights_f16);
+          } else if (l.weight_type == WeightType::kInt8) {
+            w8 = b.CreateVector(l.weights_i8);
+            scales = b.CreateVector(l.weight_scales);
           } else {
             w32 = b.CreateVector(l.weights);
           }
           auto bias = b.CreateVector(l.bias);
           auto op = s::CreateFoldedConvPool(b, l.steps, l.in, l.out, l.window, l.window_left, steps,
                                             static_cast<s::WeightType>(l.weight_type), w32, w16, bias,
-                                            static_cast<s::WeightLayout>(l.weight_layout));
+                                            static_cast<s::WeightLayout>(l.weight_layout), w8, scales);
           layers.push_back(s::CreateLayer(b, s::LayerOp::FoldedConvPool, op.Union()));
           break;
         }
@@ -207,16 +217,27 @@ ModelSpec ParseModelFile(const std::vector<uint8_t>& bytes) {
             if (f->kernel_of_step()) ls.kernel_of_step.assign(f->kernel_of_step()->begin(), f->kernel_of_step()->end());
             ls.weight_type = static_cast<WeightType>(f->weight_type());
             // One weight vector, the one weight_type names (what the runtime's check requires too).
-            if ((f->kernels() != nullptr) == (f->kernels_f16() != nullptr)) {
+            const int vectors = (f->kernels() != nullptr) + (f->kernels_f16() != nullptr) + (f->kernels_i8() != nullptr);
+            if (vectors != 1) {
               throw std::runtime_error("model file's FoldedConvPool holds " +
-                                       std::string(f->kernels() ? "both kernels and kernels_f16" : "no kernels") +
-                                       " (exactly one is allowed)");
+                                       std::string(vectors == 0 ? "no kernels" : "more than one kernel vector") +
+                                       " (exactly one of kernels, kernels_f16, kernels_i8 is allowed)");
             }
-            if ((f->kernels_f16() != nullptr) != (ls.weight_type == WeightType::kFloat16)) {
+            const bool type_matches = ls.weight_type == WeightType::kFloat16 ? f->kernels_f16() != nullptr
+                                      : ls.weight_type == WeightType::kInt8  ? f->kernels_i8() != nullptr
+                                      : ls.weight_type == WeightType::kFloat32 ? f->kernels() != nullptr
+                                                                               : false;
+            if (!type_matches) {
               throw std::runtime_error("model file's FoldedConvPool weight_type does not match its kernel vector");
+            }
+            if ((f->kernel_scales() != nullptr) != (ls.weight_type == WeightType::kInt8)) {
+              throw std::runtime_error("model file's FoldedConvPool has kernel_scales without int8 kernels, or int8 "
+                                       "kernels without kernel_scales");
             }
             ls.weights = Floats(f->kernels());
             if (f->kernels_f16()) ls.weights_f16.assign(f->kernels_f16()->begin(), f->kernels_f16()->end());
+            if (f->kernels_i8()) ls.weights_i8.assign(f->kernels_i8()->begin(), f->kernels_i8()->end());
+            ls.weight_scales = Floats(f->kernel_scales());
             ls.bias = Floats(f->bias());
             ls.weight_layout = static_cast<WeightLayout>(f->weight_layout());
           } else {

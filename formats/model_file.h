@@ -23,7 +23,7 @@ enum class LayerKind { kConv1D, kDense, kGlobalMaxPool1D, kFoldedConvPool };
 // (model_file.cc here, model_check.cc in the runtime). Every other layer uses these two enums and
 // the names below; none declares its own.
 enum class Activation : uint8_t { kLinear = 0, kRelu = 1 };
-enum class WeightType : uint8_t { kFloat32 = 0, kFloat16 = 1 };
+enum class WeightType : uint8_t { kFloat32 = 0, kFloat16 = 1, kInt8 = 2 };  // kInt8: schema 1.4
 enum class WeightLayout : uint8_t { kPlain = 0, kBlocked16 = 1 };  // schema 1.2
 enum class ResidualBase : uint8_t { kNone = 0, kConstantVelocity = 1 };
 enum class InputFeature : uint8_t { kX = 0, kY = 1, kBoxWidth = 2, kBoxHeight = 3 };  // schema 1.3
@@ -48,7 +48,9 @@ struct LayerSpec {
   std::vector<uint32_t> kernel_of_step;  // [steps]
   WeightType weight_type = WeightType::kFloat32;
   std::vector<uint16_t> weights_f16;     // Float16: same layout as weights, binary16 bits
-  // Schema 1.2 (Conv1D and FoldedConvPool): the order of weights / weights_f16. Blocked16 is
+  std::vector<int8_t> weights_i8;        // Int8 (1.4): same layout, q in [-127, 127]; weight = q * scale
+  std::vector<float> weight_scales;      // Int8 (1.4): [num_kernels][out], the scale of each (k, c)
+  // Schema 1.2 (Conv1D and FoldedConvPool): the order of weights / weights_f16 / weights_i8. Blocked16 is
   // Conv1D [out / 16][kernel][in][16], FoldedConvPool [out / 16][num_kernels][window][in][16]
   // (out % 16 == 0), see ConvWeightIndex and FoldedWeightIndex.
   WeightLayout weight_layout = WeightLayout::kPlain;

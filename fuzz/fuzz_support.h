@@ -135,11 +135,11 @@ inline std::vector<formats::ModelSpec> SeedModelSpecs() {
     box.activation = st == Strategy::kJoint ? formats::Activation::kRelu : formats::Activation::kLinear;
     specs.push_back(SmallModel(box));
   }
-  // The folded form (schema 1.1, FoldedConvPool) of every linear model, fp32 and fp16 kernels.
+  // The folded form (schema 1.1, FoldedConvPool) of every linear model, fp32, fp16 and (1.4) int8 kernels.
   const size_t layer_form = specs.size();
   for (size_t i = 0; i < layer_form; ++i) {
     if (!exporter::CanFold(specs[i])) continue;
-    for (formats::WeightType w : {formats::WeightType::kFloat32, formats::WeightType::kFloat16}) {
+    for (formats::WeightType w : {formats::WeightType::kFloat32, formats::WeightType::kFloat16, formats::WeightType::kInt8}) {
       exporter::FoldOptions fold;
       fold.weights = w;
       specs.push_back(exporter::FoldModel(specs[i], fold));

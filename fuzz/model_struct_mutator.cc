@@ -109,6 +109,11 @@ void Reshape(Rng& r, fs::NetworkT& n) {
       if (count > (size_t{1} << 16)) return;
       f->kernels_f16.resize(count);
       for (uint16_t& h : f->kernels_f16) h = trajcast::exporter::FloatToHalf(static_cast<float>(r.Below(2001)) / 1000.0f - 1.0f);
+    } else if (f->weight_type == fs::WeightType::Int8) {
+      if (count > (size_t{1} << 16)) return;
+      f->kernels_i8.resize(count);
+      for (int8_t& q : f->kernels_i8) q = static_cast<int8_t>(static_cast<int>(r.Below(255)) - 127);
+      f->kernel_scales.assign(kernels * width, 0.01f);
     } else {
       fill(f->kernels, count);
     }
@@ -156,11 +161,12 @@ fs::FoldedConvPoolT SmallFolded(Rng& r, uint32_t alpha) {
 }
 
 // Every field of the folded op (schema 1.1): shapes at their limits, kernel indices out of
-// range, the weight type switched with or without its weights, odd binary16 values.
+// range, the weight type switched with or without its weights, odd binary16 values, and (1.4)
+// int8 kernels with odd scales.
 void MutateFolded(Rng& r, fs::ModelT& m) {
   fs::FoldedConvPoolT* f = PickFolded(r, m);
   if (!f) return;
-  switch (r.Below(9)) {
+  switch (r.Below(10)) {
     case 0: f->steps = r.OneIn(2) ? m.alpha + (r.OneIn(2) ? 1 : -1) : LimitValue(r, f->steps); break;
     case 1: f->window = LimitValue(r, f->window); break;
     case 2: {
@@ -222,7 +228,33 @@ void MutateFolded(Rng& r, fs::ModelT& m) {
       break;
     }
     case 8: *f = SmallFolded(r, r.OneIn(4) ? LimitValue(r, m.alpha) % 300 : m.alpha); break;
-    // (the weight-layout field the schema adds next is mutated here too)
+    case 9: {  // int8 (schema 1.4): converted consistently, then a scale or a q at an odd value, or the
+               // scales' count off by one, or scales beside another weight type
+      if (f->weight_type != fs::WeightType::Int8 && f->kernels.size() <= (size_t{1} << 16)) {
+        f->kernels_i8.clear();
+        for (float w : f->kernels) f->kernels_i8.push_back(static_cast<int8_t>(w > 1.0f ? 127 : w < -1.0f ? -127 : w * 127.0f));
+        f->kernels.clear();
+        f->kernels_f16.clear();
+        f->kernel_scales.assign(f->bias.size(), 1.0f / 127.0f);
+        f->weight_type = fs::WeightType::Int8;
+      }
+      auto& s = f->kernel_scales;
+      switch (r.Below(6)) {
+        case 0: break;  // a valid int8 op
+        case 1: if (!s.empty()) s[r.Below(static_cast<uint32_t>(s.size()))] = r.OneIn(2) ? -1.0f : std::nanf(""); break;
+        case 2: if (!s.empty()) s[r.Below(static_cast<uint32_t>(s.size()))] = r.OneIn(2) ? 0.0f : 3.4e38f; break;
+        case 3: if (!f->kernels_i8.empty()) f->kernels_i8[r.Below(static_cast<uint32_t>(f->kernels_i8.size()))] = -128; break;
+        case 4:
+          if (r.OneIn(2) || s.empty()) {
+            s.push_back(1.0f);
+          } else {
+            s.pop_back();
+          }
+          break;
+        case 5: f->weight_type = r.OneIn(2) ? fs::WeightType::Float32 : fs::WeightType::Float16; break;
+      }
+      break;
+    }
   }
 }
 

@@ -183,6 +183,8 @@ class Packer {
     const auto kernels = Vec(f.kernels);
     const auto kernels_f16 = Vec(f.kernels_f16);
     const auto bias = Vec(f.bias);
+    const auto kernels_i8 = Vec(f.kernels_i8);        // schema 1.4
+    const auto kernel_scales = Vec(f.kernel_scales);  // schema 1.4
     fs::FoldedConvPoolBuilder fb(b_);
     fb.add_steps(f.steps);
     fb.add_in_channels(f.in_channels);
@@ -194,7 +196,10 @@ class Packer {
     fb.add_kernels(kernels);
     fb.add_kernels_f16(kernels_f16);
     fb.add_bias(bias);
-    // Fields the schema adds later (the weight layout) are packed here, after the ones above.
+    // Fields the schema added later, after the ones above.
+    fb.add_weight_layout(f.weight_layout);
+    fb.add_kernels_i8(kernels_i8);
+    fb.add_kernel_scales(kernel_scales);
     return fb.Finish();
   }
 
@@ -276,6 +281,8 @@ struct Walker {
             Vec(f->kernels());
             Vec(f->kernels_f16());
             Vec(f->bias());
+            Vec(f->kernels_i8());
+            Vec(f->kernel_scales());
           }
         }
       }

@@ -173,6 +173,7 @@ class Evictor {
 struct Stats {
   int n = 0;
   double median = 0, p99 = 0, max = 0, mean = 0;  // microseconds
+  double slow = 0;  // fraction of runs above 1.5 x the median (what the p99 target counts)
 };
 
 Stats Summarise(std::vector<double> us) {
@@ -188,8 +189,13 @@ Stats Summarise(std::vector<double> us) {
   s.p99 = rank(0.99);
   s.max = us.back();
   double sum = 0;
-  for (double v : us) sum += v;
+  size_t slow = 0;
+  for (double v : us) {
+    sum += v;
+    slow += v > 1.5 * s.median;
+  }
   s.mean = sum / us.size();
+  s.slow = static_cast<double>(slow) / us.size();
   return s;
 }
 
@@ -238,7 +244,7 @@ std::string JsonString(const std::string& s) {
 // The machine's own jitter at a given duration: a scalar loop with no memory traffic, calibrated
 // to median_us, timed like a row. Its p99 / median is the floor any code of that length sees here
 // (interrupts, the hypervisor taking the vCPU): a row at the floor has no jitter of its own.
-double JitterFloor(double median_us, int samples) {
+Stats JitterFloor(double median_us, int samples) {
   volatile double sink = 0;
   auto loop = [&](long reps) {
     double x = 0;
@@ -261,8 +267,7 @@ double JitterFloor(double median_us, int samples) {
   }
   std::vector<double> t;
   for (int i = 0; i < samples; ++i) t.push_back(time_us(reps));
-  const Stats st = Summarise(t);
-  return st.median > 0 ? st.p99 / st.median : 0;
+  return Summarise(t);
 }
 
 struct Target {
@@ -462,7 +467,8 @@ int Main(int argc, char** argv) {
               std::printf("  %-44s %s: %s\n", w.name.c_str(), w.status.c_str(), w.reason.c_str());
               continue;
             }
-            const bool folded = w.key.find("folded") != std::string::npos || w.key.find("reduced") != std::string::npos;
+            const bool folded = w.key.find("folded") != std::string::npos || w.key.find("fp16") != std::string::npos ||
+                                w.key.find("int8") != std::string::npos;
             const std::string ratio = w.ratio > 0 ? Fmt("%7.2fx", w.ratio) : "       -";
             std::printf("  %-44s %6d %10.1f %10.1f %10.1f %10.1f %9.1f %5.1f%-4s %s %9.2g %s\n",
                         (w.name + (w.base ? " *" : "")).c_str(), w.stats.n, w.stats.median, w.stats.p99,
@@ -501,8 +507,9 @@ int Main(int argc, char** argv) {
       targets.push_back(t);
     };
     speedup("folded fp32 vs oneDNN, 1 vehicle, warm", "trajcast.folded.all", 15);
-    speedup("reduced precision vs oneDNN, 1 vehicle, warm", "trajcast.reduced.all", 30);
-    for (const char* form : {"folded", "reduced", "layers"}) {
+    speedup("reduced precision (fp16) vs oneDNN, 1 vehicle, warm", "trajcast.fp16.all", 30);
+    speedup("reduced precision (int8) vs oneDNN, 1 vehicle, warm", "trajcast.int8.all", 30);
+    for (const char* form : {"folded", "fp16", "int8", "layers"}) {
       for (const char* act : {"linear", "relu"}) {
         if (std::string(form) != "layers" && std::string(act) == "relu") continue;
         const std::string all = std::string("trajcast.") + form + ".all";
@@ -546,10 +553,12 @@ int Main(int argc, char** argv) {
       Target t{"warm p99 <= 1.5 x median, every trajcast row", k, "", "N/A"};
       if (worst) {
         const double x = worst->stats.p99 / worst->stats.median;
-        const double floor = JitterFloor(worst->stats.median, std::max(worst->stats.n, 2000));
+        const Stats floor = JitterFloor(worst->stats.median, std::max(worst->stats.n, 2000));
         t.detail = Fmt("worst %.2f", x) + " (" + worst->name + ", " + worst->act + ", " +
-                   std::to_string(worst->vehicles) + " veh); machine floor at that median: " +
-                   Fmt("%.2f", floor) + " (a plain scalar loop of the same length, wall clock)";
+                   std::to_string(worst->vehicles) + " veh, " + Fmt("%.2f%%", 100 * worst->stats.slow) +
+                   " of runs over 1.5 x median); machine floor at that median: " +
+                   Fmt("%.2f", floor.median > 0 ? floor.p99 / floor.median : 0) + " (a plain scalar loop of the same " +
+                   "length, wall clock, " + Fmt("%.2f%%", 100 * floor.slow) + " of its runs over 1.5 x median)";
         t.result = x <= 1.5 ? "PASS" : "FAIL";
       } else {
         t.detail = "not measured";
@@ -586,7 +595,7 @@ int Main(int argc, char** argv) {
          << ", \"name\": " << JsonString(r.name) << ", \"status\": " << JsonString(r.status);
       if (r.status == "ok")
         js << ", \"n\": " << r.stats.n << ", \"median_us\": " << r.stats.median << ", \"p99_us\": " << r.stats.p99
-           << ", \"max_us\": " << r.stats.max << ", \"mean_us\": " << r.stats.mean
+           << ", \"runs_over_1_5x_median\": " << r.stats.slow << ", \"max_us\": " << r.stats.max << ", \"mean_us\": " << r.stats.mean
            << ", \"wall_median_us\": " << r.wall.median << ", \"cpu_median_us\": " << r.cpu.median
            << ", \"cpu_p99_us\": " << r.cpu.p99
            << ", \"per_vehicle_us\": " << r.stats.median / r.vehicles << ", \"gflops\": " << r.gflops

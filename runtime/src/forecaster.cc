@@ -41,8 +41,8 @@ const float* RunNetwork(const Plan& plan, const NetworkPlan& net, uint32_t batch
         break;
       case OpKind::kFoldedConvPool: {
         const internal::FoldedParams p{steps,    l.in,           l.out,     l.window, l.window_left,
-                                       l.kernel_of_step, l.weights, l.weights_f16, l.bias,
-                                       l.num_kernels, l.layout};
+                                       l.kernel_of_step, l.weights, l.weights_f16, l.weights_i8,
+                                       l.scales, l.bias, l.num_kernels, l.layout};
         l.folded(p, batch, cur, stride, next, stride);
         break;
       }

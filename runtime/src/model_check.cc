@@ -113,15 +113,28 @@ Status CheckFolded(const s::FoldedConvPool* f, uint32_t alpha, uint32_t channels
   TRAJCAST_RETURN_IF_ERROR(CheckLayout(f->weight_layout(), f->out_channels()));
   const uint64_t count = uint64_t{num_kernels} * f->window() * f->in_channels() * f->out_channels();
   if (!AllFinite(bias)) return Status::kModelNonFinite;
+  // Exactly the weight vector weight_type names (scales only with Int8).
+  const int vectors = (f->kernels() != nullptr) + (f->kernels_f16() != nullptr) + (f->kernels_i8() != nullptr);
+  const bool int8 = f->weight_type() == s::WeightType::Int8;
+  if (vectors != 1 || (f->kernel_scales() != nullptr) != int8) return Status::kModelBadShape;
   switch (f->weight_type()) {
     case s::WeightType::Float32:
-      if (f->kernels() == nullptr || f->kernels_f16() != nullptr) return Status::kModelBadShape;
-      if (f->kernels()->size() != count) return Status::kModelBadShape;
+      if (f->kernels() == nullptr || f->kernels()->size() != count) return Status::kModelBadShape;
       return AllFinite(f->kernels()) ? Status::kOk : Status::kModelNonFinite;
     case s::WeightType::Float16:
-      if (f->kernels_f16() == nullptr || f->kernels() != nullptr) return Status::kModelBadShape;
-      if (f->kernels_f16()->size() != count) return Status::kModelBadShape;
+      if (f->kernels_f16() == nullptr || f->kernels_f16()->size() != count) return Status::kModelBadShape;
       return AllFiniteHalf(f->kernels_f16()) ? Status::kOk : Status::kModelNonFinite;
+    case s::WeightType::Int8:  // schema 1.4; q = -128 has no symmetric partner: refused
+      if (f->kernels_i8() == nullptr || f->kernels_i8()->size() != count) return Status::kModelBadShape;
+      if (f->kernel_scales()->size() != bias->size()) return Status::kModelBadShape;
+      for (int8_t q : *f->kernels_i8()) {
+        if (q == -128) return Status::kModelBadShape;
+      }
+      if (!AllFinite(f->kernel_scales())) return Status::kModelNonFinite;
+      for (float s : *f->kernel_scales()) {
+        if (s < 0.0f) return Status::kModelBadShape;
+      }
+      return Status::kOk;
     default:
       return Status::kModelUnsupported;
   }
@@ -352,6 +365,8 @@ void BuildPlan(const uint8_t* model, const ModelSizes& sizes, Plan* plan, Networ
         lp.kernel_of_step = f->kernel_of_step()->data();
         lp.weights = f->kernels() ? f->kernels()->data() : nullptr;
         lp.weights_f16 = f->kernels_f16() ? f->kernels_f16()->data() : nullptr;
+        lp.weights_i8 = f->kernels_i8() ? f->kernels_i8()->data() : nullptr;
+        lp.scales = f->kernel_scales() ? f->kernel_scales()->data() : nullptr;
         lp.bias = f->bias()->data();
         lp.num_kernels = f->bias()->size() / lp.out;
         lp.layout = static_cast<WeightLayout>(f->weight_layout());

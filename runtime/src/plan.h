@@ -41,8 +41,10 @@ struct LayerPlan {
   uint32_t window, window_left;
   const uint32_t* kernel_of_step;
   const uint16_t* weights_f16;  // Float16 files
+  const int8_t* weights_i8;     // Int8 files (schema 1.4), with
+  const float* scales;          //   [num_kernels][out] per-channel scales
   uint32_t num_kernels;
-  WeightLayout layout;          // of weights / weights_f16 (Conv1D and FoldedConvPool)
+  WeightLayout layout;          // of weights / weights_f16 / weights_i8 (Conv1D and FoldedConvPool)
   uint64_t multiply_adds;       // per vehicle, from the op's prepare step
   // Bound at Init from the chosen kernel set (one of them, by kind).
   Conv1DFn conv1d;

@@ -53,9 +53,11 @@ void BindKernels(const KernelSet& set, Plan* plan, LayerPlan* layers) {
         break;
       case OpKind::kFoldedConvPool:
         if (l.layout == WeightLayout::kBlocked16) {
-          l.folded = l.weights_f16 != nullptr ? set.folded_f16_blocked : set.folded_f32_blocked;
+          l.folded = l.weights_i8 != nullptr    ? set.folded_i8_blocked
+                     : l.weights_f16 != nullptr ? set.folded_f16_blocked
+                                                : set.folded_f32_blocked;
         } else {
-          l.folded = l.weights_f16 != nullptr ? set.folded_f16 : set.folded_f32;
+          l.folded = l.weights_i8 != nullptr ? set.folded_i8 : l.weights_f16 != nullptr ? set.folded_f16 : set.folded_f32;
         }
         break;
     }

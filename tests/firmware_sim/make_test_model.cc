@@ -15,17 +15,19 @@
 
 int main(int argc, char** argv) {
   const std::string kind = argc == 3 ? argv[1] : "";
-  if (kind != "paper" && kind != "small" && kind != "paper-folded" && kind != "paper-fp16" && kind != "small-schema9") {
-    std::fprintf(stderr, "usage: %s paper|paper-folded|paper-fp16|small|small-schema9 OUT.tcm\n", argv[0]);
+  if (kind != "paper" && kind != "small" && kind != "paper-folded" && kind != "paper-fp16" && kind != "paper-int8" &&
+      kind != "small-schema9") {
+    std::fprintf(stderr, "usage: %s paper|paper-folded|paper-fp16|paper-int8|small|small-schema9 OUT.tcm\n", argv[0]);
     return 2;
   }
   try {
     const bool small = kind == "small" || kind == "small-schema9";
     trajcast::formats::ModelSpec spec = small ? trajcast::testing::SmallModel(trajcast::testing::SmallModelOptions())
                                                         : trajcast::testing::PaperJointModel();
-    if (kind == "paper-folded" || kind == "paper-fp16") {
+    if (kind == "paper-folded" || kind == "paper-fp16" || kind == "paper-int8") {
       trajcast::exporter::FoldOptions fold;
       if (kind == "paper-fp16") fold.weights = trajcast::formats::WeightType::kFloat16;
+      if (kind == "paper-int8") fold.weights = trajcast::formats::WeightType::kInt8;
       spec = trajcast::exporter::FoldModel(spec, fold);
     }
     spec.provenance.method = std::string("random weights (firmware_sim_make_test_model ") + argv[1] + ")";

@@ -4,6 +4,7 @@
 // constant-velocity residual base, and that files written before schema 1.1 still load.
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <string>
@@ -397,6 +398,85 @@ TEST_SUITE("runtime.folded") {
       size_t need = 0;
       CHECK(Forecaster::RequiredArenaBytes(m.data(), m.size, 1, &need) == Status::kModelBadShape);
     }
+  }
+
+  TEST_CASE("int8 folded weights (schema 1.4) stay within 1e-2 relative of the float64 reference, on every kernel path") {
+    const ModelSpec spec = Paper();
+    FoldOptions o;
+    o.weights = WeightType::kInt8;
+    const ModelSpec q = FoldModel(spec, o);
+    const auto& f = q.networks[0].layers[0];
+    CHECK(f.weights.empty());
+    CHECK(f.weights_f16.empty());
+    REQUIRE(f.weights_i8.size() == size_t(15) * 15 * 2 * 1024);
+    REQUIRE(f.weight_scales.size() == f.bias.size());
+    CHECK(*std::min_element(f.weights_i8.begin(), f.weights_i8.end()) >= -127);
+    // Every (kernel, channel) uses its full range: the largest |q| of each column is 127.
+    size_t full = 0;
+    for (size_t k = 0; k < 15; ++k)
+      for (size_t c = 0; c < 1024; ++c) {
+        int m = 0;
+        for (size_t d = 0; d < 15; ++d)
+          for (size_t i = 0; i < 2; ++i)
+            m = std::max(m, std::abs(int(f.weights_i8[trajcast::formats::FoldedWeightIndex(f.weight_layout, 15, 15, 2, 1024,
+                                                                                           k, d, i, c)])));
+        full += m == 127;
+      }
+    CHECK(full == size_t(15) * 1024);
+    // The exporter balanced the input channels (x and y have stds 100 and 50 here): input_std and
+    // the weights changed together, so the float64 forecast of the file is the model's.
+    CHECK(q.normalization.input_std != spec.normalization.input_std);
+    const auto past = Past(25, 640, 360);
+    const auto ref = RefForecast(spec, past);
+    double scale = 0;
+    for (double v : ref) scale = std::max(scale, std::abs(v));
+    for (KernelPath path : KernelPaths()) {
+      CAPTURE(Forecaster::KernelPathName(path));
+      FoldOptions plain_o = o;
+      plain_o.layout = WeightLayout::kPlain;
+      Rig rig(q, 1, path), plain(FoldModel(spec, plain_o), 1, path);
+      const auto out = rig.Run(past);
+      CHECK(out == plain.Run(past));  // the layouts give the same bits
+      MESSAGE(std::string(Forecaster::KernelPathName(path)) << " int8: max abs error " << MaxAbs(out, ref)
+              << " px, relative to the largest output " << MaxAbs(out, ref) / scale << " (largest " << scale << " px)");
+      CHECK(MaxRel(out, ref) < 1e-2);
+      // The runtime computes exactly what the file holds: the int8 file's own float64 reference.
+      CHECK(MaxRel(out, RefForecast(q, past)) < 1e-5);
+    }
+  }
+
+  TEST_CASE("an int8 folded op without its scales, with a wrong count, negative, non-finite scales or q = -128 is rejected") {
+    SmallModelOptions so;
+    so.activation = trajcast::formats::Activation::kLinear;
+    FoldOptions o;
+    o.weights = WeightType::kInt8;
+    const ModelSpec good = FoldModel(SmallModel(so), o);
+    auto status = [](const ModelSpec& spec) {
+      AlignedBytes m(BuildModelFile(spec, 0));
+      size_t need = 0;
+      return Forecaster::RequiredArenaBytes(m.data(), m.size, 1, &need);
+    };
+    REQUIRE(status(good) == Status::kModelArenaMismatch);  // forced scratch 0; everything else is fine
+    CHECK_NOTHROW(BuildModelFile(good));
+    ModelSpec bad = good;
+    bad.networks[0].layers[0].weight_scales.pop_back();
+    CHECK(status(bad) == Status::kModelBadShape);
+    bad = good;
+    bad.networks[0].layers[0].weights_i8.pop_back();
+    CHECK(status(bad) == Status::kModelBadShape);
+    bad = good;
+    bad.networks[0].layers[0].weight_scales[3] = -0.5f;
+    CHECK(status(bad) == Status::kModelBadShape);
+    bad = good;
+    bad.networks[0].layers[0].weight_scales[0] = std::nanf("");
+    CHECK(status(bad) == Status::kModelNonFinite);
+    bad = good;
+    bad.networks[0].layers[0].weights_i8[7] = -128;
+    CHECK(status(bad) == Status::kModelBadShape);
+    // An fp32 fold relabelled Int8: the writer stores empty int8 kernels and scales, Init refuses them.
+    bad = FoldModel(SmallModel(so));
+    bad.networks[0].layers[0].weight_type = WeightType::kInt8;
+    CHECK(status(bad) == Status::kModelBadShape);
   }
 
   TEST_CASE("a folded op with bad indices, sizes, steps or non-finite weights is rejected at Init") {

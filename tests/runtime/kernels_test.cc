@@ -3,6 +3,7 @@
 // reports comes from its prepare step (ops.h), checked against a count of the valid taps.
 #include <doctest/doctest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <random>
@@ -233,7 +234,7 @@ TEST_SUITE("runtime.kernels") {
     }
   }
 
-  TEST_CASE("the folded op matches its double formula for fp32 and fp16 weights, plain and blocked, on every path") {
+  TEST_CASE("the folded op matches its double formula for fp32, fp16 and int8 weights, plain and blocked, on every path") {
     // steps 11, window 5 (2 left), 3 distinct kernels, 2 input channels. Plain: 83 output channels
     // (4-vector blocks, single vectors and a scalar tail); blocked by 16: 80 (4-vector blocks and
     // single vectors on every set, 16-channel blocks straddling a 64-channel reference block).
@@ -263,8 +264,16 @@ TEST_SUITE("runtime.kernels") {
                            : uint16_t(((bits >> 16) & 0x8000u) | ((exp - 112u) << 10) | ((bits >> 13) & 0x3ffu));
         w16f[i] = in::HalfToFloat(w16[i]);
       }
+      // int8: q in [-127, 127] from w, one positive scale per (kernel, channel); the check reads
+      // q * scale exactly as the schema defines it (bias + scale * sum q x).
+      const std::vector<float> scale_noise = RandomVector(size_t{nk} * cout, 24);
+      std::vector<float> scales(scale_noise.size());
+      for (size_t i = 0; i < scales.size(); ++i) scales[i] = 0.01f + 0.005f * std::abs(scale_noise[i]);
+      std::vector<int8_t> q(w.size());
+      for (size_t i = 0; i < w.size(); ++i) q[i] = int8_t(std::clamp(std::lround(w[i] * 60.0f), -127L, 127L));
       std::vector<float> stored32(w.size());
       std::vector<uint16_t> stored16(w.size());
+      std::vector<int8_t> stored8(w.size());
       for (size_t k = 0; k < nk; ++k)
         for (size_t d = 0; d < window; ++d)
           for (size_t i = 0; i < cin; ++i)
@@ -273,12 +282,14 @@ TEST_SUITE("runtime.kernels") {
               const size_t to = trajcast::formats::FoldedWeightIndex(layout, nk, window, cin, cout, k, d, i, c);
               stored32[to] = w[from];
               stored16[to] = w16[from];
+              stored8[to] = q[from];
             }
       if (blocked) CHECK(stored32 != w);  // the layouts differ
       for (const in::KernelSet* set : Sets()) {
         CAPTURE(set->name);
-        for (bool half : {false, true}) {
-          CAPTURE(half);
+        for (int precision : {32, 16, 8}) {
+          CAPTURE(precision);
+          const bool half = precision == 16, int8 = precision == 8;
           const std::vector<float>& wf = half ? w16f : w;
           const in::FoldedParams p{steps,
                                    cin,
@@ -286,13 +297,15 @@ TEST_SUITE("runtime.kernels") {
                                    window,
                                    left,
                                    kos.data(),
-                                   half ? nullptr : stored32.data(),
+                                   precision == 32 ? stored32.data() : nullptr,
                                    half ? stored16.data() : nullptr,
+                                   int8 ? stored8.data() : nullptr,
+                                   int8 ? scales.data() : nullptr,
                                    bias.data(),
                                    nk,
                                    blocked ? in::WeightLayout::kBlocked16 : in::WeightLayout::kPlain};
-          const in::FoldedFn fn = blocked ? (half ? set->folded_f16_blocked : set->folded_f32_blocked)
-                                          : (half ? set->folded_f16 : set->folded_f32);
+          const in::FoldedFn fn = blocked ? (int8 ? set->folded_i8_blocked : half ? set->folded_f16_blocked : set->folded_f32_blocked)
+                                          : (int8 ? set->folded_i8 : half ? set->folded_f16 : set->folded_f32);
           std::vector<float> y(batch * size_t{cout}, -999.0f);
           fn(p, batch, x.data(), stride, y.data(), cout);
           // One vehicle alone gives the same bits as inside the batch (the determinism rule).
@@ -305,15 +318,16 @@ TEST_SUITE("runtime.kernels") {
               double m = -1e300;
               for (int64_t t = 0; t < steps; ++t) {
                 const uint32_t k = kos[size_t(t)];
-                double acc = bias[k * cout + c];
+                double acc = 0;
                 for (int64_t d = 0; d < window; ++d) {
                   const int64_t u = t - left + d;
                   if (u < 0 || u >= steps) continue;
                   for (uint32_t i = 0; i < cin; ++i) {
-                    acc += double(wf[((k * window + size_t(d)) * cin + i) * cout + c]) * x[b * stride + size_t(u) * cin + i];
+                    const size_t at = ((k * window + size_t(d)) * cin + i) * cout + c;
+                    acc += (int8 ? double(q[at]) : double(wf[at])) * x[b * stride + size_t(u) * cin + i];
                   }
                 }
-                m = std::max(m, acc);
+                m = std::max(m, bias[k * cout + c] + (int8 ? double(scales[k * cout + c]) * acc : acc));
               }
               worst = std::max(worst, std::abs(m - y[b * cout + c]));
             }
@@ -361,18 +375,39 @@ TEST_SUITE("runtime.kernels") {
               blocked[trajcast::formats::FoldedWeightIndex(trajcast::formats::WeightLayout::kBlocked16, nk, sh.window,
                                                            sh.cin, cout, k, d, i, c)] =
                   w[((k * sh.window + d) * sh.cin + i) * cout + c];
-      for (const in::KernelSet* set : Sets()) {
+      // The int8 run: q = w * 50 rounded, scale 0.02 for every (kernel, channel), so q * scale ~ w.
+      std::vector<int8_t> q(w.size()), q_blocked(w.size());
+      for (size_t j = 0; j < w.size(); ++j) q[j] = int8_t(std::clamp(std::lround(w[j] * 50.0f), -127L, 127L));
+      for (size_t k = 0; k < nk; ++k)
+        for (size_t d = 0; d < sh.window; ++d)
+          for (size_t i = 0; i < sh.cin; ++i)
+            for (size_t c = 0; c < cout; ++c)
+              q_blocked[trajcast::formats::FoldedWeightIndex(trajcast::formats::WeightLayout::kBlocked16, nk, sh.window,
+                                                             sh.cin, cout, k, d, i, c)] =
+                  q[((k * sh.window + d) * sh.cin + i) * cout + c];
+      const std::vector<float> scales(size_t{nk} * cout, 0.02f);
+      for (const in::KernelSet* set : Sets())
+      for (const bool int8 : {false, true}) {
         CAPTURE(set->name);
-        const in::FoldedParams plain{sh.steps, sh.cin,      cout, sh.window, sh.left, sh.kos.data(),
-                                     w.data(), nullptr,     bias.data(), nk, in::WeightLayout::kPlain};
+        CAPTURE(int8);
+        in::FoldedParams plain{sh.steps, sh.cin,      cout, sh.window, sh.left, sh.kos.data(),
+                               w.data(), nullptr,     nullptr, nullptr, bias.data(), nk, in::WeightLayout::kPlain};
         in::FoldedParams blk = plain;
         blk.kernels = blocked.data();
         blk.layout = in::WeightLayout::kBlocked16;
+        if (int8) {
+          plain.kernels = blk.kernels = nullptr;
+          plain.kernels_i8 = q.data();
+          blk.kernels_i8 = q_blocked.data();
+          plain.scales = blk.scales = scales.data();
+        }
+        const in::FoldedFn fn = int8 ? set->folded_i8 : set->folded_f32;
+        const in::FoldedFn fn_blocked = int8 ? set->folded_i8_blocked : set->folded_f32_blocked;
         std::vector<float> y3(3 * size_t{cout}), y2(2 * size_t{cout}), y1(cout), yb(3 * size_t{cout});
-        set->folded_f32(plain, 3, x.data(), stride, y3.data(), cout);
-        set->folded_f32(plain, 2, x.data() + stride, stride, y2.data(), cout);
-        set->folded_f32(plain, 1, x.data() + 2 * stride, stride, y1.data(), cout);
-        set->folded_f32_blocked(blk, 3, x.data(), stride, yb.data(), cout);
+        fn(plain, 3, x.data(), stride, y3.data(), cout);
+        fn(plain, 2, x.data() + stride, stride, y2.data(), cout);
+        fn(plain, 1, x.data() + 2 * stride, stride, y1.data(), cout);
+        fn_blocked(blk, 3, x.data(), stride, yb.data(), cout);
         CHECK(std::memcmp(y3.data(), yb.data(), y3.size() * sizeof(float)) == 0);
         CHECK(std::memcmp(y3.data() + cout, y2.data(), cout * sizeof(float)) == 0);
         CHECK(std::memcmp(y3.data() + 2 * cout, y2.data() + cout, cout * sizeof(float)) == 0);
@@ -383,14 +418,16 @@ TEST_SUITE("runtime.kernels") {
             double m = -1e300;
             for (int64_t t = 0; t < sh.steps; ++t) {
               const uint32_t k = sh.kos[size_t(t)];
-              double acc = bias[k * cout + c];
+              double acc = 0;
               for (int64_t d = 0; d < sh.window; ++d) {
                 const int64_t u = t - sh.left + d;
                 if (u < 0 || u >= sh.steps) continue;
-                for (uint32_t i = 0; i < sh.cin; ++i)
-                  acc += double(w[((k * sh.window + size_t(d)) * sh.cin + i) * cout + c]) * x[b * stride + size_t(u) * sh.cin + i];
+                for (uint32_t i = 0; i < sh.cin; ++i) {
+                  const size_t at = ((k * sh.window + size_t(d)) * sh.cin + i) * cout + c;
+                  acc += (int8 ? double(q[at]) : double(w[at])) * x[b * stride + size_t(u) * sh.cin + i];
+                }
               }
-              m = std::max(m, acc);
+              m = std::max(m, bias[k * cout + c] + (int8 ? double(scales[k * cout + c]) * acc : acc));
             }
             worst = std::max(worst, std::abs(m - y3[b * cout + c]));
           }

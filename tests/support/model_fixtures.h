@@ -113,10 +113,20 @@ inline formats::ModelSpec PaperJointModel(uint32_t seed = 7) {
 // ---- double-precision reference -------------------------------------------------------------
 
 // The folded op straight from the schema's formula (weights as stored in either layout, fp16
-// decoded exactly).
+// decoded exactly, int8 as q x its kernel and channel's scale).
 inline std::vector<double> RefFolded(const formats::LayerSpec& l, const std::vector<double>& x) {
+  const size_t num_kernels = l.bias.size() / l.out;
   auto weight = [&](size_t i) -> double {
     if (l.weight_type == formats::WeightType::kFloat32) return l.weights[i];
+    if (l.weight_type == formats::WeightType::kInt8) {  // which (k, c) index i belongs to, in its layout
+      const size_t c = l.weight_layout == formats::WeightLayout::kPlain
+                           ? i % l.out
+                           : (i / (num_kernels * l.window * l.in * 16)) * 16 + i % 16;
+      const size_t row = l.weight_layout == formats::WeightLayout::kPlain ? i / l.out
+                                                                          : (i / 16) % (num_kernels * l.window * l.in);
+      const size_t k = row / (l.window * l.in);
+      return double(l.weights_i8[i]) * double(l.weight_scales[k * l.out + c]);
+    }
     const uint16_t h = l.weights_f16[i];
     const int e = (h >> 10) & 0x1f, m = h & 0x3ff;
     const double v = e == 0 ? std::ldexp(double(m), -24) : std::ldexp(1.0 + m / 1024.0, e - 15);

@@ -165,9 +165,18 @@ TEST_SUITE("train.run") {
       ex::ExportForm half;
       half.weights = trajcast::formats::WeightType::kFloat16;
       const ex::ExportResult rh = ex::ExportCheckpoint(ckpt, model + ".fp16", 0.1, half);
+      ex::ExportForm int8;
+      int8.weights = trajcast::formats::WeightType::kInt8;
+      const ex::ExportResult r8 = ex::ExportCheckpoint(ckpt, model + ".int8", 2.0, int8);
+      std::ostringstream text_int8;
+      CHECK(ex::InspectModel(tf::ReadFileBytes(model + ".int8"), text_int8));
+      CHECK(text_int8.str().find("int8 weights") != std::string::npos);
+      CHECK(text_int8.str().find("schema 1.4") != std::string::npos);
       MESSAGE(std::string(s) << ": layer form " << rl.round_trip.max_abs_error << " px, fp16 fold "
-                             << rh.round_trip.max_abs_error << " px");
+                             << rh.round_trip.max_abs_error << " px, int8 fold " << r8.round_trip.max_abs_error << " px");
       CHECK(rh.round_trip.max_abs_error < 0.1);
+      CHECK(r8.round_trip.max_abs_error < 2.0);
+      CHECK(r8.bytes.size() < rh.bytes.size());
     }
     fs::remove_all(dir);
   }

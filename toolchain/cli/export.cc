@@ -22,7 +22,9 @@ struct ExportOptions {
 void RunExport(const ExportOptions& o) {
   exporter::ExportForm form;
   form.fold = !o.no_fold;
-  form.weights = o.weights == "fp16" ? formats::WeightType::kFloat16 : formats::WeightType::kFloat32;
+  form.weights = o.weights == "fp16"   ? formats::WeightType::kFloat16
+                 : o.weights == "int8" ? formats::WeightType::kInt8
+                                       : formats::WeightType::kFloat32;
   form.layout = o.layout == "plain" ? formats::WeightLayout::kPlain : formats::WeightLayout::kBlocked16;
   const exporter::ExportResult r = exporter::ExportCheckpoint(o.checkpoint, o.out, o.tolerance, form);
   std::printf("wrote %s (%zu bytes)\nround trip: runtime vs Eigen forward on %zu test windows: max abs error "
@@ -40,18 +42,24 @@ void SetupExportCommand(CLI::App& app) {
   cmd->add_option("--checkpoint", opt->checkpoint, "DIR/cnn_<strategy>.ckpt from `trajcast train`")
       ->required()->check(CLI::ExistingFile);
   cmd->add_option("--out", opt->out, "model file to write (.tcm)")->required();
-  cmd->add_option("--tolerance", opt->tolerance, "largest allowed |runtime - Eigen| in px (fp16 weights: 0.1 unless given)")
+  cmd->add_option("--tolerance", opt->tolerance,
+                  "largest allowed |runtime - Eigen| in px (fp16 weights: 0.1, int8 weights: 2 unless given)")
       ->capture_default_str()->check(CLI::PositiveNumber);
   cmd->add_flag("--no-fold", opt->no_fold,
                 "keep the layers; by default a linear model is written in the exact folded form (schema 1.1)");
-  cmd->add_option("--weights", opt->weights, "folded weights precision: fp32, or fp16 (half the bytes)")
-      ->capture_default_str()->check(CLI::IsMember({"fp32", "fp16"}));
+  cmd->add_option("--weights", opt->weights,
+                  "folded weights precision: fp32, fp16 (half the bytes), or int8 (a quarter, one scale per kernel "
+                  "and channel; schema 1.4)")
+      ->capture_default_str()->check(CLI::IsMember({"fp32", "fp16", "int8"}));
   cmd->add_option("--weights-layout", opt->layout,
                   "folded and Conv1D weights order: blocked16 (16-channel blocks, what the SIMD kernels stream; plain when the "
                   "width is not a multiple of 16), or plain (what a schema 1.1 runtime reads)")
       ->capture_default_str()->check(CLI::IsMember({"blocked16", "plain"}));
   cmd->callback([opt, cmd] {
-    if (opt->weights == "fp16" && cmd->count("--tolerance") == 0) opt->tolerance = 0.1;
+    if (cmd->count("--tolerance") == 0) {
+      if (opt->weights == "fp16") opt->tolerance = 0.1;
+      if (opt->weights == "int8") opt->tolerance = 2.0;
+    }
     RunExport(*opt);
   });
 }

@@ -198,7 +198,7 @@ bool InspectModel(const std::vector<uint8_t>& bytes, std::ostream& out) {
   for (size_t i = 0; i < spec.networks.size(); ++i) {
     const auto& net = spec.networks[i];
     size_t params = 0;
-    for (const auto& l : net.layers) params += l.weights.size() + l.weights_f16.size() + l.bias.size();
+    for (const auto& l : net.layers) params += l.weights.size() + l.weights_f16.size() + l.weights_i8.size() + l.bias.size();
     total += params;
     out << "network " << i << ": steps [" << net.first_step << ", " << net.first_step + net.output_steps << "), "
         << net.layers.size() << " layers, " << params << " parameters\n";
@@ -218,7 +218,9 @@ bool InspectModel(const std::vector<uint8_t>& bytes, std::ostream& out) {
         case formats::LayerKind::kFoldedConvPool:
           out << "FoldedConvPool " << l.in << " -> " << l.out << ", " << l.steps << " positions, window " << l.window
               << " (" << l.window_left << " left), " << (l.out ? l.bias.size() / l.out : 0) << " distinct kernels, "
-              << (l.weight_type == formats::WeightType::kFloat16 ? "fp16" : "fp32") << " weights, "
+              << (l.weight_type == formats::WeightType::kFloat16 ? "fp16 weights, "
+                  : l.weight_type == formats::WeightType::kInt8  ? "int8 weights (one scale per kernel and channel), "
+                                                                 : "fp32 weights, ")
               << (l.weight_layout == formats::WeightLayout::kBlocked16 ? "blocked by 16 channels" : "plain layout");
           break;
       }

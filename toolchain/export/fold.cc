@@ -1,5 +1,6 @@
 #include "toolchain/export/fold.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <stdexcept>
@@ -123,11 +124,90 @@ Folded FoldConvs(const NetworkSpec& net, uint32_t steps, const FoldOptions& o) {
       if ((h & 0x7c00u) == 0x7c00u) throw std::runtime_error("a folded weight overflows float16; export with fp32 weights");
       fc.weights_f16.push_back(h);
     }
+  } else if (o.weights == formats::WeightType::kInt8) {
+    // Symmetric per-channel quantisation (schema 1.4): one scale per kernel and output channel,
+    // max |w| / 127 over its window, rounded to float first so q is chosen against the scale the
+    // runtime multiplies by. (Scales below the maximum, clipping the largest weight, measured no
+    // better on a KITTI-trained model: a window holds only 30 weights.) All-zero channels get scale 0.
+    const size_t K = rep.size();
+    fc.weight_scales.assign(K * C, 0.0f);
+    for (size_t k = 0; k < K; ++k)
+      for (size_t c = 0; c < C; ++c) {
+        double m = 0.0;
+        for (int64_t d = 0; d < R; ++d)
+          for (size_t j = 0; j < J; ++j)
+            m = std::max(m, std::abs(w[formats::FoldedWeightIndex(fc.weight_layout, K, size_t(R), J, C, k, size_t(d), j, c)]));
+        fc.weight_scales[k * C + c] = float(m / 127.0);
+      }
+    fc.weights_i8.resize(w.size());
+    for (size_t k = 0; k < K; ++k)
+      for (int64_t d = 0; d < R; ++d)
+        for (size_t j = 0; j < J; ++j)
+          for (size_t c = 0; c < C; ++c) {
+            const size_t at = formats::FoldedWeightIndex(fc.weight_layout, K, size_t(R), J, C, k, size_t(d), j, c);
+            const double s = fc.weight_scales[k * C + c];
+            const double q = s > 0.0 ? std::nearbyint(w[at] / s) : 0.0;
+            fc.weights_i8[at] = int8_t(std::clamp(q, -127.0, 127.0));
+          }
   } else {
     fc.weights.assign(w.begin(), w.end());
   }
   f.first_dense = n_conv + 1;  // after the pool
   return f;
+}
+
+// Int8 storage only: the input channels balanced first, exactly. The folded weights of input
+// channel i scale with 1 / input_std[i], so inputs normalised by very different stds (x and y on
+// KITTI: 24 and 5 px) give one channel's weights several times the other's, and one int8 scale per
+// kernel and output channel, set by the larger, leaves the smaller few levels. Multiplying
+// input_std[i] and the first conv's channel-i weights by the same g_i changes no forecast (exact
+// up to one float rounding of each) and gives every channel folded weights of the same size:
+// g_i = (geometric mean of m) / m_i, m_i = the mean over networks, kernels and output channels of
+// the largest |folded weight| of channel i.
+formats::ModelSpec BalanceInputChannels(const formats::ModelSpec& spec) {
+  const size_t J = spec.normalization.input_std.size();
+  std::vector<double> m(J, 0.0);
+  size_t columns = 0;
+  FoldOptions fp32;
+  fp32.weights = formats::WeightType::kFloat32;
+  fp32.layout = formats::WeightLayout::kPlain;
+  for (const NetworkSpec& net : spec.networks) {
+    if (!CanFold(net)) continue;
+    const LayerSpec f = FoldConvs(net, spec.alpha, fp32).conv;
+    if (f.in != J) return spec;
+    const size_t K = f.bias.size() / f.out;
+    for (size_t k = 0; k < K; ++k)
+      for (size_t c = 0; c < f.out; ++c, ++columns)
+        for (size_t j = 0; j < J; ++j) {
+          double mx = 0.0;
+          for (size_t d = 0; d < f.window; ++d) mx = std::max(mx, double(std::abs(f.weights[((k * f.window + d) * J + j) * f.out + c])));
+          m[j] += mx;
+        }
+  }
+  double log_mean = 0.0;
+  for (double& v : m) {
+    if (columns == 0 || !(v > 0.0)) return spec;  // nothing folds, or a channel the network ignores
+    v /= double(columns);
+    log_mean += std::log(v) / double(J);
+  }
+  formats::ModelSpec out = spec;
+  std::vector<float>& std_dev = out.normalization.input_std;
+  for (size_t j = 0; j < J; ++j) {
+    const float balanced = float(double(std_dev[j]) * std::exp(log_mean) / m[j]);
+    if (!(balanced > 0.0f) || !std::isfinite(balanced)) return spec;
+    const double g = double(balanced) / double(std_dev[j]);  // the factor the stored std really got
+    std_dev[j] = balanced;
+    for (NetworkSpec& net : out.networks) {
+      LayerSpec& first = net.layers.front();
+      if (first.kind != LayerKind::kConv1D || first.in != J) return spec;
+      for (size_t o = 0; o < first.out; ++o)
+        for (size_t k = 0; k < first.kernel_size; ++k) {
+          float& w = first.weights[formats::ConvWeightIndex(first.weight_layout, first.kernel_size, J, o, k, j)];
+          w = float(double(w) * g);
+        }
+    }
+  }
+  return out;
 }
 
 }  // namespace
@@ -153,7 +233,8 @@ bool CanFold(const formats::ModelSpec& spec) {
   return true;
 }
 
-formats::ModelSpec FoldModel(const formats::ModelSpec& spec, const FoldOptions& options) {
+formats::ModelSpec FoldModel(const formats::ModelSpec& spec_in, const FoldOptions& options) {
+  const formats::ModelSpec spec = options.weights == formats::WeightType::kInt8 ? BalanceInputChannels(spec_in) : spec_in;
   formats::ModelSpec out = spec;
   out.schema_minor = kSchemaMinor;
   for (NetworkSpec& net : out.networks) {

@@ -18,8 +18,9 @@
 namespace trajcast::exporter {
 
 struct FoldOptions {
-  // Storage of the folded conv kernels: Float32, or Float16 (reduced precision, half the bytes;
-  // error measured in tests/export/fold_test.cc and documented in the README).
+  // Storage of the folded conv kernels: Float32, Float16 (reduced precision, half the bytes) or
+  // Int8 (schema 1.4: a quarter of the bytes, symmetric, one scale per kernel and output
+  // channel); errors measured in tests/export/fold_test.cc and documented in the README.
   formats::WeightType weights = formats::WeightType::kFloat32;
   // Order of the folded kernels (schema 1.2): Blocked16, the order the SIMD kernels stream them
   // ([C/16][num_kernels][window][2][16]), or Plain ([num_kernels][window][2][C]). Blocked16 needs

@@ -1,7 +1,7 @@
 // trajcast's runtime through its public C++ API only (trajcast::Forecaster), on model bytes made
 // by formats::BuildModelFile from the same weights as every peer.
 //
-// Rows: one per model form (layer by layer fp32; folded fp32; folded reduced precision) and, at
+// Rows: one per model form (layer by layer fp32; folded fp32; folded fp16; folded int8) and, at
 // batch 16, one per call pattern: ForecastAll over 16 ready vehicles, or 16 single Forecast calls.
 // Normalisation is the identity (mean 0, std 1, not relative to the last point), so the
 // forecast equals the network's head output, index 2 * step + coordinate.
@@ -19,7 +19,7 @@
 namespace trajcast::bench {
 namespace {
 
-enum class Form { kLayers, kFolded, kFoldedReduced };
+enum class Form { kLayers, kFolded, kFoldedFp16, kFoldedInt8 };
 enum class Calls { kForecastAll, kSingles };
 
 formats::ModelSpec Spec(const Model& m) {
@@ -66,7 +66,7 @@ formats::ModelSpec Spec(const Model& m) {
 
 // ---- The model bytes of each form, as `trajcast export` writes them: the layers as trained (the
 // convs blocked by 16, PackConvLayers), or the exporter's exact folding (toolchain/export/fold.h,
-// FoldModel) with fp32 or fp16 folded kernels (blocked by 16).
+// FoldModel) with fp32, fp16 or int8 folded kernels (blocked by 16).
 std::string ModelBytes(const Model& m, Form form, std::vector<uint8_t>* bytes) {
   try {
     switch (form) {
@@ -79,12 +79,15 @@ std::string ModelBytes(const Model& m, Form form, std::vector<uint8_t>* bytes) {
         return "";
       }
       case Form::kFolded:
-      case Form::kFoldedReduced: {
+      case Form::kFoldedFp16:
+      case Form::kFoldedInt8: {
 #ifdef TRAJCAST_BENCH_HAVE_FOLD
         const formats::ModelSpec spec = Spec(m);
         if (!exporter::CanFold(spec)) return "does not fold";
         exporter::FoldOptions options;
-        options.weights = form == Form::kFolded ? formats::WeightType::kFloat32 : formats::WeightType::kFloat16;
+        options.weights = form == Form::kFolded       ? formats::WeightType::kFloat32
+                          : form == Form::kFoldedFp16 ? formats::WeightType::kFloat16
+                                                      : formats::WeightType::kInt8;
         *bytes = formats::BuildModelFile(exporter::FoldModel(spec, options));
         return "";
 #else
@@ -102,7 +105,8 @@ const char* FormName(Form f) {
   switch (f) {
     case Form::kLayers: return "layers fp32";
     case Form::kFolded: return "folded fp32";
-    case Form::kFoldedReduced: return "folded fp16";
+    case Form::kFoldedFp16: return "folded fp16";
+    case Form::kFoldedInt8: return "folded int8";
   }
   return "?";
 }
@@ -127,7 +131,7 @@ class TrajcastPeer : public Peer {
     return std::string("trajcast ") + FormName(form_) + (calls_ == Calls::kSingles ? " Forecast x N" : "") + " [" +
            path + (path_ == KernelPath::kAuto ? "" : ", forced") + "]";
   }
-  bool reduced_precision() const override { return form_ == Form::kFoldedReduced; }
+  bool reduced_precision() const override { return form_ == Form::kFoldedFp16 || form_ == Form::kFoldedInt8; }
   bool Applies(const Model& m, uint32_t batch) const override {
     if (calls_ == Calls::kSingles && batch == 1) return false;  // same as the ForecastAll row
     if (form_ != Form::kLayers && m.act == Act::kRelu) return false;  // ReLU does not fold
@@ -216,15 +220,17 @@ std::vector<PeerEntry> TrajcastPeers(const std::vector<std::string>& forced_path
                              Entry("trajcast.layers.single", Form::kLayers, Calls::kSingles),
                              Entry("trajcast.folded.all", Form::kFolded, Calls::kForecastAll),
                              Entry("trajcast.folded.single", Form::kFolded, Calls::kSingles),
-                             Entry("trajcast.reduced.all", Form::kFoldedReduced, Calls::kForecastAll),
-                             Entry("trajcast.reduced.single", Form::kFoldedReduced, Calls::kSingles)};
+                             Entry("trajcast.fp16.all", Form::kFoldedFp16, Calls::kForecastAll),
+                             Entry("trajcast.fp16.single", Form::kFoldedFp16, Calls::kSingles),
+                             Entry("trajcast.int8.all", Form::kFoldedInt8, Calls::kForecastAll),
+                             Entry("trajcast.int8.single", Form::kFoldedInt8, Calls::kSingles)};
   for (const std::string& name : forced_paths) {
     KernelPath path = KernelPath::kAuto;
     for (KernelPath p : {KernelPath::kScalar, KernelPath::kAvx2, KernelPath::kAvx512, KernelPath::kNeon})
       if (name == Forecaster::KernelPathName(p)) path = p;
     if (path == KernelPath::kAuto) throw std::runtime_error("unknown kernel path " + name);
     for (auto [form, key] : {std::pair{Form::kLayers, "layers"}, {Form::kFolded, "folded"},
-                             {Form::kFoldedReduced, "reduced"}})
+                             {Form::kFoldedFp16, "fp16"}, {Form::kFoldedInt8, "int8"}})
       out.push_back(Entry(std::string("trajcast.") + key + ".all@" + name, form, Calls::kForecastAll, path));
   }
   return out;

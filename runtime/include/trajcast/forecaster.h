@@ -42,9 +42,9 @@ enum class KernelPath : uint8_t { kAuto = 0, kScalar = 1, kAvx2 = 2, kAvx512 = 3
 // Version of the model schema this runtime reads (schemas/trajcast_model.fbs). Minor 1 added the
 // folded network form (FoldedConvPool) and the constant-velocity residual base; minor 2 the
 // folded kernels' blocked layout (FoldedConvPool.weight_layout); minor 3 box inputs
-// (Model.input_features).
+// (Model.input_features); minor 4 int8 folded kernels with per-channel scales (WeightType Int8).
 inline constexpr uint16_t kSchemaMajor = 1;
-inline constexpr uint16_t kSchemaMinor = 3;
+inline constexpr uint16_t kSchemaMinor = 4;
 
 // Limits checked at Init; they bound every loop.
 inline constexpr uint32_t kMaxAlpha = 256;

@@ -47,6 +47,8 @@ struct DenseParams {
 // The folded Conv1D* -> GlobalMaxPool1D chain (schema FoldedConvPool):
 //   y[t][c] = bias[k][c] + sum_{d, i} W[k][d][i][c] * x[t - window_left + d][i], k = kernel_of_step[t]
 //   out[c] = max_t y[t][c]; taps outside [0, steps) are skipped.
+// Int8 files (schema 1.4): W = q * scale[k][c], and the scale multiplies the integer-weight sum
+// once per position: y[t][c] = bias[k][c] + scale[k][c] * sum_{d, i} q[k][d][i][c] * x[...].
 struct FoldedParams {
   uint32_t steps;          // T
   uint32_t in_channels;    // Cin
@@ -56,6 +58,8 @@ struct FoldedParams {
   const uint32_t* kernel_of_step;  // [T]
   const float* kernels;            // [num_kernels][R][Cin][C] (Float32 files), else null
   const uint16_t* kernels_f16;     // the same in binary16 (Float16 files), else null
+  const int8_t* kernels_i8;        // the same quantised, q in [-127, 127] (Int8 files), else null
+  const float* scales;             // [num_kernels][C] (Int8 files), else null
   const float* bias;               // [num_kernels][C]
   uint32_t num_kernels;            // bias has num_kernels x C floats
   WeightLayout layout;             // the order of kernels / kernels_f16
@@ -82,6 +86,8 @@ struct KernelSet {
   FoldedFn folded_f16;
   FoldedFn folded_f32_blocked;  // WeightLayout::kBlocked16
   FoldedFn folded_f16_blocked;
+  FoldedFn folded_i8;           // WeightLayout::kPlain
+  FoldedFn folded_i8_blocked;   // WeightLayout::kBlocked16
   uint32_t vector_floats;  // floats per SIMD register (1 for scalar): layers narrower go scalar
 };
 

@@ -5,6 +5,9 @@ namespace {
 
 float Weight(const float* w, size_t i) { return w[i]; }
 float Weight(const uint16_t* w, size_t i) { return HalfToFloat(w[i]); }
+float Weight(const int8_t* w, size_t i) { return static_cast<float>(w[i]); }
+constexpr bool IsQuantised(const int8_t*) { return true; }
+constexpr bool IsQuantised(const void*) { return false; }
 
 // Channels in blocks of kBlock with the accumulators on the stack, read 16 channels (one block of
 // the blocked layout) at a time: in both layouts a row's 16 channels are consecutive, plain rows
@@ -27,7 +30,8 @@ void Folded(const FoldedParams& p, const W* weights, uint32_t batch, const float
       float acc[kBlock];
       for (int64_t t = 0; t < steps; ++t) {
         const size_t k = p.kernel_of_step[t];
-        for (size_t c = 0; c < cb; ++c) acc[c] = p.bias[k * channels + c0 + c];
+        // Int8: the integer-weight sum first, then scale and bias (kernels.h).
+        for (size_t c = 0; c < cb; ++c) acc[c] = IsQuantised(weights) ? 0.0f : p.bias[k * channels + c0 + c];
         const int64_t d_begin = left - t > 0 ? left - t : 0;
         const int64_t d_end = steps - t + left < window ? steps - t + left : window;
         for (int64_t d = d_begin; d < d_end; ++d) {
@@ -42,6 +46,9 @@ void Folded(const FoldedParams& p, const W* weights, uint32_t batch, const float
               for (size_t j = 0; j < gn; ++j) acc[g + j] += Weight(w, j) * xs;
             }
           }
+        }
+        if (IsQuantised(weights)) {
+          for (size_t c = 0; c < cb; ++c) acc[c] = acc[c] * p.scales[k * channels + c0 + c] + p.bias[k * channels + c0 + c];
         }
         for (size_t c = 0; c < cb; ++c) {
           if (t == 0 || acc[c] > y[c0 + c]) y[c0 + c] = acc[c];
@@ -71,6 +78,16 @@ void FoldedF32Blocked(const FoldedParams& p, uint32_t batch, const float* input,
 void FoldedF16Blocked(const FoldedParams& p, uint32_t batch, const float* input, size_t in_stride, float* output,
                       size_t out_stride) {
   Folded<WeightLayout::kBlocked16>(p, p.kernels_f16, batch, input, in_stride, output, out_stride);
+}
+
+void FoldedI8(const FoldedParams& p, uint32_t batch, const float* input, size_t in_stride, float* output,
+              size_t out_stride) {
+  Folded<WeightLayout::kPlain>(p, p.kernels_i8, batch, input, in_stride, output, out_stride);
+}
+
+void FoldedI8Blocked(const FoldedParams& p, uint32_t batch, const float* input, size_t in_stride, float* output,
+                     size_t out_stride) {
+  Folded<WeightLayout::kBlocked16>(p, p.kernels_i8, batch, input, in_stride, output, out_stride);
 }
 
 }  // namespace trajcast::internal::reference

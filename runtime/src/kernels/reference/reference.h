@@ -21,6 +21,11 @@ void FoldedF32Blocked(const FoldedParams& p, uint32_t batch, const float* input,
                       size_t out_stride);
 void FoldedF16Blocked(const FoldedParams& p, uint32_t batch, const float* input, size_t in_stride, float* output,
                       size_t out_stride);
+// Int8 weights (schema 1.4) with per-channel scales, both layouts.
+void FoldedI8(const FoldedParams& p, uint32_t batch, const float* input, size_t in_stride, float* output,
+              size_t out_stride);
+void FoldedI8Blocked(const FoldedParams& p, uint32_t batch, const float* input, size_t in_stride, float* output,
+                     size_t out_stride);
 
 inline float Activate(Activation a, float v) { return (a == Activation::kRelu && v < 0.0f) ? 0.0f : v; }
 

@@ -20,6 +20,9 @@ constexpr uint32_t kW = 8;
 inline V Zero() { return _mm256_setzero_ps(); }
 inline V Load(const float* p) { return _mm256_loadu_ps(p); }
 inline V LoadHalf(const uint16_t* p) { return _mm256_cvtph_ps(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p))); }
+inline V LoadInt8(const int8_t* p) {
+  return _mm256_cvtepi32_ps(_mm256_cvtepi8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(p))));
+}
 inline V Set1(float x) { return _mm256_set1_ps(x); }
 inline V Fma(V a, V b, V c) { return _mm256_fmadd_ps(a, b, c); }
 inline V Max(V a, V b) { return _mm256_max_ps(a, b); }
@@ -37,7 +40,8 @@ inline float HSum(V v) {
 
 const KernelSet& Kernels() {
   static constexpr KernelSet kSet{"avx2", &Conv1D, &Conv1DBlocked, &Dense, &GlobalMaxPool,
-                                  &FoldedF32, &FoldedF16, &FoldedF32Blocked, &FoldedF16Blocked, kW};
+                                  &FoldedF32, &FoldedF16, &FoldedF32Blocked, &FoldedF16Blocked,
+                                  &FoldedI8,  &FoldedI8Blocked,  kW};
   return kSet;
 }
 

@@ -27,6 +27,9 @@ constexpr uint32_t kW = 16;
 inline V Zero() { return _mm512_setzero_ps(); }
 inline V Load(const float* p) { return _mm512_loadu_ps(p); }
 inline V LoadHalf(const uint16_t* p) { return _mm512_cvtph_ps(_mm256_loadu_si256(reinterpret_cast<const __m256i*>(p))); }
+inline V LoadInt8(const int8_t* p) {
+  return _mm512_cvtepi32_ps(_mm512_cvtepi8_epi32(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p))));
+}
 inline V Set1(float x) { return _mm512_set1_ps(x); }
 inline V Fma(V a, V b, V c) { return _mm512_fmadd_ps(a, b, c); }
 inline V Max(V a, V b) { return _mm512_max_ps(a, b); }
@@ -40,7 +43,8 @@ inline float HSum(V v) { return _mm512_reduce_add_ps(v); }
 
 const KernelSet& Kernels() {
   static constexpr KernelSet kSet{"avx512", &Conv1D, &Conv1DBlocked, &Dense, &GlobalMaxPool,
-                                  &FoldedF32, &FoldedF16, &FoldedF32Blocked, &FoldedF16Blocked, kW};
+                                  &FoldedF32, &FoldedF16, &FoldedF32Blocked, &FoldedF16Blocked,
+                                  &FoldedI8,  &FoldedI8Blocked,  kW};
   return kSet;
 }
 

@@ -7,8 +7,36 @@
 
 inline V LoadW(const float* p) { return Load(p); }
 inline V LoadW(const uint16_t* p) { return LoadHalf(p); }
+inline V LoadW(const int8_t* p) { return LoadInt8(p); }
 inline float ScalarW(const float* p) { return *p; }
 inline float ScalarW(const uint16_t* p) { return HalfToFloat(*p); }
+inline float ScalarW(const int8_t* p) { return static_cast<float>(*p); }
+
+// Where a position's sum starts and how it ends, for channels at offset off = k * C + c of the
+// bias: fp32 and fp16 weights start from the bias; int8 weights sum q * x from zero, then one FMA
+// applies the channel's scale and adds the bias (kernels.h).
+template <typename Wt>
+constexpr bool kQuantisedWeights = false;
+template <>
+constexpr bool kQuantisedWeights<int8_t> = true;
+template <typename Wt>
+inline V SumStart(const FoldedParams& p, size_t off) {
+  if constexpr (kQuantisedWeights<Wt>) {
+    (void)p, (void)off;
+    return Zero();
+  } else {
+    return Load(p.bias + off);
+  }
+}
+template <typename Wt>
+inline V SumEnd(const FoldedParams& p, size_t off, V acc) {
+  if constexpr (kQuantisedWeights<Wt>) {
+    return Fma(acc, Load(p.scales + off), Load(p.bias + off));
+  } else {
+    (void)p, (void)off;
+    return acc;
+  }
+}
 
 // Positions computed together in the interior (same kernel, whole window inside): each weight
 // vector loaded (and, for fp16, converted) once feeds kGroup x NV independent FMA chains. AVX2 has
@@ -67,18 +95,21 @@ struct FoldOrder {
 // kernel's) are prefetched non-temporally (locality 0), so they do not push the interior kernel and
 // the dense weights out of L2. Measured warm in bench/runtime on that Zen 5: fp32 median about 40 ->
 // 28 us against the same code without it; fp16 about 2 % faster. A plain prefetch (locality 3)
-// measured no faster.
+// measured no faster. The int8 kernels (0.32 MB) stay in L2, and there the prefetches only take
+// load slots: the int8 op alone measured 12.9 us with them, 10.4 us without, so int8 skips them.
+template <typename Wt>
+constexpr bool kPrefetchEdges = !kQuantisedWeights<Wt>;
 
 // acc[q][v] = bias + the sums of P positions t0 .. t0+P-1 that share kernel k and tap range
 // [d0, d0 + n): x points at position t0's first tap input, row at its first weight row (k, d0, 0).
 // Each position's sum runs tap by tap, channel by channel, as for one position alone.
 template <int NV, int P, int CIN, typename Wt>
-inline void GroupSums(const Wt* const* wc, size_t stride, size_t row, int64_t n, size_t cin_rt, const float* x,
-                      const float* bias, V (&acc)[P][NV]) {
+inline void GroupSums(const FoldedParams& p, const Wt* const* wc, size_t stride, size_t row, int64_t n, size_t cin_rt,
+                      const float* x, size_t off, V (&acc)[P][NV]) {
   const size_t cin = CIN > 0 ? size_t{CIN} : cin_rt;
   TRAJCAST_UNROLL
   for (int v = 0; v < NV; ++v) {
-    const V b = Load(bias + v * kW);
+    const V b = SumStart<Wt>(p, off + v * kW);
     TRAJCAST_UNROLL
     for (int q = 0; q < P; ++q) acc[q][v] = b;
   }
@@ -97,20 +128,25 @@ inline void GroupSums(const Wt* const* wc, size_t stride, size_t row, int64_t n,
       }
     }
   }
+  TRAJCAST_UNROLL
+  for (int v = 0; v < NV; ++v) {
+    TRAJCAST_UNROLL
+    for (int q = 0; q < P; ++q) acc[q][v] = SumEnd<Wt>(p, off + v * kW, acc[q][v]);
+  }
 }
 
 // Two positions with different kernels and the same number of taps n (an edge pair): their sums
 // interleaved, 2 x NV independent chains instead of NV. pf (or null): prefetch rows pf_a and pf_b
 // onward, pf_rows of each, from the same channel columns (in-bounds rows only).
 template <int NV, int CIN, typename Wt>
-inline void EdgePairSums(const Wt* const* wc, size_t stride, size_t row_a, size_t row_b, int64_t n, size_t cin_rt,
-                         const float* xa, const float* xb, const float* bias_a, const float* bias_b, V (&a)[NV],
-                         V (&b)[NV], const Wt* const* pf, size_t pf_a, size_t pf_b, size_t pf_rows) {
+inline void EdgePairSums(const FoldedParams& p, const Wt* const* wc, size_t stride, size_t row_a, size_t row_b,
+                         int64_t n, size_t cin_rt, const float* xa, const float* xb, size_t off_a, size_t off_b,
+                         V (&a)[NV], V (&b)[NV], const Wt* const* pf, size_t pf_a, size_t pf_b, size_t pf_rows) {
   const size_t cin = CIN > 0 ? size_t{CIN} : cin_rt;
   TRAJCAST_UNROLL
   for (int v = 0; v < NV; ++v) {
-    a[v] = Load(bias_a + v * kW);
-    b[v] = Load(bias_b + v * kW);
+    a[v] = SumStart<Wt>(p, off_a + v * kW);
+    b[v] = SumStart<Wt>(p, off_b + v * kW);
   }
   const size_t rows_n = static_cast<size_t>(n) * cin;
   for (size_t s = 0; s < rows_n; ++s) {
@@ -137,6 +173,11 @@ inline void EdgePairSums(const Wt* const* wc, size_t stride, size_t row_a, size_
       }
     }
   }
+  TRAJCAST_UNROLL
+  for (int v = 0; v < NV; ++v) {
+    a[v] = SumEnd<Wt>(p, off_a + v * kW, a[v]);
+    b[v] = SumEnd<Wt>(p, off_b + v * kW, b[v]);
+  }
 }
 
 template <int NV>
@@ -156,8 +197,8 @@ inline void InteriorGroup(const FoldedParams& p, const Wt* const* wc, size_t str
   const size_t cin = CIN > 0 ? size_t{CIN} : p.in_channels;
   const size_t k = p.kernel_of_step[t];
   V acc[P][NV];
-  GroupSums<NV, P, CIN>(wc, stride, k * p.window * cin, p.window, cin, x + static_cast<size_t>(t - p.window_left) * cin,
-                        p.bias + k * p.out_channels + c0, acc);
+  GroupSums<NV, P, CIN>(p, wc, stride, k * p.window * cin, p.window, cin,
+                        x + static_cast<size_t>(t - p.window_left) * cin, k * p.out_channels + c0, acc);
   TRAJCAST_UNROLL
   for (int q = 0; q < P; ++q) FoldMax(m, acc[q], first && q == 0);
 }
@@ -197,11 +238,11 @@ inline void FoldedBlock(const FoldedParams& p, const FoldOrder& order, const Wt*
         pf_a = p.kernel_of_step[order.edges] * per_kernel;
         pf_b = pf_a + per_kernel - pf_rows;
       }
-      EdgePairSums<NV, CIN>(wc, stride, ka * per_kernel + static_cast<size_t>(ra.begin) * cin,
+      EdgePairSums<NV, CIN>(p, wc, stride, ka * per_kernel + static_cast<size_t>(ra.begin) * cin,
                             kb * per_kernel + static_cast<size_t>(rb.begin) * cin, ra.end - ra.begin, cin,
                             x + static_cast<size_t>(ta - left + ra.begin) * cin,
-                            x + static_cast<size_t>(tb - left + rb.begin) * cin, p.bias + ka * channels + c0,
-                            p.bias + kb * channels + c0, a, bb, wc, pf_a, pf_b, pf_rows);
+                            x + static_cast<size_t>(tb - left + rb.begin) * cin, ka * channels + c0, kb * channels + c0,
+                            a, bb, kPrefetchEdges<Wt> ? wc : nullptr, pf_a, pf_b, pf_rows);
       FoldMax(m, a, i == 0);
       FoldMax(m, bb, false);
     }
@@ -213,8 +254,8 @@ inline void FoldedBlock(const FoldedParams& p, const FoldOrder& order, const Wt*
       if (!FullWindow(p, t)) {  // only without the edge-pair order (short sequences, odd windows)
         const Taps r = TapsOf(p, t);
         V acc[1][NV];
-        GroupSums<NV, 1, CIN>(wc, stride, k * per_kernel + static_cast<size_t>(r.begin) * cin, r.end - r.begin, cin,
-                              x + static_cast<size_t>(t - left + r.begin) * cin, p.bias + k * channels + c0, acc);
+        GroupSums<NV, 1, CIN>(p, wc, stride, k * per_kernel + static_cast<size_t>(r.begin) * cin, r.end - r.begin, cin,
+                              x + static_cast<size_t>(t - left + r.begin) * cin, k * channels + c0, acc);
         FoldMax(m, acc[0], first);
         ++t;
         continue;
@@ -255,7 +296,7 @@ inline void FoldedPairBlock(const FoldedParams& p, const FoldOrder& order, const
         p.kernel_of_step[t + 1] == k && FullWindow(p, t) && FullWindow(p, t + 1)) {
       V a0[NV], a1[NV], b0[NV], b1[NV];
       TRAJCAST_UNROLL
-      for (int v = 0; v < NV; ++v) a0[v] = a1[v] = b0[v] = b1[v] = Load(p.bias + k * channels + c0 + v * kW);
+      for (int v = 0; v < NV; ++v) a0[v] = a1[v] = b0[v] = b1[v] = SumStart<Wt>(p, k * channels + c0 + v * kW);
       const size_t window = p.window;
       for (size_t d = 0; d < window; ++d) {
         const size_t xrow = static_cast<size_t>(t - left + static_cast<int64_t>(d)) * cin;
@@ -273,6 +314,14 @@ inline void FoldedPairBlock(const FoldedParams& p, const FoldOrder& order, const
           }
         }
       }
+      TRAJCAST_UNROLL
+      for (int v = 0; v < NV; ++v) {
+        const size_t off = k * channels + c0 + v * kW;
+        a0[v] = SumEnd<Wt>(p, off, a0[v]);
+        a1[v] = SumEnd<Wt>(p, off, a1[v]);
+        b0[v] = SumEnd<Wt>(p, off, b0[v]);
+        b1[v] = SumEnd<Wt>(p, off, b1[v]);
+      }
       FoldMax(m0, a0, j == 0);
       FoldMax(m1, a1, j == 0);
       FoldMax(m0, b0, false);
@@ -282,7 +331,7 @@ inline void FoldedPairBlock(const FoldedParams& p, const FoldOrder& order, const
     }
     V a0[NV], a1[NV];
     TRAJCAST_UNROLL
-    for (int v = 0; v < NV; ++v) a0[v] = a1[v] = Load(p.bias + k * channels + c0 + v * kW);
+    for (int v = 0; v < NV; ++v) a0[v] = a1[v] = SumStart<Wt>(p, k * channels + c0 + v * kW);
     for (int64_t d = r.begin; d < r.end; ++d) {
       const size_t xrow = static_cast<size_t>(t - left + d) * cin;
       const size_t row = k * per_kernel + static_cast<size_t>(d) * cin;
@@ -295,6 +344,11 @@ inline void FoldedPairBlock(const FoldedParams& p, const FoldOrder& order, const
           a1[v] = Fma(wv, s1, a1[v]);
         }
       }
+    }
+    TRAJCAST_UNROLL
+    for (int v = 0; v < NV; ++v) {
+      a0[v] = SumEnd<Wt>(p, k * channels + c0 + v * kW, a0[v]);
+      a1[v] = SumEnd<Wt>(p, k * channels + c0 + v * kW, a1[v]);
     }
     FoldMax(m0, a0, j == 0);
     FoldMax(m1, a1, j == 0);
@@ -320,13 +374,14 @@ inline void FoldedTail(const FoldedParams& p, const FoldOrder& order, const Wt* 
     for (int64_t j = 0; j < steps; ++j) {
       const int64_t t = order.At(j);
       const size_t k = p.kernel_of_step[t];
-      float acc = p.bias[k * channels + c];
+      float acc = kQuantisedWeights<Wt> ? 0.0f : p.bias[k * channels + c];
       const Taps r = TapsOf(p, t);
       for (int64_t d = r.begin; d < r.end; ++d) {
         const float* xr = x + static_cast<size_t>(t - left + d) * cin;
         const size_t row = (k * static_cast<size_t>(window) + static_cast<size_t>(d)) * cin;
         for (size_t i = 0; i < cin; ++i) acc += ScalarW(wc + (row + i) * rows.stride) * xr[i];
       }
+      if (kQuantisedWeights<Wt>) acc = acc * p.scales[k * channels + c] + p.bias[k * channels + c];
       if (j == 0 || acc > m) m = acc;
     }
     output[b * out_stride + c] = m;
@@ -387,4 +442,14 @@ void FoldedF32Blocked(const FoldedParams& p, uint32_t batch, const float* input,
 void FoldedF16Blocked(const FoldedParams& p, uint32_t batch, const float* input, size_t in_stride, float* output,
                       size_t out_stride) {
   Folded<WeightLayout::kBlocked16>(p, p.kernels_f16, batch, input, in_stride, output, out_stride);
+}
+
+void FoldedI8(const FoldedParams& p, uint32_t batch, const float* input, size_t in_stride, float* output,
+              size_t out_stride) {
+  Folded<WeightLayout::kPlain>(p, p.kernels_i8, batch, input, in_stride, output, out_stride);
+}
+
+void FoldedI8Blocked(const FoldedParams& p, uint32_t batch, const float* input, size_t in_stride, float* output,
+                     size_t out_stride) {
+  Folded<WeightLayout::kBlocked16>(p, p.kernels_i8, batch, input, in_stride, output, out_stride);
 }

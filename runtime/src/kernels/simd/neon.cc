@@ -12,6 +12,12 @@ constexpr uint32_t kW = 4;
 inline V Zero() { return vdupq_n_f32(0.0f); }
 inline V Load(const float* p) { return vld1q_f32(p); }
 inline V LoadHalf(const uint16_t* p) { return vcvt_f32_f16(vreinterpret_f16_u16(vld1_u16(p))); }
+inline V LoadInt8(const int8_t* p) {  // 4 bytes -> 4 floats
+  int32_t bytes;
+  __builtin_memcpy(&bytes, p, sizeof bytes);
+  const int16x8_t h = vmovl_s8(vreinterpret_s8_s32(vdup_n_s32(bytes)));
+  return vcvtq_f32_s32(vmovl_s16(vget_low_s16(h)));
+}
 inline V Set1(float x) { return vdupq_n_f32(x); }
 inline V Fma(V a, V b, V c) { return vfmaq_f32(c, a, b); }
 inline V Max(V a, V b) { return vmaxq_f32(a, b); }
@@ -25,7 +31,8 @@ inline float HSum(V v) { return vaddvq_f32(v); }
 
 const KernelSet& Kernels() {
   static constexpr KernelSet kSet{"neon", &Conv1D, &Conv1DBlocked, &Dense, &GlobalMaxPool,
-                                  &FoldedF32, &FoldedF16, &FoldedF32Blocked, &FoldedF16Blocked, kW};
+                                  &FoldedF32, &FoldedF16, &FoldedF32Blocked, &FoldedF16Blocked,
+                                  &FoldedI8,  &FoldedI8Blocked,  kW};
   return kSet;
 }
 

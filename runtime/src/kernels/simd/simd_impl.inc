@@ -1,6 +1,7 @@
 // One source for every SIMD kernel set, included by avx2.cc, avx512.cc and neon.cc after they
 // define, inside their own namespace and target region:
 //   V (vector type), kW (floats per vector), Zero(), Load(p), LoadHalf(p) (kW binary16 -> V),
+//   LoadInt8(p) (kW int8 -> V),
 //   Set1(x), Fma(a, b, acc) = a * b + acc, Max(a, b), Add(a, b), Store(p, v), HSum(v),
 //   kSetName (the set's name).
 // Every accumulator of a block is computed by the same instruction sequence whatever the block
