@@ -91,6 +91,10 @@ class Packer {
   float Odd(float) { return OddFloat(rng_); }
   uint32_t Odd(uint32_t) { return LimitValue(rng_, 0); }
   fs::InputFeature Odd(fs::InputFeature) { return static_cast<fs::InputFeature>(rng_.Raw()); }  // any byte
+  int8_t Odd(int8_t) {  // int8 kernels (schema 1.4): the value without a symmetric partner, the ends, raw
+    const int8_t q[] = {-128, 127, -127, 0, static_cast<int8_t>(rng_.Raw())};
+    return q[rng_.Below(5)];
+  }
   uint16_t Odd(uint16_t) {  // NaN, infinity, the largest finite half, a subnormal, or raw bits
     const uint16_t h[] = {0x7E00, 0xFC00, 0x7C00, 0x7BFF, 0x0001, 0x8000, static_cast<uint16_t>(rng_.Raw())};
     return h[rng_.Below(7)];
@@ -183,8 +187,9 @@ class Packer {
     const auto kernels = Vec(f.kernels);
     const auto kernels_f16 = Vec(f.kernels_f16);
     const auto bias = Vec(f.bias);
-    const auto kernels_i8 = Vec(f.kernels_i8);        // schema 1.4
-    const auto kernel_scales = Vec(f.kernel_scales);  // schema 1.4
+    // Schema 1.4, only when present: files without them keep every later vector's twist index.
+    const auto kernels_i8 = f.kernels_i8.empty() ? fb::Offset<fb::Vector<int8_t>>() : Vec(f.kernels_i8);
+    const auto kernel_scales = f.kernel_scales.empty() ? fb::Offset<fb::Vector<float>>() : Vec(f.kernel_scales);
     fs::FoldedConvPoolBuilder fb(b_);
     fb.add_steps(f.steps);
     fb.add_in_channels(f.in_channels);
@@ -196,7 +201,8 @@ class Packer {
     fb.add_kernels(kernels);
     fb.add_kernels_f16(kernels_f16);
     fb.add_bias(bias);
-    // Fields the schema added later, after the ones above.
+    // Fields the schema added later, after the ones above (the layout was not packed before 1.4:
+    // blocked seeds went in as plain).
     fb.add_weight_layout(f.weight_layout);
     fb.add_kernels_i8(kernels_i8);
     fb.add_kernel_scales(kernel_scales);
