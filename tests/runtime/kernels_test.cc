@@ -243,7 +243,7 @@ TEST_SUITE("runtime.kernels") {
     kos[0] = 0;
     kos[1] = 2;
     kos[steps - 1] = 2;
-    const uint32_t batch = 3;
+    const uint32_t batch = 5;  // four vehicles at once, then one alone
     const size_t stride = steps * cin + 4;
     const std::vector<float> x = RandomVector(batch * stride, 23);
     for (const auto layout : {trajcast::formats::WeightLayout::kPlain, trajcast::formats::WeightLayout::kBlocked16}) {
@@ -364,7 +364,7 @@ TEST_SUITE("runtime.kernels") {
       CAPTURE(sh.window);
       CAPTURE(sh.cin);
       const size_t stride = size_t{sh.steps} * sh.cin + 3;
-      const std::vector<float> x = RandomVector(3 * stride, 31 + sh.steps);
+      const std::vector<float> x = RandomVector(6 * stride, 31 + sh.steps);  // 6 vehicles: a four and a pair
       const std::vector<float> w = RandomVector(size_t{nk} * sh.window * sh.cin * cout, 32 + sh.window);
       const std::vector<float> bias = RandomVector(size_t{nk} * cout, 33);
       std::vector<float> blocked(w.size());
@@ -412,6 +412,15 @@ TEST_SUITE("runtime.kernels") {
         CHECK(std::memcmp(y3.data() + cout, y2.data(), cout * sizeof(float)) == 0);
         CHECK(std::memcmp(y3.data() + 2 * cout, y2.data() + cout, cout * sizeof(float)) == 0);
         CHECK(std::memcmp(y3.data() + 2 * cout, y1.data(), cout * sizeof(float)) == 0);
+        // A batch of 6 (four vehicles at once, then a pair): each vehicle as alone.
+        std::vector<float> y6(6 * size_t{cout}), alone(cout);
+        fn(plain, 6, x.data(), stride, y6.data(), cout);
+        for (uint32_t b = 0; b < 6; ++b) {
+          fn(plain, 1, x.data() + b * stride, stride, alone.data(), cout);
+          CHECK(std::memcmp(y6.data() + b * cout, alone.data(), cout * sizeof(float)) == 0);
+        }
+        fn_blocked(blk, 6, x.data(), stride, y6.data(), cout);
+        CHECK(std::memcmp(y6.data(), y3.data(), 3 * cout * sizeof(float)) == 0);
         double worst = 0;
         for (uint32_t b = 0; b < 3; ++b) {
           for (uint32_t c = 0; c < cout; ++c) {

@@ -360,6 +360,147 @@ inline void FoldedPairBlock(const FoldedParams& p, const FoldOrder& order, const
   }
 }
 
+// Four vehicles at once, channels [c0, c0 + NV * kW): each weight vector loaded (and, for fp16 and
+// int8, converted) once feeds the four vehicles' FMA chains, which halves the conversions per
+// vehicle against the pair block where the conversion is the bound (int8 and fp16 weights that stay
+// in L2). NV = 2 on AVX-512 and NEON (8 accumulators, 8 maxima, 4 broadcasts), 1 on AVX2. Each
+// vehicle's sums run in the same order as alone and fold in FoldOrder, so results do not change.
+constexpr int kQuadVectors = kW == 8 ? 1 : 2;
+template <WeightLayout L, int NV, int CIN, typename Wt>
+inline void FoldedQuadBlock(const FoldedParams& p, const FoldOrder& order, const Wt* weights, uint32_t c0,
+                            const float* const (&x)[4], float* const (&y)[4]) {
+  const int64_t steps = p.steps, left = p.window_left;
+  const size_t cin = CIN > 0 ? size_t{CIN} : p.in_channels, channels = p.out_channels;
+  const FoldedRows<L> rows(p);
+  const size_t stride = rows.stride, per_kernel = size_t{p.window} * cin;
+  const Wt* wc[NV];
+  TRAJCAST_UNROLL
+  for (int v = 0; v < NV; ++v) wc[v] = weights + rows.Col(c0 + v * kW);
+  V m[4][NV];
+  TRAJCAST_UNROLL
+  for (int b = 0; b < 4; ++b)
+    TRAJCAST_UNROLL
+    for (int v = 0; v < NV; ++v) m[b][v] = Zero();
+  for (int64_t j = 0; j < steps; ++j) {
+    const int64_t t = order.At(j);
+    const size_t k = p.kernel_of_step[t];
+    const Taps r = TapsOf(p, t);
+    // An edge pair (j even, FoldOrder: t = i and T-1-i, the same number of taps): two kernels'
+    // rows interleaved, 16 FMA chains instead of 8, which the FMA latency needs. Not on AVX2.
+    if (kPairGroup > 1 && j < 2 * order.edges) {
+      const int64_t tb = order.At(j + 1);
+      const size_t kb = p.kernel_of_step[tb];
+      const Taps rb = TapsOf(p, tb);
+      V a[4][NV], u[4][NV];
+      TRAJCAST_UNROLL
+      for (int v = 0; v < NV; ++v) {
+        const V sa = SumStart<Wt>(p, k * channels + c0 + v * kW), sb = SumStart<Wt>(p, kb * channels + c0 + v * kW);
+        TRAJCAST_UNROLL
+        for (int b = 0; b < 4; ++b) a[b][v] = sa, u[b][v] = sb;
+      }
+      const size_t rows_n = static_cast<size_t>(r.end - r.begin) * cin;
+      const size_t row_a = k * per_kernel + static_cast<size_t>(r.begin) * cin;
+      const size_t row_b = kb * per_kernel + static_cast<size_t>(rb.begin) * cin;
+      const size_t xa = static_cast<size_t>(t - left + r.begin) * cin, xb = static_cast<size_t>(tb - left + rb.begin) * cin;
+      for (size_t s = 0; s < rows_n; ++s) {
+        TRAJCAST_UNROLL
+        for (int v = 0; v < NV; ++v) {
+          const V wa = LoadW(wc[v] + (row_a + s) * stride), wb = LoadW(wc[v] + (row_b + s) * stride);
+          TRAJCAST_UNROLL
+          for (int b = 0; b < 4; ++b) {
+            a[b][v] = Fma(wa, Set1(x[b][xa + s]), a[b][v]);
+            u[b][v] = Fma(wb, Set1(x[b][xb + s]), u[b][v]);
+          }
+        }
+      }
+      TRAJCAST_UNROLL
+      for (int b = 0; b < 4; ++b) {
+        TRAJCAST_UNROLL
+        for (int v = 0; v < NV; ++v) {
+          a[b][v] = SumEnd<Wt>(p, k * channels + c0 + v * kW, a[b][v]);
+          u[b][v] = SumEnd<Wt>(p, kb * channels + c0 + v * kW, u[b][v]);
+        }
+        FoldMax(m[b], a[b], j == 0);
+        FoldMax(m[b], u[b], false);
+      }
+      ++j;
+      continue;
+    }
+    // Two interior positions (next in the order, same kernel, whole windows): 16 FMA chains per
+    // weight vector instead of 8. Not on AVX2 (16 registers).
+    if (kPairGroup > 1 && j + 1 < steps && j >= 2 * order.edges && order.At(j + 1) == t + 1 &&
+        p.kernel_of_step[t + 1] == k && FullWindow(p, t) && FullWindow(p, t + 1)) {
+      V a[4][NV], u[4][NV];
+      TRAJCAST_UNROLL
+      for (int v = 0; v < NV; ++v) {
+        const V s = SumStart<Wt>(p, k * channels + c0 + v * kW);
+        TRAJCAST_UNROLL
+        for (int b = 0; b < 4; ++b) a[b][v] = u[b][v] = s;
+      }
+      const size_t window = p.window;
+      for (size_t d = 0; d < window; ++d) {
+        const size_t xrow = static_cast<size_t>(t - left + static_cast<int64_t>(d)) * cin;
+        const size_t row = k * per_kernel + d * cin;
+        for (size_t i = 0; i < cin; ++i) {
+          TRAJCAST_UNROLL
+          for (int v = 0; v < NV; ++v) {
+            const V wv = LoadW(wc[v] + (row + i) * stride);
+            TRAJCAST_UNROLL
+            for (int b = 0; b < 4; ++b) {
+              a[b][v] = Fma(wv, Set1(x[b][xrow + i]), a[b][v]);
+              u[b][v] = Fma(wv, Set1(x[b][xrow + cin + i]), u[b][v]);
+            }
+          }
+        }
+      }
+      TRAJCAST_UNROLL
+      for (int b = 0; b < 4; ++b) {
+        TRAJCAST_UNROLL
+        for (int v = 0; v < NV; ++v) {
+          a[b][v] = SumEnd<Wt>(p, k * channels + c0 + v * kW, a[b][v]);
+          u[b][v] = SumEnd<Wt>(p, k * channels + c0 + v * kW, u[b][v]);
+        }
+        FoldMax(m[b], a[b], j == 0);
+        FoldMax(m[b], u[b], false);
+      }
+      ++j;
+      continue;
+    }
+    V a[4][NV];
+    TRAJCAST_UNROLL
+    for (int v = 0; v < NV; ++v) {
+      const V s = SumStart<Wt>(p, k * channels + c0 + v * kW);
+      TRAJCAST_UNROLL
+      for (int b = 0; b < 4; ++b) a[b][v] = s;
+    }
+    for (int64_t d = r.begin; d < r.end; ++d) {
+      const size_t xrow = static_cast<size_t>(t - left + d) * cin;
+      const size_t row = k * per_kernel + static_cast<size_t>(d) * cin;
+      for (size_t i = 0; i < cin; ++i) {
+        V s[4];
+        TRAJCAST_UNROLL
+        for (int b = 0; b < 4; ++b) s[b] = Set1(x[b][xrow + i]);
+        TRAJCAST_UNROLL
+        for (int v = 0; v < NV; ++v) {
+          const V wv = LoadW(wc[v] + (row + i) * stride);
+          TRAJCAST_UNROLL
+          for (int b = 0; b < 4; ++b) a[b][v] = Fma(wv, s[b], a[b][v]);
+        }
+      }
+    }
+    TRAJCAST_UNROLL
+    for (int b = 0; b < 4; ++b) {
+      TRAJCAST_UNROLL
+      for (int v = 0; v < NV; ++v) a[b][v] = SumEnd<Wt>(p, k * channels + c0 + v * kW, a[b][v]);
+      FoldMax(m[b], a[b], j == 0);
+    }
+  }
+  TRAJCAST_UNROLL
+  for (int b = 0; b < 4; ++b)
+    TRAJCAST_UNROLL
+    for (int v = 0; v < NV; ++v) Store(y[b] + c0 + v * kW, m[b][v]);
+}
+
 // One channel at a time (the plain layout's last C % kW channels), folding in the same order.
 template <WeightLayout L, typename Wt>
 inline void FoldedTail(const FoldedParams& p, const FoldOrder& order, const Wt* weights, uint32_t c, uint32_t batch,
@@ -388,14 +529,25 @@ inline void FoldedTail(const FoldedParams& p, const FoldOrder& order, const Wt* 
   }
 }
 
-// Channel blocks of 4 vectors with a compile-time input width, vehicles in pairs; returns the
-// first channel left for the generic loops.
+// Channel blocks of 4 vectors with a compile-time input width, vehicles in fours, then pairs;
+// returns the first channel left for the generic loops.
 template <WeightLayout L, int CIN, typename Wt>
 uint32_t FoldedWide(const FoldedParams& p, const FoldOrder& order, const Wt* weights, uint32_t batch,
                     const float* input, size_t in_stride, float* output, size_t out_stride) {
+  const uint32_t wide = p.out_channels / (4 * kW) * (4 * kW);  // a multiple of the quad block's width too
+  const uint32_t quads = batch / 4 * 4;
+  for (uint32_t c = 0; c < wide && quads > 0; c += kQuadVectors * kW) {
+    for (uint32_t b = 0; b < quads; b += 4) {
+      const float* const x[4] = {input + b * in_stride, input + (b + 1) * in_stride, input + (b + 2) * in_stride,
+                                 input + (b + 3) * in_stride};
+      float* const y[4] = {output + b * out_stride, output + (b + 1) * out_stride, output + (b + 2) * out_stride,
+                           output + (b + 3) * out_stride};
+      FoldedQuadBlock<L, kQuadVectors, CIN>(p, order, weights, c, x, y);
+    }
+  }
   uint32_t c = 0;
   for (; c + 4 * kW <= p.out_channels; c += 4 * kW) {
-    uint32_t b = 0;
+    uint32_t b = quads;
     for (; b + 2 <= batch; b += 2) {
       FoldedPairBlock<L, 4, CIN>(p, order, weights, c, input + b * in_stride, input + (b + 1) * in_stride,
                                  output + b * out_stride, output + (b + 1) * out_stride);
