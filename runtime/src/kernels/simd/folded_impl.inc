@@ -104,7 +104,7 @@ constexpr bool kPrefetchEdges = !kQuantisedWeights<Wt>;
 // [d0, d0 + n): x points at position t0's first tap input, row at its first weight row (k, d0, 0).
 // Each position's sum runs tap by tap, channel by channel, as for one position alone.
 template <int NV, int P, int CIN, typename Wt>
-inline void GroupSums(const FoldedParams& p, const Wt* const* wc, size_t stride, size_t row, int64_t n, size_t cin_rt,
+TRAJCAST_ALWAYS_INLINE void GroupSums(const FoldedParams& p, const Wt* const* wc, size_t stride, size_t row, int64_t n, size_t cin_rt,
                       const float* x, size_t off, V (&acc)[P][NV]) {
   const size_t cin = CIN > 0 ? size_t{CIN} : cin_rt;
   TRAJCAST_UNROLL
@@ -139,7 +139,7 @@ inline void GroupSums(const FoldedParams& p, const Wt* const* wc, size_t stride,
 // interleaved, 2 x NV independent chains instead of NV. pf (or null): prefetch rows pf_a and pf_b
 // onward, pf_rows of each, from the same channel columns (in-bounds rows only).
 template <int NV, int CIN, typename Wt>
-inline void EdgePairSums(const FoldedParams& p, const Wt* const* wc, size_t stride, size_t row_a, size_t row_b,
+TRAJCAST_ALWAYS_INLINE void EdgePairSums(const FoldedParams& p, const Wt* const* wc, size_t stride, size_t row_a, size_t row_b,
                          int64_t n, size_t cin_rt, const float* xa, const float* xb, size_t off_a, size_t off_b,
                          V (&a)[NV], V (&b)[NV], const Wt* const* pf, size_t pf_a, size_t pf_b, size_t pf_rows) {
   const size_t cin = CIN > 0 ? size_t{CIN} : cin_rt;

@@ -13,6 +13,10 @@
 #else
 #define TRAJCAST_UNROLL _Pragma("GCC unroll 16")
 #endif
+// For the helpers whose accumulator arrays must stay in registers across the call: GCC's inliner
+// left the fp32 EdgePairSums out of line once the int8 instantiations grew the file, and
+// firmware_sim's single forecasts of the folded fp32 paper model went from 24 to 31 us.
+#define TRAJCAST_ALWAYS_INLINE inline __attribute__((always_inline))
 
 // sums[j * TB + t] = sum_i w[j * w_stride + i] * x[t * x_stride + i], i < n.
 template <int OB, int TB>
