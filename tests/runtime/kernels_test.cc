@@ -8,6 +8,7 @@
 #include <cstring>
 #include <random>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "kernels/reference/reference.h"
@@ -367,81 +368,81 @@ TEST_SUITE("runtime.kernels") {
       const std::vector<float> x = RandomVector(6 * stride, 31 + sh.steps);  // 6 vehicles: a four and a pair
       const std::vector<float> w = RandomVector(size_t{nk} * sh.window * sh.cin * cout, 32 + sh.window);
       const std::vector<float> bias = RandomVector(size_t{nk} * cout, 33);
-      std::vector<float> blocked(w.size());
-      for (size_t k = 0; k < nk; ++k)
-        for (size_t d = 0; d < sh.window; ++d)
-          for (size_t i = 0; i < sh.cin; ++i)
-            for (size_t c = 0; c < cout; ++c)
-              blocked[trajcast::formats::FoldedWeightIndex(trajcast::formats::WeightLayout::kBlocked16, nk, sh.window,
-                                                           sh.cin, cout, k, d, i, c)] =
-                  w[((k * sh.window + d) * sh.cin + i) * cout + c];
+      // Plain [k][d][i][c] -> Blocked16, for the fp32 weights and the int8 ones.
+      auto to_blocked = [&](const auto& plain) {
+        std::decay_t<decltype(plain)> out(plain.size());
+        for (size_t k = 0; k < nk; ++k)
+          for (size_t d = 0; d < sh.window; ++d)
+            for (size_t i = 0; i < sh.cin; ++i)
+              for (size_t c = 0; c < cout; ++c)
+                out[trajcast::formats::FoldedWeightIndex(trajcast::formats::WeightLayout::kBlocked16, nk, sh.window,
+                                                         sh.cin, cout, k, d, i, c)] =
+                    plain[((k * sh.window + d) * sh.cin + i) * cout + c];
+        return out;
+      };
+      const std::vector<float> blocked = to_blocked(w);
       // The int8 run: q = w * 50 rounded, scale 0.02 for every (kernel, channel), so q * scale ~ w.
-      std::vector<int8_t> q(w.size()), q_blocked(w.size());
+      std::vector<int8_t> q(w.size());
       for (size_t j = 0; j < w.size(); ++j) q[j] = int8_t(std::clamp(std::lround(w[j] * 50.0f), -127L, 127L));
-      for (size_t k = 0; k < nk; ++k)
-        for (size_t d = 0; d < sh.window; ++d)
-          for (size_t i = 0; i < sh.cin; ++i)
-            for (size_t c = 0; c < cout; ++c)
-              q_blocked[trajcast::formats::FoldedWeightIndex(trajcast::formats::WeightLayout::kBlocked16, nk, sh.window,
-                                                             sh.cin, cout, k, d, i, c)] =
-                  q[((k * sh.window + d) * sh.cin + i) * cout + c];
+      const std::vector<int8_t> q_blocked = to_blocked(q);
       const std::vector<float> scales(size_t{nk} * cout, 0.02f);
-      for (const in::KernelSet* set : Sets())
-      for (const bool int8 : {false, true}) {
-        CAPTURE(set->name);
-        CAPTURE(int8);
-        in::FoldedParams plain{sh.steps, sh.cin,      cout, sh.window, sh.left, sh.kos.data(),
-                               w.data(), nullptr,     nullptr, nullptr, bias.data(), nk, in::WeightLayout::kPlain};
-        in::FoldedParams blk = plain;
-        blk.kernels = blocked.data();
-        blk.layout = in::WeightLayout::kBlocked16;
-        if (int8) {
-          plain.kernels = blk.kernels = nullptr;
-          plain.kernels_i8 = q.data();
-          blk.kernels_i8 = q_blocked.data();
-          plain.scales = blk.scales = scales.data();
-        }
-        const in::FoldedFn fn = int8 ? set->folded_i8 : set->folded_f32;
-        const in::FoldedFn fn_blocked = int8 ? set->folded_i8_blocked : set->folded_f32_blocked;
-        std::vector<float> y3(3 * size_t{cout}), y2(2 * size_t{cout}), y1(cout), yb(3 * size_t{cout});
-        fn(plain, 3, x.data(), stride, y3.data(), cout);
-        fn(plain, 2, x.data() + stride, stride, y2.data(), cout);
-        fn(plain, 1, x.data() + 2 * stride, stride, y1.data(), cout);
-        fn_blocked(blk, 3, x.data(), stride, yb.data(), cout);
-        CHECK(std::memcmp(y3.data(), yb.data(), y3.size() * sizeof(float)) == 0);
-        CHECK(std::memcmp(y3.data() + cout, y2.data(), cout * sizeof(float)) == 0);
-        CHECK(std::memcmp(y3.data() + 2 * cout, y2.data() + cout, cout * sizeof(float)) == 0);
-        CHECK(std::memcmp(y3.data() + 2 * cout, y1.data(), cout * sizeof(float)) == 0);
-        // A batch of 6 (four vehicles at once, then a pair): each vehicle as alone.
-        std::vector<float> y6(6 * size_t{cout}), alone(cout);
-        fn(plain, 6, x.data(), stride, y6.data(), cout);
-        for (uint32_t b = 0; b < 6; ++b) {
-          fn(plain, 1, x.data() + b * stride, stride, alone.data(), cout);
-          CHECK(std::memcmp(y6.data() + b * cout, alone.data(), cout * sizeof(float)) == 0);
-        }
-        fn_blocked(blk, 6, x.data(), stride, y6.data(), cout);
-        CHECK(std::memcmp(y6.data(), y3.data(), 3 * cout * sizeof(float)) == 0);
-        double worst = 0;
-        for (uint32_t b = 0; b < 3; ++b) {
-          for (uint32_t c = 0; c < cout; ++c) {
-            double m = -1e300;
-            for (int64_t t = 0; t < sh.steps; ++t) {
-              const uint32_t k = sh.kos[size_t(t)];
-              double acc = 0;
-              for (int64_t d = 0; d < sh.window; ++d) {
-                const int64_t u = t - sh.left + d;
-                if (u < 0 || u >= sh.steps) continue;
-                for (uint32_t i = 0; i < sh.cin; ++i) {
-                  const size_t at = ((k * sh.window + size_t(d)) * sh.cin + i) * cout + c;
-                  acc += (int8 ? double(q[at]) : double(w[at])) * x[b * stride + size_t(u) * sh.cin + i];
-                }
-              }
-              m = std::max(m, bias[k * cout + c] + (int8 ? double(scales[k * cout + c]) * acc : acc));
-            }
-            worst = std::max(worst, std::abs(m - y3[b * cout + c]));
+      for (const in::KernelSet* set : Sets()) {
+        for (const bool int8 : {false, true}) {
+          CAPTURE(set->name);
+          CAPTURE(int8);
+          in::FoldedParams plain{sh.steps, sh.cin,      cout, sh.window, sh.left, sh.kos.data(),
+                                 w.data(), nullptr,     nullptr, nullptr, bias.data(), nk, in::WeightLayout::kPlain};
+          in::FoldedParams blk = plain;
+          blk.kernels = blocked.data();
+          blk.layout = in::WeightLayout::kBlocked16;
+          if (int8) {
+            plain.kernels = blk.kernels = nullptr;
+            plain.kernels_i8 = q.data();
+            blk.kernels_i8 = q_blocked.data();
+            plain.scales = blk.scales = scales.data();
           }
+          const in::FoldedFn fn = int8 ? set->folded_i8 : set->folded_f32;
+          const in::FoldedFn fn_blocked = int8 ? set->folded_i8_blocked : set->folded_f32_blocked;
+          std::vector<float> y3(3 * size_t{cout}), y2(2 * size_t{cout}), y1(cout), yb(3 * size_t{cout});
+          fn(plain, 3, x.data(), stride, y3.data(), cout);
+          fn(plain, 2, x.data() + stride, stride, y2.data(), cout);
+          fn(plain, 1, x.data() + 2 * stride, stride, y1.data(), cout);
+          fn_blocked(blk, 3, x.data(), stride, yb.data(), cout);
+          CHECK(std::memcmp(y3.data(), yb.data(), y3.size() * sizeof(float)) == 0);
+          CHECK(std::memcmp(y3.data() + cout, y2.data(), cout * sizeof(float)) == 0);
+          CHECK(std::memcmp(y3.data() + 2 * cout, y2.data() + cout, cout * sizeof(float)) == 0);
+          CHECK(std::memcmp(y3.data() + 2 * cout, y1.data(), cout * sizeof(float)) == 0);
+          // A batch of 6 (four vehicles at once, then a pair): each vehicle as alone.
+          std::vector<float> y6(6 * size_t{cout}), alone(cout);
+          fn(plain, 6, x.data(), stride, y6.data(), cout);
+          for (uint32_t b = 0; b < 6; ++b) {
+            fn(plain, 1, x.data() + b * stride, stride, alone.data(), cout);
+            CHECK(std::memcmp(y6.data() + b * cout, alone.data(), cout * sizeof(float)) == 0);
+          }
+          fn_blocked(blk, 6, x.data(), stride, y6.data(), cout);
+          CHECK(std::memcmp(y6.data(), y3.data(), 3 * cout * sizeof(float)) == 0);
+          double worst = 0;
+          for (uint32_t b = 0; b < 3; ++b) {
+            for (uint32_t c = 0; c < cout; ++c) {
+              double m = -1e300;
+              for (int64_t t = 0; t < sh.steps; ++t) {
+                const uint32_t k = sh.kos[size_t(t)];
+                double acc = 0;
+                for (int64_t d = 0; d < sh.window; ++d) {
+                  const int64_t u = t - sh.left + d;
+                  if (u < 0 || u >= sh.steps) continue;
+                  for (uint32_t i = 0; i < sh.cin; ++i) {
+                    const size_t at = ((k * sh.window + size_t(d)) * sh.cin + i) * cout + c;
+                    acc += (int8 ? double(q[at]) : double(w[at])) * x[b * stride + size_t(u) * sh.cin + i];
+                  }
+                }
+                m = std::max(m, bias[k * cout + c] + (int8 ? double(scales[k * cout + c]) * acc : acc));
+              }
+              worst = std::max(worst, std::abs(m - y3[b * cout + c]));
+            }
+          }
+          CHECK(worst < kTol);
         }
-        CHECK(worst < kTol);
       }
     }
   }
