@@ -232,7 +232,10 @@ void MutateFolded(Rng& r, fs::ModelT& m) {
                // scales' count off by one, or scales beside another weight type
       if (f->weight_type != fs::WeightType::Int8 && f->kernels.size() <= (size_t{1} << 16)) {
         f->kernels_i8.clear();
-        for (float w : f->kernels) f->kernels_i8.push_back(static_cast<int8_t>(w > 1.0f ? 127 : w < -1.0f ? -127 : w * 127.0f));
+        for (float w : f->kernels) {  // the mutants' weights may be NaN or infinite (then q = 0 or +-127)
+          const float q = std::isnan(w) ? 0.0f : std::max(-127.0f, std::min(127.0f, w * 127.0f));
+          f->kernels_i8.push_back(static_cast<int8_t>(q));
+        }
         f->kernels.clear();
         f->kernels_f16.clear();
         f->kernel_scales.assign(f->bias.size(), 1.0f / 127.0f);

@@ -100,12 +100,13 @@ struct FoldOrder {
 template <typename Wt>
 constexpr bool kPrefetchEdges = !kQuantisedWeights<Wt>;
 
-// acc[q][v] = bias + the sums of P positions t0 .. t0+P-1 that share kernel k and tap range
-// [d0, d0 + n): x points at position t0's first tap input, row at its first weight row (k, d0, 0).
-// Each position's sum runs tap by tap, channel by channel, as for one position alone.
+// acc[q][v] = bias + the sums (int8: bias + scale x the sums) of P positions t0 .. t0+P-1 that
+// share kernel k and tap range [d0, d0 + n): x points at position t0's first tap input, row at its
+// first weight row (k, d0, 0). Each position's sum runs tap by tap, channel by channel, as for one
+// position alone.
 template <int NV, int P, int CIN, typename Wt>
-TRAJCAST_ALWAYS_INLINE void GroupSums(const FoldedParams& p, const Wt* const* wc, size_t stride, size_t row, int64_t n, size_t cin_rt,
-                      const float* x, size_t off, V (&acc)[P][NV]) {
+TRAJCAST_ALWAYS_INLINE void GroupSums(const FoldedParams& p, const Wt* const* wc, size_t stride, size_t row,
+                                      int64_t n, size_t cin_rt, const float* x, size_t off, V (&acc)[P][NV]) {
   const size_t cin = CIN > 0 ? size_t{CIN} : cin_rt;
   TRAJCAST_UNROLL
   for (int v = 0; v < NV; ++v) {
@@ -139,9 +140,10 @@ TRAJCAST_ALWAYS_INLINE void GroupSums(const FoldedParams& p, const Wt* const* wc
 // interleaved, 2 x NV independent chains instead of NV. pf (or null): prefetch rows pf_a and pf_b
 // onward, pf_rows of each, from the same channel columns (in-bounds rows only).
 template <int NV, int CIN, typename Wt>
-TRAJCAST_ALWAYS_INLINE void EdgePairSums(const FoldedParams& p, const Wt* const* wc, size_t stride, size_t row_a, size_t row_b,
-                         int64_t n, size_t cin_rt, const float* xa, const float* xb, size_t off_a, size_t off_b,
-                         V (&a)[NV], V (&b)[NV], const Wt* const* pf, size_t pf_a, size_t pf_b, size_t pf_rows) {
+TRAJCAST_ALWAYS_INLINE void EdgePairSums(const FoldedParams& p, const Wt* const* wc, size_t stride, size_t row_a,
+                                         size_t row_b, int64_t n, size_t cin_rt, const float* xa, const float* xb,
+                                         size_t off_a, size_t off_b, V (&a)[NV], V (&b)[NV], const Wt* const* pf,
+                                         size_t pf_a, size_t pf_b, size_t pf_rows) {
   const size_t cin = CIN > 0 ? size_t{CIN} : cin_rt;
   TRAJCAST_UNROLL
   for (int v = 0; v < NV; ++v) {
