@@ -95,8 +95,8 @@ struct FoldOrder {
 // kernel's) are prefetched non-temporally (locality 0), so they do not push the interior kernel and
 // the dense weights out of L2. Measured warm in bench/runtime on that Zen 5: fp32 median about 40 ->
 // 28 us against the same code without it; fp16 about 2 % faster. A plain prefetch (locality 3)
-// measured no faster. The int8 kernels (0.32 MB) stay in L2, and there the prefetches only take
-// load slots: the int8 op alone measured 12.9 us with them, 10.4 us without, so int8 skips them.
+// measured no faster. The int8 rows (0.35 MB read per forecast) stay in L2, where prefetches only
+// take load slots: the int8 op alone measured 12.9 us with them, 10.4 us without, so int8 skips them.
 template <typename Wt>
 constexpr bool kPrefetchEdges = !kQuantisedWeights<Wt>;
 
