@@ -32,7 +32,7 @@ int Report(const char* name, const std::vector<uint8_t>& bytes) {
   bool folded = false;
   for (const auto& n : spec.networks) {
     for (const auto& l : n.layers) {
-      weights += l.weights.size() + l.weights_f16.size() + l.weights_i8.size() + l.bias.size(), ++layers;
+      weights += l.weights.size() + l.weights_f16.size() + l.weights_i8.size() + l.weight_scales.size() + l.bias.size(), ++layers;
       folded = folded || l.kind == trajcast::formats::LayerKind::kFoldedConvPool;
     }
   }

@@ -198,7 +198,9 @@ bool InspectModel(const std::vector<uint8_t>& bytes, std::ostream& out) {
   for (size_t i = 0; i < spec.networks.size(); ++i) {
     const auto& net = spec.networks[i];
     size_t params = 0;
-    for (const auto& l : net.layers) params += l.weights.size() + l.weights_f16.size() + l.weights_i8.size() + l.bias.size();
+    for (const auto& l : net.layers) {
+      params += l.weights.size() + l.weights_f16.size() + l.weights_i8.size() + l.weight_scales.size() + l.bias.size();
+    }
     total += params;
     out << "network " << i << ": steps [" << net.first_step << ", " << net.first_step + net.output_steps << "), "
         << net.layers.size() << " layers, " << params << " parameters\n";

@@ -180,7 +180,10 @@ formats::ModelSpec BalanceInputChannels(const formats::ModelSpec& spec) {
       for (size_t c = 0; c < f.out; ++c, ++columns)
         for (size_t j = 0; j < J; ++j) {
           double mx = 0.0;
-          for (size_t d = 0; d < f.window; ++d) mx = std::max(mx, double(std::abs(f.weights[((k * f.window + d) * J + j) * f.out + c])));
+          for (size_t d = 0; d < f.window; ++d) {
+            const size_t at = formats::FoldedWeightIndex(f.weight_layout, K, f.window, J, f.out, k, d, j, c);
+            mx = std::max(mx, double(std::abs(f.weights[at])));
+          }
           m[j] += mx;
         }
   }
