@@ -81,6 +81,7 @@ json ReportJson(const SimResult& r, const Feed& feed, const ReportInputs& in) {
                    {"forecast_mode", r.batch ? "batch" : "single"}};
   j["kernel_path"] = r.kernel_path;
   j["network_form"] = r.model.folded ? "folded" : "layers";
+  j["weights"] = Forecaster::WeightTypeName(r.model.weights);
   j["arena"] = {{"bytes", r.arena_bytes}, {"required_bytes", r.arena_required_bytes},
                 {"used_bytes", r.arena_used_bytes}};
   j["heap"] = {{"allocations_after_init", r.heap_allocations_after_init},

@@ -19,11 +19,11 @@ enum class LayerKind { kConv1D, kDense, kGlobalMaxPool1D, kFoldedConvPool };
 
 // The schema (schemas/trajcast_model.fbs) is the one source of these values: Activation mirrors
 // schema::Activation and trajcast::Strategy (runtime/include/trajcast/forecaster.h) mirrors
-// schema::Strategy (likewise WeightType and ResidualBase), each checked by static_asserts where the schema is compiled in
-// (model_file.cc here, model_check.cc in the runtime). Every other layer uses these two enums and
+// schema::Strategy (likewise trajcast::WeightType, and ResidualBase here), each checked by static_asserts where the
+// schema is compiled in (model_file.cc here, model_check.cc in the runtime). Every other layer uses these enums and
 // the names below; none declares its own.
 enum class Activation : uint8_t { kLinear = 0, kRelu = 1 };
-enum class WeightType : uint8_t { kFloat32 = 0, kFloat16 = 1, kInt8 = 2 };  // kInt8: schema 1.4
+using WeightType = ::trajcast::WeightType;  // the runtime's (ModelInfo::weights); kInt8: schema 1.4
 enum class WeightLayout : uint8_t { kPlain = 0, kBlocked16 = 1 };  // schema 1.2
 enum class ResidualBase : uint8_t { kNone = 0, kConstantVelocity = 1 };
 enum class InputFeature : uint8_t { kX = 0, kY = 1, kBoxWidth = 2, kBoxHeight = 3 };  // schema 1.3

@@ -18,6 +18,9 @@ static_assert(static_cast<int>(Status::kArenaTooSmall) == TC_ARENA_TOO_SMALL, "s
 static_assert(static_cast<int>(Status::kKernelUnavailable) == TC_KERNEL_UNAVAILABLE, "status values");
 static_assert(static_cast<int>(Status::kBoxRequired) == TC_BOX_REQUIRED, "status values");
 static_assert(static_cast<int>(trajcast::KernelPath::kNeon) == TC_KERNELS_NEON, "kernel path values");
+static_assert(static_cast<int>(trajcast::WeightType::kInt8) == TC_WEIGHTS_INT8 &&
+                  static_cast<int>(trajcast::WeightType::kFloat16) == TC_WEIGHTS_FP16,
+              "weight type values");
 // tc_forecast_all hands the caller's entries to ForecastAll: the two structs must coincide.
 static_assert(sizeof(tc_forecast_entry) == sizeof(trajcast::ForecastEntry), "entry layout");
 static_assert(sizeof(tc_status) == sizeof(Status), "entry layout");
@@ -76,6 +79,7 @@ tc_status tc_model_info_get(const tc_forecaster* fc, tc_model_info* info) {
   info->folded = m.folded ? 1u : 0u;
   info->batch_capacity = m.batch_capacity;
   info->input_channels = m.input_channels;
+  info->weights = static_cast<uint32_t>(m.weights);
   return TC_OK;
 }
 

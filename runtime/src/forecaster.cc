@@ -110,6 +110,15 @@ const char* Forecaster::KernelPathName(KernelPath path) {
   return "?";
 }
 
+const char* Forecaster::WeightTypeName(WeightType type) {
+  switch (type) {
+    case WeightType::kFloat32: return "fp32";
+    case WeightType::kFloat16: return "fp16";
+    case WeightType::kInt8: return "int8";
+  }
+  return "?";
+}
+
 const char* Forecaster::kernel_path_name() const { return plan_ == nullptr ? "none" : plan_->kernels->name; }
 
 Status Forecaster::RequiredArenaBytes(const uint8_t* model, size_t model_size, uint32_t max_vehicles,

@@ -27,6 +27,11 @@ static_assert(static_cast<int>(WeightLayout::kPlain) == static_cast<int>(s::Weig
                   static_cast<int>(WeightLayout::kBlocked16) == static_cast<int>(s::WeightLayout::Blocked16) &&
                   s::WeightLayout::MAX == s::WeightLayout::Blocked16,
               "internal::WeightLayout mirrors schema::WeightLayout");
+static_assert(static_cast<int>(WeightType::kFloat32) == static_cast<int>(s::WeightType::Float32) &&
+                  static_cast<int>(WeightType::kFloat16) == static_cast<int>(s::WeightType::Float16) &&
+                  static_cast<int>(WeightType::kInt8) == static_cast<int>(s::WeightType::Int8) &&
+                  s::WeightType::MAX == s::WeightType::Int8,
+              "trajcast::WeightType mirrors schema::WeightType");
 using FloatVector = ::flatbuffers::Vector<float>;
 
 bool AllFinite(const FloatVector* v) {
@@ -314,6 +319,7 @@ void BuildPlan(const uint8_t* model, const ModelSizes& sizes, Plan* plan, Networ
   plan->info.folded = sizes.all_folded;
   plan->info.batch_capacity = sizes.batch;
   plan->info.input_channels = sizes.input_channels;
+  plan->info.weights = WeightType::kFloat32;  // lowered below by any fp16 or int8 folded op
   plan->input_channels = sizes.input_channels;
 
   const s::Normalization* norm = m->normalization();
@@ -370,6 +376,9 @@ void BuildPlan(const uint8_t* model, const ModelSizes& sizes, Plan* plan, Networ
         lp.bias = f->bias()->data();
         lp.num_kernels = f->bias()->size() / lp.out;
         lp.layout = static_cast<WeightLayout>(f->weight_layout());
+        // Int8 < Float16 < Float32 in precision; the enum values run the other way.
+        const auto type = static_cast<WeightType>(f->weight_type());
+        if (static_cast<uint8_t>(type) > static_cast<uint8_t>(plan->info.weights)) plan->info.weights = type;
         lp.multiply_adds = PrepareFolded(m->alpha(), lp.in, lp.out, lp.window, lp.window_left).multiply_adds;
       } else {
         lp.kind = OpKind::kGlobalMaxPool1D;

@@ -86,6 +86,7 @@ TEST_SUITE("firmware_sim.cli") {
     CHECK(j["heap_allocations_after_init"] == 0);
     CHECK(j["heap"]["counter_verified"] == true);
     CHECK(j["arena_bytes"].get<uint64_t>() > 0);
+    CHECK(j["weights"] == "fp32");  // a layer-form model
     CHECK(j["ade"].is_number());
     CHECK(j["faults"]["injected"]["burst_vehicles"] == 3);
     CHECK(j["vehicles"].size() == 6);

@@ -132,6 +132,7 @@ TEST_SUITE("runtime.folded") {
       CAPTURE(Forecaster::KernelPathName(path));
       Rig rig(folded, 1, path);
       CHECK(rig.f.info().folded);
+      CHECK(rig.f.info().weights == trajcast::WeightType::kFloat32);
       CHECK(std::string(rig.f.kernel_path_name()) == Forecaster::KernelPathName(path));
       double err = 0;
       for (size_t i = 0; i < pasts.size(); ++i) err = std::max(err, MaxAbs(rig.Run(pasts[i]), refs[i]));
@@ -188,6 +189,8 @@ TEST_SUITE("runtime.folded") {
     for (KernelPath path : KernelPaths()) {
       CAPTURE(Forecaster::KernelPathName(path));
       Rig rig(half, 1, path);
+      CHECK(rig.f.info().weights == trajcast::WeightType::kFloat16);
+      CHECK(std::string(Forecaster::WeightTypeName(rig.f.info().weights)) == "fp16");
       const auto out = rig.Run(past);
       double scale = 0;
       for (double v : ref) scale = std::max(scale, std::abs(v));
@@ -326,6 +329,7 @@ TEST_SUITE("runtime.folded") {
       REQUIRE(tc_model_info_get(&cfc, &info) == TC_OK);
       CHECK(info.folded == 1u);
       CHECK(info.batch_capacity == 16u);
+      CHECK(info.weights == uint32_t{TC_WEIGHTS_FP32});
     }
   }
 
@@ -435,6 +439,7 @@ TEST_SUITE("runtime.folded") {
       FoldOptions plain_o = o;
       plain_o.layout = WeightLayout::kPlain;
       Rig rig(q, 1, path), plain(FoldModel(spec, plain_o), 1, path);
+      CHECK(rig.f.info().weights == trajcast::WeightType::kInt8);
       const auto out = rig.Run(past);
       CHECK(out == plain.Run(past));  // the layouts give the same bits
       MESSAGE(std::string(Forecaster::KernelPathName(path)) << " int8: max abs error " << MaxAbs(out, ref)

@@ -39,6 +39,11 @@ enum class Strategy : uint8_t { kJoint = 0, kIndependent = 1, kIterative = 2 };
 // carries and this CPU runs, or the one fixed at build time (CMake TRAJCAST_RUNTIME_KERNELS).
 enum class KernelPath : uint8_t { kAuto = 0, kScalar = 1, kAvx2 = 2, kAvx512 = 3, kNeon = 4 };
 
+// How a model's weights are stored (same values as the schema's WeightType and tc_weight_type).
+// Layer-form networks are always fp32; a folded network is fp32, fp16 (schema 1.1) or int8 with one
+// scale per kernel and output channel (schema 1.4), as chosen at export (--weights).
+enum class WeightType : uint8_t { kFloat32 = 0, kFloat16 = 1, kInt8 = 2 };
+
 // Version of the model schema this runtime reads (schemas/trajcast_model.fbs). Minor 1 added the
 // folded network form (FoldedConvPool) and the constant-velocity residual base; minor 2 the
 // folded kernels' blocked layout (FoldedConvPool.weight_layout); minor 3 box inputs
@@ -67,6 +72,7 @@ struct ModelInfo {
   bool folded = false;               // every network is in the folded form (schema 1.1)
   uint32_t batch_capacity = 1;       // vehicles ForecastAll runs together per network call
   uint32_t input_channels = 2;       // per observed step: 2 = (x, y), 4 = (x, y, w, h) (ObserveBox)
+  WeightType weights = WeightType::kFloat32;  // the least precise weights of any network
 };
 
 // Work done by the last Forecast (all vehicles for ForecastAll), taken from the plan Init made
@@ -110,6 +116,8 @@ class Forecaster {
   static bool KernelPathAvailable(KernelPath path);
   // "scalar", "avx2", "avx512", "neon"; "auto" for kAuto.
   static const char* KernelPathName(KernelPath path);
+  // "fp32", "fp16", "int8".
+  static const char* WeightTypeName(WeightType type);
 
   bool initialized() const { return plan_ != nullptr; }
   // The path Init chose (never kAuto once initialised), and its name ("none" before Init).

@@ -74,6 +74,14 @@ typedef enum tc_kernels {
   TC_KERNELS_NEON = 4
 } tc_kernels;
 
+/* How the weights are stored (same values as trajcast::WeightType): layer-form networks are fp32;
+ * a folded network may be fp16 or int8 with per-channel scales, chosen at export. */
+typedef enum tc_weight_type {
+  TC_WEIGHTS_FP32 = 0,
+  TC_WEIGHTS_FP16 = 1,
+  TC_WEIGHTS_INT8 = 2
+} tc_weight_type;
+
 typedef enum tc_strategy {
   TC_STRATEGY_JOINT = 0,
   TC_STRATEGY_INDEPENDENT = 1,
@@ -103,6 +111,7 @@ typedef struct tc_model_info {
   uint32_t folded;          /* 1 when every network is in the folded form (schema 1.1) */
   uint32_t batch_capacity;  /* vehicles run together per network call by tc_forecast_all */
   uint32_t input_channels;  /* 2: (x, y); 4: (x, y, box w, h), observe with tc_observe_box (schema 1.3) */
+  uint32_t weights;         /* a tc_weight_type: the least precise weights of any network */
 } tc_model_info;
 
 /* Work done by the last forecast; it depends on the model only, never on the values. */
