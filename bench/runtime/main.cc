@@ -270,6 +270,40 @@ Stats JitterFloor(double median_us, int samples) {
   return Summarise(t);
 }
 
+// How often, and for how long, this thread stops running although it never yields: a loop that
+// only reads the clock for `seconds`, counting gaps of more than 5 us between reads (interrupts,
+// the hypervisor taking the vCPU). A run of T us meets one with probability about rate x T, and is
+// over 1.5 x its median when the gap is longer than T / 2: the p99 target needs rate x T < 1 %.
+struct Stalls {
+  double per_second = 0, median_us = 0, p90_us = 0;
+};
+
+Stalls MeasureStalls(double seconds) {
+  std::vector<double> gaps;
+  const auto start = Clock::now();
+  auto prev = start;
+  const auto end = start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
+  while (prev < end) {
+    const auto now = Clock::now();
+    const double us = std::chrono::duration<double, std::micro>(now - prev).count();
+    if (us > 5) gaps.push_back(us);
+    prev = now;
+  }
+  Stalls st;
+  st.per_second = static_cast<double>(gaps.size()) / seconds;
+  if (!gaps.empty()) {
+    std::sort(gaps.begin(), gaps.end());
+    st.median_us = gaps[gaps.size() / 2];
+    st.p90_us = gaps[gaps.size() * 9 / 10];
+  }
+  return st;
+}
+
+std::string Describe(const Stalls& st) {
+  return Fmt("%.0f stalls/s", st.per_second) + " of median " + Fmt("%.1f us", st.median_us) + " (p90 " +
+         Fmt("%.1f us", st.p90_us) + "; gaps > 5 us in a loop that only reads the clock)";
+}
+
 struct Target {
   std::string name;
   uint32_t kernel;
@@ -326,6 +360,8 @@ int Main(int argc, char** argv) {
   if (std::ifstream la("/proc/loadavg"); la >> load1, load1 > sysconf(_SC_NPROCESSORS_ONLN))
     head << "WARNING: load " << load1 << " > " << sysconf(_SC_NPROCESSORS_ONLN)
          << " cores: wall times include preemption (compare 'cpu med', or run with --clock cpu)\n";
+  const Stalls stalls_before = MeasureStalls(1.0);
+  head << "stalls: " << Describe(stalls_before) << "\n";
   std::fputs(head.str().c_str(), stdout);
   std::fflush(stdout);
 
@@ -489,6 +525,7 @@ int Main(int argc, char** argv) {
     return nullptr;
   };
   std::vector<Target> targets;
+  const Stalls stalls_after = MeasureStalls(1.0);
   for (uint32_t k : opt.kernels) {
     const std::string note = k == 3 ? "" : " (kernel 5: not one of the issue's targets)";
     auto speedup = [&](const char* name, const char* key, double need) {
@@ -558,7 +595,10 @@ int Main(int argc, char** argv) {
                    std::to_string(worst->vehicles) + " veh, " + Fmt("%.2f%%", 100 * worst->stats.slow) +
                    " of runs over 1.5 x median); machine floor at that median: " +
                    Fmt("%.2f", floor.median > 0 ? floor.p99 / floor.median : 0) + " (a plain scalar loop of the same " +
-                   "length, wall clock, " + Fmt("%.2f%%", 100 * floor.slow) + " of its runs over 1.5 x median)";
+                   "length, wall clock, " + Fmt("%.2f%%", 100 * floor.slow) + " of its runs over 1.5 x median); " +
+                   "stalls at the end of the run: " + Describe(stalls_after) + ", so about " +
+                   Fmt("%.2f%%", 100 * stalls_after.per_second * worst->stats.median * 1e-6) + " of runs of " +
+                   Fmt("%.1f us", worst->stats.median) + " meet one";
         t.result = x <= 1.5 ? "PASS" : "FAIL";
       } else {
         t.detail = "not measured";
@@ -586,6 +626,10 @@ int Main(int argc, char** argv) {
     js << "{\n  \"date_utc\": " << JsonString(UtcNow()) << ",\n  \"cpu\": " << JsonString(CpuModel())
        << ",\n  \"uptime\": " << JsonString(Command("uptime")) << ",\n  \"placement\": " << JsonString(placement) << ",\n  \"threads\": 1,\n  \"rounds\": " << opt.rounds
        << ",\n  \"clock\": " << (opt.cpu_clock ? "\"cpu\"" : "\"wall\"") << ",\n  \"seconds_per_row\": " << opt.seconds << ",\n  \"evict_mb\": " << opt.evict_mb
+       << ",\n  \"stalls\": {\"before\": {\"per_second\": " << stalls_before.per_second << ", \"median_us\": "
+       << stalls_before.median_us << ", \"p90_us\": " << stalls_before.p90_us << "}, \"after\": {\"per_second\": "
+       << stalls_after.per_second << ", \"median_us\": " << stalls_after.median_us << ", \"p90_us\": " << stalls_after.p90_us
+       << "}}"
        << ",\n  \"multiply_adds_per_vehicle\": {\"k3\": " << paper.MultiplyAdds()
        << ", \"k5\": " << PaperModel(5, Act::kLinear, kWeightSeed).MultiplyAdds() << "},\n  \"rows\": [\n";
     for (size_t i = 0; i < rows.size(); ++i) {
