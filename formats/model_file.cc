@@ -83,10 +83,19 @@ std::vector<uint8_t> Serialize(const ModelSpec& spec, uint64_t scratch_bytes) {
           layers.push_back(s::CreateLayer(b, s::LayerOp::Conv1D, op.Union()));
           break;
         }
-        case LayerKind::kDense: {
-          auto w = b.CreateVector(l.weights);
+        case LayerKind::kDense: {  // float32 weights, or binary16 (schema 1.5)
+          if (l.weight_type != WeightType::kFloat32 && l.weight_type != WeightType::kFloat16)
+            throw std::runtime_error("a Dense layer holds float32 or float16 weights only");
+          const bool half = l.weight_type == WeightType::kFloat16;
+          fb::Offset<fb::Vector<float>> w;
+          fb::Offset<fb::Vector<uint16_t>> w16;
+          if (half) {
+            w16 = b.CreateVector(l.weights_f16);
+          } else {
+            w = b.CreateVector(l.weights);
+          }
           auto bias = b.CreateVector(l.bias);
-          auto op = s::CreateDense(b, l.in, l.out, act, w, bias);
+          auto op = s::CreateDense(b, l.in, l.out, act, w, bias, static_cast<s::WeightType>(l.weight_type), w16);
           layers.push_back(s::CreateLayer(b, s::LayerOp::Dense, op.Union()));
           break;
         }
@@ -203,7 +212,14 @@ ModelSpec ParseModelFile(const std::vector<uint8_t>& bytes) {
             ls.in = d->in_features();
             ls.out = d->out_features();
             ls.activation = static_cast<Activation>(d->activation());
+            ls.weight_type = static_cast<WeightType>(d->weight_type());
+            if (ls.weight_type != WeightType::kFloat32 && ls.weight_type != WeightType::kFloat16)
+              throw std::runtime_error("model file's Dense has a weight_type other than float32 or float16");
+            if ((d->weights() != nullptr) == (d->weights_f16() != nullptr) ||
+                (d->weights_f16() != nullptr) != (ls.weight_type == WeightType::kFloat16))
+              throw std::runtime_error("model file's Dense must hold exactly the weight vector its weight_type names");
             ls.weights = Floats(d->weights());
+            if (d->weights_f16()) ls.weights_f16.assign(d->weights_f16()->begin(), d->weights_f16()->end());
             ls.bias = Floats(d->bias());
           } else if (l->op_as_GlobalMaxPool1D()) {
             ls.kind = LayerKind::kGlobalMaxPool1D;

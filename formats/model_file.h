@@ -43,11 +43,12 @@ struct LayerSpec {
   std::vector<float> weights;  // Conv1D [out][kernel][in]; Dense [out][in];
                                // FoldedConvPool (Float32) [num_kernels][window][in][out]
   std::vector<float> bias;     // [out]; FoldedConvPool [num_kernels][out]
+  // FoldedConvPool and (schema 1.5, Float32 or Float16 only) Dense: how the weights are stored.
+  WeightType weight_type = WeightType::kFloat32;
+  std::vector<uint16_t> weights_f16;     // Float16: same layout as weights, binary16 bits
   // FoldedConvPool only (schema 1.1; see schemas/trajcast_model.fbs):
   uint32_t steps = 0, window = 0, window_left = 0;
   std::vector<uint32_t> kernel_of_step;  // [steps]
-  WeightType weight_type = WeightType::kFloat32;
-  std::vector<uint16_t> weights_f16;     // Float16: same layout as weights, binary16 bits
   std::vector<int8_t> weights_i8;        // Int8 (1.4): same layout, q in [-127, 127]; weight = q * scale
   std::vector<float> weight_scales;      // Int8 (1.4): [num_kernels][out], the scale of each (k, c)
   // Schema 1.2 (Conv1D and FoldedConvPool): the order of weights / weights_f16 / weights_i8. Blocked16 is

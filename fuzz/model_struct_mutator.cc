@@ -261,8 +261,58 @@ void MutateFolded(Rng& r, fs::ModelT& m) {
   }
 }
 
+// Schema 1.5: a Dense's weight type (binary16 weights): converted consistently either way, the
+// type switched alone, an undefined type (Int8 and beyond), both vectors present, an odd half, the
+// half vector's length off by one.
+void MutateDenseWeights(Rng& r, fs::ModelT& m) {
+  fs::LayerT* l = PickLayer(r, m);
+  fs::DenseT* d = l ? l->op.AsDense() : nullptr;
+  if (!d) return;
+  auto& h = d->weights_f16;
+  switch (r.Below(6)) {
+    case 0:
+      if (d->weight_type == fs::WeightType::Float32) {
+        h.clear();
+        for (float w : d->weights) h.push_back(trajcast::exporter::FloatToHalf(w));
+        d->weights.clear();
+        d->weight_type = fs::WeightType::Float16;
+      } else {
+        for (uint16_t x : h) d->weights.push_back(static_cast<float>(x & 0x3FF) / 1024.0f);
+        h.clear();
+        d->weight_type = fs::WeightType::Float32;
+      }
+      break;
+    case 1: d->weight_type = d->weight_type == fs::WeightType::Float32 ? fs::WeightType::Float16 : fs::WeightType::Float32; break;
+    case 2: {
+      const int8_t odd[] = {2, 3, 0x7F, -1, -128};
+      d->weight_type = static_cast<fs::WeightType>(odd[r.Below(5)]);
+      break;
+    }
+    case 3:
+      if (h.empty()) {
+        h.assign(d->weights.size(), 0x3C00);
+      } else {
+        d->weights.assign(h.size(), 0.25f);
+      }
+      break;
+    case 4:
+      if (!h.empty()) {
+        const uint16_t odd[] = {0x7E00, 0xFE00, 0x7C00, 0xFC00, 0x0001, 0x7BFF, 0x8000};
+        h[r.Below(static_cast<uint32_t>(h.size()))] = odd[r.Below(7)];
+      }
+      break;
+    case 5:
+      if (r.OneIn(2) && !h.empty()) {
+        h.pop_back();
+      } else {
+        h.push_back(0x3C00);
+      }
+      break;
+  }
+}
+
 void MutateOnce(Rng& r, fs::ModelT& m) {
-  switch (r.Below(20)) {
+  switch (r.Below(21)) {
     case 0:
       m.schema_major = static_cast<uint16_t>(r.OneIn(2) ? r.Below(3) : r.Raw());
       m.schema_minor = static_cast<uint16_t>(r.Raw());
@@ -365,6 +415,7 @@ void MutateOnce(Rng& r, fs::ModelT& m) {
     }
     case 18:
     case 19: MutateFolded(r, m); break;
+    case 20: MutateDenseWeights(r, m); break;
     case 11: {  // NaN / inf / huge / denormal weights
       fs::LayerT* l = PickLayer(r, m);
       if (!l) break;

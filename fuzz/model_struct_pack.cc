@@ -163,7 +163,10 @@ class Packer {
         if (const fs::DenseT* d = l.op.AsDense()) {
           const auto w = Vec(d->weights);
           const auto bias = Vec(d->bias);
-          value = fs::CreateDense(b_, d->in_features, d->out_features, d->activation, w, bias).Union();
+          // Schema 1.5, only when present: files without it keep every later vector's twist index.
+          const auto w16 = d->weights_f16.empty() ? fb::Offset<fb::Vector<uint16_t>>() : Vec(d->weights_f16);
+          value = fs::CreateDense(b_, d->in_features, d->out_features, d->activation, w, bias, d->weight_type, w16)
+                      .Union();
         }
         break;
       case fs::LayerOp::GlobalMaxPool1D:
@@ -279,6 +282,7 @@ struct Walker {
             Table(d);
             Vec(d->weights());
             Vec(d->bias());
+            Vec(d->weights_f16());
           } else if (const auto* g = l->op_as_GlobalMaxPool1D()) {
             Table(g);
           } else if (const auto* f = l->op_as_FoldedConvPool()) {

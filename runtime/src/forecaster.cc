@@ -32,7 +32,7 @@ const float* RunNetwork(const Plan& plan, const NetworkPlan& net, uint32_t batch
         break;
       }
       case OpKind::kDense: {
-        const internal::DenseParams p{l.in, l.out, l.activation, l.weights, l.bias};
+        const internal::DenseParams p{l.in, l.out, l.activation, l.weights, l.bias, l.weights_f16};
         l.dense(p, batch, cur, stride, next, stride);
         break;
       }

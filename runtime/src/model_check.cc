@@ -145,6 +145,23 @@ Status CheckFolded(const s::FoldedConvPool* f, uint32_t alpha, uint32_t channels
   }
 }
 
+// Exactly the weight vector weight_type names: float32 weights, or (schema 1.5) binary16.
+Status CheckDenseWeights(const s::Dense* d, uint64_t count) {
+  switch (d->weight_type()) {
+    case s::WeightType::Float32:
+      if (d->weights_f16() != nullptr) return Status::kModelBadShape;
+      return CheckWeights(d->weights(), d->bias(), count, d->out_features());
+    case s::WeightType::Float16: {
+      const auto* w = d->weights_f16();
+      if (w == nullptr || d->weights() != nullptr || d->bias() == nullptr) return Status::kModelBadShape;
+      if (w->size() != count || d->bias()->size() != d->out_features()) return Status::kModelBadShape;
+      return AllFiniteHalf(w) && AllFinite(d->bias()) ? Status::kOk : Status::kModelNonFinite;
+    }
+    default:  // Int8 is not defined for Dense; anything else is from a newer schema
+      return Status::kModelUnsupported;
+  }
+}
+
 Status CheckActivation(s::Activation a) {
   return (a == s::Activation::Linear || a == s::Activation::Relu) ? Status::kOk : Status::kModelUnsupported;
 }
@@ -200,7 +217,7 @@ Status CheckNetwork(const s::Network* net, uint32_t alpha, uint32_t channels, si
         if (d->out_features() > kMaxChannels) return Status::kModelTooLarge;
         TRAJCAST_RETURN_IF_ERROR(CheckActivation(d->activation()));
         const uint64_t count = static_cast<uint64_t>(d->out_features()) * d->in_features();
-        TRAJCAST_RETURN_IF_ERROR(CheckWeights(d->weights(), d->bias(), count, d->out_features()));
+        TRAJCAST_RETURN_IF_ERROR(CheckDenseWeights(d, count));
         width = d->out_features();
         const size_t floats = PrepareDense(d->in_features(), width).output_floats;
         if (floats > largest) largest = floats;
@@ -307,6 +324,14 @@ Status CheckModel(const uint8_t* model, size_t model_size, ModelSizes* sizes) {
   return Status::kOk;
 }
 
+namespace {
+// ModelInfo::weights is the least precise type of any op: Int8 < Float16 < Float32 in precision,
+// the enum values run the other way.
+void LowerWeights(WeightType type, ModelInfo* info) {
+  if (static_cast<uint8_t>(type) > static_cast<uint8_t>(info->weights)) info->weights = type;
+}
+}  // namespace
+
 void BuildPlan(const uint8_t* model, const ModelSizes& sizes, Plan* plan, NetworkPlan* networks,
                LayerPlan* layers) {
   const s::Model* m = s::GetModel(model);
@@ -359,9 +384,11 @@ void BuildPlan(const uint8_t* model, const ModelSizes& sizes, Plan* plan, Networ
         lp.kind = OpKind::kDense;
         lp.in = d->in_features();
         lp.out = d->out_features();
-        lp.weights = d->weights()->data();
+        lp.weights = d->weights() ? d->weights()->data() : nullptr;
+        lp.weights_f16 = d->weights_f16() ? d->weights_f16()->data() : nullptr;  // schema 1.5
         lp.bias = d->bias()->data();
         lp.multiply_adds = PrepareDense(lp.in, lp.out).multiply_adds;
+        LowerWeights(static_cast<WeightType>(d->weight_type()), &plan->info);
       } else if (const auto* f = layer->op_as_FoldedConvPool()) {
         lp.kind = OpKind::kFoldedConvPool;
         lp.in = f->in_channels();
@@ -376,9 +403,7 @@ void BuildPlan(const uint8_t* model, const ModelSizes& sizes, Plan* plan, Networ
         lp.bias = f->bias()->data();
         lp.num_kernels = f->bias()->size() / lp.out;
         lp.layout = static_cast<WeightLayout>(f->weight_layout());
-        // Int8 < Float16 < Float32 in precision; the enum values run the other way.
-        const auto type = static_cast<WeightType>(f->weight_type());
-        if (static_cast<uint8_t>(type) > static_cast<uint8_t>(plan->info.weights)) plan->info.weights = type;
+        LowerWeights(static_cast<WeightType>(f->weight_type()), &plan->info);
         lp.multiply_adds = PrepareFolded(m->alpha(), lp.in, lp.out, lp.window, lp.window_left).multiply_adds;
       } else {
         lp.kind = OpKind::kGlobalMaxPool1D;

@@ -35,12 +35,12 @@ struct LayerPlan {
   uint32_t in;           // channels (Conv1D, pool, folded) or features (Dense)
   uint32_t out;
   uint32_t kernel_size;  // Conv1D only
-  const float* weights;  // in the model bytes; layout as in kernels.h (folded: Float32 files)
+  const float* weights;  // in the model bytes; layout as in kernels.h (folded, Dense: Float32 ops)
   const float* bias;
+  const uint16_t* weights_f16;  // FoldedConvPool and (schema 1.5) Dense: Float16 ops
   // FoldedConvPool only:
   uint32_t window, window_left;
   const uint32_t* kernel_of_step;
-  const uint16_t* weights_f16;  // Float16 files
   const int8_t* weights_i8;     // Int8 files (schema 1.4), with
   const float* scales;          //   [num_kernels][out] per-channel scales
   uint32_t num_kernels;

@@ -45,9 +45,11 @@ void BindKernels(const KernelSet& set, Plan* plan, LayerPlan* layers) {
           l.conv1d = (l.in * l.kernel_size >= set.vector_floats ? set : scalar).conv1d;
         }
         break;
-      case OpKind::kDense:
-        l.dense = (l.in >= set.vector_floats ? set : scalar).dense;
+      case OpKind::kDense: {
+        const KernelSet& from = l.in >= set.vector_floats ? set : scalar;
+        l.dense = l.weights_f16 != nullptr ? from.dense_f16 : from.dense;
         break;
+      }
       case OpKind::kGlobalMaxPool1D:
         l.global_max_pool = set.global_max_pool;
         break;

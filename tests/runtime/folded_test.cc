@@ -484,6 +484,56 @@ TEST_SUITE("runtime.folded") {
     CHECK(status(bad) == Status::kModelBadShape);
   }
 
+  TEST_CASE("binary16 dense weights (schema 1.5): reduced-precision folds store them, and a bad count, a non-finite half or a relabelled type is rejected") {
+    SmallModelOptions so;
+    so.activation = trajcast::formats::Activation::kLinear;
+    FoldOptions o;
+    o.weights = WeightType::kFloat16;
+    const ModelSpec good = FoldModel(SmallModel(so), o);
+    const auto& dense = good.networks[0].layers.back();
+    REQUIRE(dense.kind == LayerKind::kDense);
+    CHECK(dense.weight_type == WeightType::kFloat16);
+    CHECK(dense.weights.empty());
+    CHECK(dense.weights_f16.size() == size_t{dense.in} * dense.out);
+    o.reduced_dense = false;  // the kernels in fp16, the dense kept in fp32
+    CHECK(FoldModel(SmallModel(so), o).networks[0].layers.back().weight_type == WeightType::kFloat32);
+    CHECK(FoldModel(SmallModel(so)).networks[0].layers.back().weight_type == WeightType::kFloat32);  // fp32 fold
+    auto status = [](const ModelSpec& spec) {
+      AlignedBytes m(BuildModelFile(spec, 0));
+      size_t need = 0;
+      return Forecaster::RequiredArenaBytes(m.data(), m.size, 1, &need);
+    };
+    REQUIRE(status(good) == Status::kModelArenaMismatch);  // forced scratch 0; everything else is fine
+    ModelSpec bad = good;
+    bad.networks[0].layers.back().weights_f16.pop_back();
+    CHECK(status(bad) == Status::kModelBadShape);
+    bad = good;
+    bad.networks[0].layers.back().weights_f16[1] = 0x7E00;  // NaN
+    CHECK(status(bad) == Status::kModelNonFinite);
+    bad = good;
+    bad.networks[0].layers.back().weights_f16[2] = 0xFC00;  // -infinity
+    CHECK(status(bad) == Status::kModelNonFinite);
+    bad = good;  // relabelled fp32: the writer stores the (empty) float vector, Init refuses it
+    bad.networks[0].layers.back().weight_type = WeightType::kFloat32;
+    CHECK(status(bad) == Status::kModelBadShape);
+    bad = FoldModel(SmallModel(so));  // and an fp32 dense relabelled fp16
+    bad.networks[0].layers.back().weight_type = WeightType::kFloat16;
+    CHECK(status(bad) == Status::kModelBadShape);
+    bad = good;  // int8 is not defined for a Dense: the writer refuses it
+    bad.networks[0].layers.back().weight_type = WeightType::kInt8;
+    CHECK_THROWS(BuildModelFile(bad));
+    // The file reads back as written, and forecasts on every path as its own float64 reference.
+    const ModelSpec back = trajcast::formats::ParseModelFile(BuildModelFile(good));
+    CHECK(back.networks[0].layers.back().weights_f16 == dense.weights_f16);
+    const auto past = Past(good.alpha, 640, 360);
+    for (KernelPath path : KernelPaths()) {
+      CAPTURE(Forecaster::KernelPathName(path));
+      Rig rig(good, 1, path);
+      CHECK(rig.f.info().weights == trajcast::WeightType::kFloat16);
+      CHECK(MaxRel(rig.Run(past), RefForecast(good, past)) < 1e-5);
+    }
+  }
+
   TEST_CASE("a folded op with bad indices, sizes, steps or non-finite weights is rejected at Init") {
     SmallModelOptions o;
     o.activation = trajcast::formats::Activation::kLinear;

@@ -15,6 +15,7 @@
 #include "kernels/select.h"
 #include "ops.h"
 #include "tests/support/model_fixtures.h"
+#include "toolchain/export/fold.h"
 
 namespace {
 
@@ -186,7 +187,7 @@ TEST_SUITE("runtime.kernels") {
       const std::vector<float> x = RandomVector(batch * stride, 5);
       std::vector<float> y(batch * size_t{l.out + 3}, -999.0f);
       const in::DenseParams p{l.in, l.out, act == Activation::kRelu ? in::Activation::kRelu : in::Activation::kLinear,
-                              l.weights.data(), l.bias.data()};
+                              l.weights.data(), l.bias.data(), nullptr};
       set->dense(p, batch, x.data(), stride, y.data(), l.out + 3);
       double worst = 0;
       int zeros = 0;
@@ -206,6 +207,44 @@ TEST_SUITE("runtime.kernels") {
       CHECK(in::PrepareDense(l.in, l.out).multiply_adds == uint64_t{l.in} * l.out);
       if (act == Activation::kRelu) CHECK(zeros > 0);
     }
+    }
+  }
+
+  TEST_CASE("dense over binary16 weights (schema 1.5) matches the double formula of those halves, batched, on every path") {
+    // 1027 inputs (whole vectors and a scalar tail), 50 outputs (blocks of 4 rows and 2 single
+    // rows, the folded paper model's head), 6 vehicles (a block of 4 and 2 single ones).
+    LayerSpec l;
+    l.kind = LayerKind::kDense;
+    l.in = 1027;
+    l.out = 50;
+    l.weight_type = trajcast::formats::WeightType::kFloat16;
+    const std::vector<float> w = RandomVector(size_t{l.in} * l.out, 31);
+    for (float v : w) l.weights_f16.push_back(trajcast::exporter::FloatToHalf(v));
+    l.bias = RandomVector(l.out, 32);
+    const uint32_t batch = 6;
+    const size_t stride = l.in + 5;
+    const std::vector<float> x = RandomVector(batch * stride, 33);
+    for (const in::KernelSet* set : Sets()) {
+      CAPTURE(set->name);
+      for (Activation act : {Activation::kLinear, Activation::kRelu}) {
+        l.activation = act;
+        const in::DenseParams p{l.in, l.out, act == Activation::kRelu ? in::Activation::kRelu : in::Activation::kLinear,
+                                nullptr, l.bias.data(), l.weights_f16.data()};
+        std::vector<float> y(batch * size_t{l.out}, -999.0f);
+        set->dense_f16(p, batch, x.data(), stride, y.data(), l.out);
+        double worst = 0;
+        for (uint32_t b = 0; b < batch; ++b) {
+          const auto expect = trajcast::testing::RefDense(
+              l, std::vector<double>(x.begin() + long(b * stride), x.begin() + long(b * stride + l.in)));
+          std::vector<float> single(l.out);
+          set->dense_f16(p, 1, x.data() + b * stride, stride, single.data(), l.out);
+          for (size_t i = 0; i < l.out; ++i) {
+            worst = std::max(worst, std::abs(double(y[b * l.out + i]) - expect[i]));
+            CHECK(y[b * l.out + i] == single[i]);  // a vehicle's result does not depend on the batch
+          }
+        }
+        CHECK(worst <= kTol * l.in);  // float accumulation only: the halves are the weights
+      }
     }
   }
 

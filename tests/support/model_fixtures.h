@@ -112,6 +112,13 @@ inline formats::ModelSpec PaperJointModel(uint32_t seed = 7) {
 
 // ---- double-precision reference -------------------------------------------------------------
 
+// IEEE 754 binary16 bits -> their exact value (finite halves; the runtime refuses the rest).
+inline double HalfToDouble(uint16_t h) {
+  const int e = (h >> 10) & 0x1f, m = h & 0x3ff;
+  const double v = e == 0 ? std::ldexp(double(m), -24) : std::ldexp(1.0 + m / 1024.0, e - 15);
+  return (h & 0x8000) ? -v : v;
+}
+
 // The folded op straight from the schema's formula (weights as stored in either layout, fp16
 // decoded exactly, int8 as q x its kernel and channel's scale).
 inline std::vector<double> RefFolded(const formats::LayerSpec& l, const std::vector<double>& x) {
@@ -127,10 +134,7 @@ inline std::vector<double> RefFolded(const formats::LayerSpec& l, const std::vec
       const size_t k = row / (l.window * l.in);
       return double(l.weights_i8[i]) * double(l.weight_scales[k * l.out + c]);
     }
-    const uint16_t h = l.weights_f16[i];
-    const int e = (h >> 10) & 0x1f, m = h & 0x3ff;
-    const double v = e == 0 ? std::ldexp(double(m), -24) : std::ldexp(1.0 + m / 1024.0, e - 15);
-    return (h & 0x8000) ? -v : v;
+    return HalfToDouble(l.weights_f16[i]);
   };
   const long T = l.steps, R = l.window, left = l.window_left;
   std::vector<double> y(l.out, -1e300);
@@ -172,6 +176,10 @@ inline std::vector<double> RefNetwork(const formats::NetworkSpec& n, std::vector
     r.kernel = l.kernel_size;
     r.relu = l.activation == formats::Activation::kRelu;
     std::vector<double>& w = tensors.emplace_back(l.weights.begin(), l.weights.end());
+    if (l.kind == formats::LayerKind::kDense && l.weight_type == formats::WeightType::kFloat16) {  // schema 1.5
+      w.clear();
+      for (uint16_t h : l.weights_f16) w.push_back(HalfToDouble(h));
+    }
     if (l.kind == formats::LayerKind::kConv1D && l.weight_layout != formats::WeightLayout::kPlain) {
       for (size_t o = 0; o < l.out; ++o)  // back to the plain order the shared reference reads
         for (size_t k = 0; k < l.kernel_size; ++k)

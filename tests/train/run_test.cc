@@ -171,7 +171,8 @@ TEST_SUITE("train.run") {
       std::ostringstream text_int8;
       CHECK(ex::InspectModel(tf::ReadFileBytes(model + ".int8"), text_int8));
       CHECK(text_int8.str().find("int8 weights") != std::string::npos);
-      CHECK(text_int8.str().find("schema 1.4") != std::string::npos);
+      CHECK(text_int8.str().find("schema 1.5") != std::string::npos);
+      CHECK(text_int8.str().find(", fp16 weights, linear") != std::string::npos);  // its dense head (schema 1.5)
       MESSAGE(std::string(s) << ": layer form " << rl.round_trip.max_abs_error << " px, fp16 fold "
                              << rh.round_trip.max_abs_error << " px, int8 fold " << r8.round_trip.max_abs_error << " px");
       CHECK(rh.round_trip.max_abs_error < 0.1);

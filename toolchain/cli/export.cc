@@ -49,7 +49,7 @@ void SetupExportCommand(CLI::App& app) {
                 "keep the layers; by default a linear model is written in the exact folded form (schema 1.1)");
   cmd->add_option("--weights", opt->weights,
                   "folded weights precision: fp32, fp16 (half the bytes), or int8 (a quarter, one scale per kernel "
-                  "and channel; schema 1.4)")
+                  "and channel; schema 1.4); with fp16 and int8 the dense layers are stored in fp16 (schema 1.5)")
       ->capture_default_str()->check(CLI::IsMember({"fp32", "fp16", "int8"}));
   cmd->add_option("--weights-layout", opt->layout,
                   "folded and Conv1D weights order: blocked16 (16-channel blocks, what the SIMD kernels stream; plain when the "

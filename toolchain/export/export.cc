@@ -212,7 +212,8 @@ bool InspectModel(const std::vector<uint8_t>& bytes, std::ostream& out) {
               << (l.weight_layout == formats::WeightLayout::kBlocked16 ? ", blocked by 16 channels" : "");
           break;
         case formats::LayerKind::kDense:
-          out << "Dense " << l.in << " -> " << l.out;
+          out << "Dense " << l.in << " -> " << l.out
+              << (l.weight_type == formats::WeightType::kFloat16 ? ", fp16 weights" : "");  // schema 1.5
           break;
         case formats::LayerKind::kGlobalMaxPool1D:
           out << "GlobalMaxPool1D";

@@ -280,6 +280,19 @@ formats::ModelSpec FoldModel(const formats::ModelSpec& spec_in, const FoldOption
       dense.bias.assign(c.begin(), c.end());
       layers.push_back(std::move(dense));
     }
+    if (options.reduced_dense && options.weights != formats::WeightType::kFloat32) {
+      for (LayerSpec& l : layers) {
+        if (l.kind != LayerKind::kDense) continue;
+        l.weight_type = formats::WeightType::kFloat16;
+        l.weights_f16.clear();
+        for (float v : l.weights) {
+          const uint16_t h = FloatToHalf(v);
+          if ((h & 0x7c00u) == 0x7c00u) throw std::runtime_error("a dense weight overflows float16; export with fp32 weights");
+          l.weights_f16.push_back(h);
+        }
+        l.weights.clear();
+      }
+    }
     net.layers = std::move(layers);
   }
   return out;

@@ -4,7 +4,7 @@
 // for 7 layers of kernel 3). Positions whose window reaches past either end differ because of the
 // zero padding; interior positions share one kernel, stored once. After the global max pool the
 // linear dense chain is one matrix. Everything is computed in double precision and rounded once
-// (to float32, or binary16 with FoldOptions::weights).
+// (to float32, binary16 or int8 with FoldOptions::weights; the dense layers to float32 or binary16).
 //
 // Plain C++ and formats::ModelSpec only (no Eigen, no OpenCV): host tools and the benchmark
 // harness use it as well as `trajcast export`.
@@ -28,6 +28,10 @@ struct FoldOptions {
   formats::WeightLayout layout = formats::WeightLayout::kBlocked16;
   // Fold a Dense chain whose activations are all linear into one Dense (else it is kept).
   bool fold_dense = true;
+  // With Float16 or Int8 kernels, store the Dense layers of every folded network in binary16 too
+  // (schema 1.5): half the bytes of the folded paper model's 1024 x 50 head, which a forecast
+  // reads from L2 after the kernels have streamed through it.
+  bool reduced_dense = true;
 };
 
 // Whether a network's conv chain folds exactly: Conv1D+ (all linear) -> GlobalMaxPool1D -> Dense*.
@@ -37,7 +41,8 @@ bool CanFold(const formats::ModelSpec& spec);
 
 // The model with every network that CanFold replaced by FoldedConvPool -> Dense (or the original
 // Dense chain when it has a ReLU or fold_dense is false); other networks are copied unchanged.
-// schema_minor becomes kSchemaMinor. Throws std::runtime_error when a Float16 weight overflows.
+// schema_minor becomes kSchemaMinor. Throws std::runtime_error when a Float16 weight (kernel or, with
+// reduced_dense, dense) overflows.
 formats::ModelSpec FoldModel(const formats::ModelSpec& spec, const FoldOptions& options = {});
 
 // Every plain Conv1D of the model (the layer form) stored in `layout` (schema 1.2): Blocked16

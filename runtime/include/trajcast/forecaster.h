@@ -41,15 +41,17 @@ enum class KernelPath : uint8_t { kAuto = 0, kScalar = 1, kAvx2 = 2, kAvx512 = 3
 
 // How a model's weights are stored (same values as the schema's WeightType and tc_weight_type).
 // Layer-form networks are always fp32; a folded network is fp32, fp16 (schema 1.1) or int8 with one
-// scale per kernel and output channel (schema 1.4), as chosen at export (--weights).
+// scale per kernel and output channel (schema 1.4), as chosen at export (--weights), its dense
+// layers then fp16 (schema 1.5).
 enum class WeightType : uint8_t { kFloat32 = 0, kFloat16 = 1, kInt8 = 2 };
 
 // Version of the model schema this runtime reads (schemas/trajcast_model.fbs). Minor 1 added the
 // folded network form (FoldedConvPool) and the constant-velocity residual base; minor 2 the
 // folded kernels' blocked layout (FoldedConvPool.weight_layout); minor 3 box inputs
-// (Model.input_features); minor 4 int8 folded kernels with per-channel scales (WeightType Int8).
+// (Model.input_features); minor 4 int8 folded kernels with per-channel scales (WeightType Int8);
+// minor 5 binary16 Dense weights (Dense.weight_type, Dense.weights_f16).
 inline constexpr uint16_t kSchemaMajor = 1;
-inline constexpr uint16_t kSchemaMinor = 4;
+inline constexpr uint16_t kSchemaMinor = 5;
 
 // Limits checked at Init; they bound every loop.
 inline constexpr uint32_t kMaxAlpha = 256;

@@ -39,8 +39,9 @@ struct DenseParams {
   uint32_t in_features;
   uint32_t out_features;
   Activation activation;
-  const float* weights;  // [out][in]
-  const float* bias;     // [out]
+  const float* weights;          // [out][in] (Float32 Dense), else null
+  const float* bias;             // [out]
+  const uint16_t* weights_f16;   // [out][in] binary16 (Float16 Dense, schema 1.5), else null
 };
 
 
@@ -81,6 +82,7 @@ struct KernelSet {
   Conv1DFn conv1d;          // WeightLayout::kPlain
   Conv1DFn conv1d_blocked;  // WeightLayout::kBlocked16
   DenseFn dense;
+  DenseFn dense_f16;  // DenseParams::weights_f16 (schema 1.5)
   GlobalMaxPoolFn global_max_pool;
   FoldedFn folded_f32;          // WeightLayout::kPlain
   FoldedFn folded_f16;

@@ -11,6 +11,9 @@ void Conv1D(const Conv1DParams& p, const float* input, float* output);
 void Conv1DBlocked(const Conv1DParams& p, const float* input, float* output);  // WeightLayout::kBlocked16
 void Dense(const DenseParams& p, uint32_t batch, const float* input, size_t in_stride, float* output,
            size_t out_stride);
+// The same over binary16 weights (DenseParams::weights_f16, schema 1.5).
+void DenseF16(const DenseParams& p, uint32_t batch, const float* input, size_t in_stride, float* output,
+              size_t out_stride);
 void GlobalMaxPool(uint32_t steps, uint32_t channels, const float* input, float* output);
 void FoldedF32(const FoldedParams& p, uint32_t batch, const float* input, size_t in_stride, float* output,
                size_t out_stride);

@@ -1,16 +1,9 @@
 // The folded op (FoldedConvPool) of every SIMD kernel set, in both weight layouts; included by
-// simd_impl.inc (same helpers: V, kW, Load, LoadHalf, Set1, Fma, Max, Store, TRAJCAST_UNROLL).
+// simd_impl.inc (same helpers: V, kW, LoadW, ScalarW, Set1, Fma, Max, Store, TRAJCAST_UNROLL).
 // kW divides 16, so a vector of channels never straddles a 16-channel block of the blocked layout.
 // Each channel's sum runs in the same order in both layouts, whatever the batch, and the maximum
 // over positions folds in one order (FoldOrder) on every path, so neither the layout nor the
 // grouping of positions and vehicles changes a result.
-
-inline V LoadW(const float* p) { return Load(p); }
-inline V LoadW(const uint16_t* p) { return LoadHalf(p); }
-inline V LoadW(const int8_t* p) { return LoadInt8(p); }
-inline float ScalarW(const float* p) { return *p; }
-inline float ScalarW(const uint16_t* p) { return HalfToFloat(*p); }
-inline float ScalarW(const int8_t* p) { return static_cast<float>(*p); }
 
 // Where a position's sum starts and how it ends, for channels at offset off = k * C + c of the
 // bias: fp32 and fp16 weights start from the bias; int8 weights sum q * x from zero, then one FMA

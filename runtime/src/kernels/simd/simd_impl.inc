@@ -18,9 +18,18 @@
 // firmware_sim's single forecasts of the folded fp32 paper model went from 24 to 31 us.
 #define TRAJCAST_ALWAYS_INLINE inline __attribute__((always_inline))
 
-// sums[j * TB + t] = sum_i w[j * w_stride + i] * x[t * x_stride + i], i < n.
-template <int OB, int TB>
-inline void DotBlock(const float* w, size_t w_stride, const float* x, size_t x_stride, uint32_t n,
+// kW weights of any stored type as floats (binary16 and int8 convert exactly), and one of them.
+inline V LoadW(const float* p) { return Load(p); }
+inline V LoadW(const uint16_t* p) { return LoadHalf(p); }
+inline V LoadW(const int8_t* p) { return LoadInt8(p); }
+inline float ScalarW(const float* p) { return *p; }
+inline float ScalarW(const uint16_t* p) { return HalfToFloat(*p); }
+inline float ScalarW(const int8_t* p) { return static_cast<float>(*p); }
+
+// sums[j * TB + t] = sum_i w[j * w_stride + i] * x[t * x_stride + i], i < n (w: float, or binary16
+// for the schema 1.5 Dense).
+template <int OB, int TB, typename Wt>
+inline void DotBlock(const Wt* w, size_t w_stride, const float* x, size_t x_stride, uint32_t n,
                      float* sums) {
   V acc[OB][TB];
   TRAJCAST_UNROLL
@@ -34,7 +43,7 @@ inline void DotBlock(const float* w, size_t w_stride, const float* x, size_t x_s
     for (int t = 0; t < TB; ++t) xv[t] = Load(x + t * x_stride + i);
     TRAJCAST_UNROLL
     for (int j = 0; j < OB; ++j) {
-      const V wv = Load(w + j * w_stride + i);
+      const V wv = LoadW(w + j * w_stride + i);
       TRAJCAST_UNROLL
       for (int t = 0; t < TB; ++t) acc[j][t] = Fma(wv, xv[t], acc[j][t]);
     }
@@ -44,7 +53,7 @@ inline void DotBlock(const float* w, size_t w_stride, const float* x, size_t x_s
     TRAJCAST_UNROLL
     for (int t = 0; t < TB; ++t) {
       float s = HSum(acc[j][t]);
-      for (uint32_t r = i; r < n; ++r) s += w[j * w_stride + r] * x[t * x_stride + r];
+      for (uint32_t r = i; r < n; ++r) s += ScalarW(w + j * w_stride + r) * x[t * x_stride + r];
       sums[j * TB + t] = s;
     }
   }
@@ -103,10 +112,10 @@ void Conv1D(const Conv1DParams& p, const float* input, float* output) {
   for (; o < p.out_channels; ++o) ConvRows<1>(p, o, input, output);
 }
 
-template <int OB>
-inline void DenseRows(const DenseParams& p, uint32_t o, uint32_t batch, const float* input, size_t in_stride,
-                      float* output, size_t out_stride) {
-  const float* w = p.weights + static_cast<size_t>(o) * p.in_features;
+template <int OB, typename Wt>
+inline void DenseRows(const DenseParams& p, const Wt* weights, uint32_t o, uint32_t batch, const float* input,
+                      size_t in_stride, float* output, size_t out_stride) {
+  const Wt* w = weights + static_cast<size_t>(o) * p.in_features;
   uint32_t b = 0;
   float sums[OB * 4];
   for (; b + 4 <= batch; b += 4) {
@@ -122,11 +131,24 @@ inline void DenseRows(const DenseParams& p, uint32_t o, uint32_t batch, const fl
   }
 }
 
+template <typename Wt>
+inline void DenseOf(const DenseParams& p, const Wt* w, uint32_t batch, const float* input, size_t in_stride,
+                    float* output, size_t out_stride) {
+  uint32_t o = 0;
+  for (; o + 4 <= p.out_features; o += 4) DenseRows<4>(p, w, o, batch, input, in_stride, output, out_stride);
+  for (; o < p.out_features; ++o) DenseRows<1>(p, w, o, batch, input, in_stride, output, out_stride);
+}
+
 void Dense(const DenseParams& p, uint32_t batch, const float* input, size_t in_stride, float* output,
            size_t out_stride) {
-  uint32_t o = 0;
-  for (; o + 4 <= p.out_features; o += 4) DenseRows<4>(p, o, batch, input, in_stride, output, out_stride);
-  for (; o < p.out_features; ++o) DenseRows<1>(p, o, batch, input, in_stride, output, out_stride);
+  DenseOf(p, p.weights, batch, input, in_stride, output, out_stride);
+}
+
+// Schema 1.5: binary16 weights, converted in registers (the folded paper model's 1024 x 50 dense is
+// read from L2 at every forecast: half the bytes).
+void DenseF16(const DenseParams& p, uint32_t batch, const float* input, size_t in_stride, float* output,
+              size_t out_stride) {
+  DenseOf(p, p.weights_f16, batch, input, in_stride, output, out_stride);
 }
 
 void GlobalMaxPool(uint32_t steps, uint32_t channels, const float* input, float* output) {
