@@ -38,6 +38,7 @@
 
 #include "bench/runtime/model.h"
 #include "bench/runtime/peer.h"
+#include "bench/runtime/timing.h"
 
 namespace trajcast::bench {
 namespace {
@@ -145,7 +146,6 @@ std::string UtcNow() {
 }
 
 // ---- timing ----
-using Clock = std::chrono::steady_clock;
 
 // CPU time of this thread: excludes the time other processes held the core (not their effect
 // on the caches). The wall clock is the figure; this one shows how much of it was preemption.
@@ -169,35 +169,6 @@ class Evictor {
  private:
   std::vector<uint8_t> buf_;
 };
-
-struct Stats {
-  int n = 0;
-  double median = 0, p99 = 0, max = 0, mean = 0;  // microseconds
-  double slow = 0;  // fraction of runs above 1.5 x the median (what the p99 target counts)
-};
-
-Stats Summarise(std::vector<double> us) {
-  Stats s;
-  if (us.empty()) return s;
-  std::sort(us.begin(), us.end());
-  s.n = static_cast<int>(us.size());
-  auto rank = [&](double q) {  // nearest rank
-    size_t i = static_cast<size_t>(std::ceil(q * us.size()));
-    return us[std::min(us.size() - 1, i == 0 ? 0 : i - 1)];
-  };
-  s.median = us.size() % 2 ? us[us.size() / 2] : 0.5 * (us[us.size() / 2 - 1] + us[us.size() / 2]);
-  s.p99 = rank(0.99);
-  s.max = us.back();
-  double sum = 0;
-  size_t slow = 0;
-  for (double v : us) {
-    sum += v;
-    slow += v > 1.5 * s.median;
-  }
-  s.mean = sum / us.size();
-  s.slow = static_cast<double>(slow) / us.size();
-  return s;
-}
 
 // ---- one row of the table ----
 struct Row {
@@ -239,69 +210,6 @@ std::string JsonString(const std::string& s) {
     o += c;
   }
   return o + "\"";
-}
-
-// The machine's own jitter at a given duration: a scalar loop with no memory traffic, calibrated
-// to median_us, timed like a row. Its p99 / median is the floor any code of that length sees here
-// (interrupts, the hypervisor taking the vCPU): a row at the floor has no jitter of its own.
-Stats JitterFloor(double median_us, int samples) {
-  volatile double sink = 0;
-  auto loop = [&](long reps) {
-    double x = 0;
-    for (long j = 0; j < reps; ++j) x += static_cast<double>(j) * 1e-9;
-    sink = sink + x;
-  };
-  auto time_us = [&](long reps) {
-    const auto t0 = Clock::now();
-    loop(reps);
-    return std::chrono::duration<double, std::micro>(Clock::now() - t0).count();
-  };
-  long reps = 1000;
-  for (int i = 0; i < 30; ++i) {  // scale reps until the loop's median matches the row's
-    std::vector<double> probe;
-    for (int j = 0; j < 21; ++j) probe.push_back(time_us(reps));
-    std::nth_element(probe.begin(), probe.begin() + 10, probe.end());
-    const double m = probe[10];
-    if (m > 0.97 * median_us && m < 1.03 * median_us) break;
-    reps = std::max(1L, static_cast<long>(static_cast<double>(reps) * median_us / std::max(m, 0.01)));
-  }
-  std::vector<double> t;
-  for (int i = 0; i < samples; ++i) t.push_back(time_us(reps));
-  return Summarise(t);
-}
-
-// How often, and for how long, this thread stops running although it never yields: a loop that
-// only reads the clock for `seconds`, counting gaps of more than 5 us between reads (interrupts,
-// the hypervisor taking the vCPU). A run of T us meets one with probability about rate x T, and is
-// over 1.5 x its median when the gap is longer than T / 2: the p99 target needs rate x T < 1 %.
-struct Stalls {
-  double per_second = 0, median_us = 0, p90_us = 0;
-};
-
-Stalls MeasureStalls(double seconds) {
-  std::vector<double> gaps;
-  const auto start = Clock::now();
-  auto prev = start;
-  const auto end = start + std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(seconds));
-  while (prev < end) {
-    const auto now = Clock::now();
-    const double us = std::chrono::duration<double, std::micro>(now - prev).count();
-    if (us > 5) gaps.push_back(us);
-    prev = now;
-  }
-  Stalls st;
-  st.per_second = static_cast<double>(gaps.size()) / seconds;
-  if (!gaps.empty()) {
-    std::sort(gaps.begin(), gaps.end());
-    st.median_us = gaps[gaps.size() / 2];
-    st.p90_us = gaps[gaps.size() * 9 / 10];
-  }
-  return st;
-}
-
-std::string Describe(const Stalls& st) {
-  return Fmt("%.0f stalls/s", st.per_second) + " of median " + Fmt("%.1f us", st.median_us) + " (p90 " +
-         Fmt("%.1f us", st.p90_us) + "; gaps > 5 us in a loop that only reads the clock)";
 }
 
 struct Target {
