@@ -344,7 +344,7 @@ void BuildPlan(const uint8_t* model, const ModelSizes& sizes, Plan* plan, Networ
   plan->info.folded = sizes.all_folded;
   plan->info.batch_capacity = sizes.batch;
   plan->info.input_channels = sizes.input_channels;
-  plan->info.weights = WeightType::kFloat32;  // lowered below by any fp16 or int8 folded op
+  plan->info.weights = WeightType::kFloat32;  // lowered below by any fp16 or int8 op
   plan->input_channels = sizes.input_channels;
 
   const s::Normalization* norm = m->normalization();

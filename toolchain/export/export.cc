@@ -258,7 +258,8 @@ bool InspectModel(const std::vector<uint8_t>& bytes, std::ostream& out) {
   out << "verify: OK (runtime Init with 1 vehicle: arena " << arena << " bytes, " << fc.arena_used_bytes()
       << " used)\n";
   out << "runtime: kernel path " << fc.kernel_path_name() << ", " << (fc.info().folded ? "folded" : "layer-by-layer")
-      << " network, " << Forecaster::WeightTypeName(fc.info().weights) << " weights, up to " << fc.info().batch_capacity << " vehicle(s) per network call\n";
+      << " network, " << Forecaster::WeightTypeName(fc.info().weights) << " weights, up to "
+      << fc.info().batch_capacity << " vehicle(s) per network call\n";
   return true;
 }
 
