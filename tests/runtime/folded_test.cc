@@ -60,6 +60,21 @@ struct Rig {
   }
 };
 
+// The small test model with linear activations (so it folds).
+SmallModelOptions LinearSmall() {
+  SmallModelOptions so;
+  so.activation = trajcast::formats::Activation::kLinear;
+  return so;
+}
+
+// What Init says of the spec written with its scratch field forced to 0: kModelArenaMismatch
+// for a model that is fine otherwise, the first problem found for one that is not.
+Status ScratchZeroStatus(const ModelSpec& spec) {
+  AlignedBytes m(BuildModelFile(spec, 0));
+  size_t need = 0;
+  return Forecaster::RequiredArenaBytes(m.data(), m.size, 1, &need);
+}
+
 std::vector<double> Past(uint32_t alpha, double x0, double y0, double vx = 3.0, double vy = -1.5) {
   std::vector<double> p;
   for (uint32_t t = 0; t < alpha; ++t) {
@@ -451,42 +466,35 @@ TEST_SUITE("runtime.folded") {
   }
 
   TEST_CASE("an int8 folded op without its scales, with a wrong count, negative, non-finite scales or q = -128 is rejected") {
-    SmallModelOptions so;
-    so.activation = trajcast::formats::Activation::kLinear;
+    const SmallModelOptions so = LinearSmall();
     FoldOptions o;
     o.weights = WeightType::kInt8;
     const ModelSpec good = FoldModel(SmallModel(so), o);
-    auto status = [](const ModelSpec& spec) {
-      AlignedBytes m(BuildModelFile(spec, 0));
-      size_t need = 0;
-      return Forecaster::RequiredArenaBytes(m.data(), m.size, 1, &need);
-    };
-    REQUIRE(status(good) == Status::kModelArenaMismatch);  // forced scratch 0; everything else is fine
+    REQUIRE(ScratchZeroStatus(good) == Status::kModelArenaMismatch);  // forced scratch 0; everything else is fine
     CHECK_NOTHROW(BuildModelFile(good));
     ModelSpec bad = good;
     bad.networks[0].layers[0].weight_scales.pop_back();
-    CHECK(status(bad) == Status::kModelBadShape);
+    CHECK(ScratchZeroStatus(bad) == Status::kModelBadShape);
     bad = good;
     bad.networks[0].layers[0].weights_i8.pop_back();
-    CHECK(status(bad) == Status::kModelBadShape);
+    CHECK(ScratchZeroStatus(bad) == Status::kModelBadShape);
     bad = good;
     bad.networks[0].layers[0].weight_scales[3] = -0.5f;
-    CHECK(status(bad) == Status::kModelBadShape);
+    CHECK(ScratchZeroStatus(bad) == Status::kModelBadShape);
     bad = good;
     bad.networks[0].layers[0].weight_scales[0] = std::nanf("");
-    CHECK(status(bad) == Status::kModelNonFinite);
+    CHECK(ScratchZeroStatus(bad) == Status::kModelNonFinite);
     bad = good;
     bad.networks[0].layers[0].weights_i8[7] = -128;
-    CHECK(status(bad) == Status::kModelBadShape);
+    CHECK(ScratchZeroStatus(bad) == Status::kModelBadShape);
     // An fp32 fold relabelled Int8: the writer stores empty int8 kernels and scales, Init refuses them.
     bad = FoldModel(SmallModel(so));
     bad.networks[0].layers[0].weight_type = WeightType::kInt8;
-    CHECK(status(bad) == Status::kModelBadShape);
+    CHECK(ScratchZeroStatus(bad) == Status::kModelBadShape);
   }
 
   TEST_CASE("binary16 dense weights (schema 1.5): reduced-precision folds store them, and a bad count, a non-finite half or a relabelled type is rejected") {
-    SmallModelOptions so;
-    so.activation = trajcast::formats::Activation::kLinear;
+    const SmallModelOptions so = LinearSmall();
     FoldOptions o;
     o.weights = WeightType::kFloat16;
     const ModelSpec good = FoldModel(SmallModel(so), o);
@@ -498,27 +506,22 @@ TEST_SUITE("runtime.folded") {
     o.reduced_dense = false;  // the kernels in fp16, the dense kept in fp32
     CHECK(FoldModel(SmallModel(so), o).networks[0].layers.back().weight_type == WeightType::kFloat32);
     CHECK(FoldModel(SmallModel(so)).networks[0].layers.back().weight_type == WeightType::kFloat32);  // fp32 fold
-    auto status = [](const ModelSpec& spec) {
-      AlignedBytes m(BuildModelFile(spec, 0));
-      size_t need = 0;
-      return Forecaster::RequiredArenaBytes(m.data(), m.size, 1, &need);
-    };
-    REQUIRE(status(good) == Status::kModelArenaMismatch);  // forced scratch 0; everything else is fine
+    REQUIRE(ScratchZeroStatus(good) == Status::kModelArenaMismatch);  // forced scratch 0; everything else is fine
     ModelSpec bad = good;
     bad.networks[0].layers.back().weights_f16.pop_back();
-    CHECK(status(bad) == Status::kModelBadShape);
+    CHECK(ScratchZeroStatus(bad) == Status::kModelBadShape);
     bad = good;
     bad.networks[0].layers.back().weights_f16[1] = 0x7E00;  // NaN
-    CHECK(status(bad) == Status::kModelNonFinite);
+    CHECK(ScratchZeroStatus(bad) == Status::kModelNonFinite);
     bad = good;
     bad.networks[0].layers.back().weights_f16[2] = 0xFC00;  // -infinity
-    CHECK(status(bad) == Status::kModelNonFinite);
+    CHECK(ScratchZeroStatus(bad) == Status::kModelNonFinite);
     bad = good;  // relabelled fp32: the writer stores the (empty) float vector, Init refuses it
     bad.networks[0].layers.back().weight_type = WeightType::kFloat32;
-    CHECK(status(bad) == Status::kModelBadShape);
+    CHECK(ScratchZeroStatus(bad) == Status::kModelBadShape);
     bad = FoldModel(SmallModel(so));  // and an fp32 dense relabelled fp16
     bad.networks[0].layers.back().weight_type = WeightType::kFloat16;
-    CHECK(status(bad) == Status::kModelBadShape);
+    CHECK(ScratchZeroStatus(bad) == Status::kModelBadShape);
     bad = good;  // int8 is not defined for a Dense: the writer refuses it
     bad.networks[0].layers.back().weight_type = WeightType::kInt8;
     CHECK_THROWS(BuildModelFile(bad));
@@ -538,44 +541,39 @@ TEST_SUITE("runtime.folded") {
     SmallModelOptions o;
     o.activation = trajcast::formats::Activation::kLinear;
     const ModelSpec good = FoldModel(SmallModel(o));
-    auto status = [](const ModelSpec& spec) {
-      AlignedBytes m(BuildModelFile(spec, 0));
-      size_t need = 0;
-      return Forecaster::RequiredArenaBytes(m.data(), m.size, 1, &need);
-    };
-    CHECK(status(good) == Status::kModelArenaMismatch);  // forced scratch 0; everything else is fine
+    CHECK(ScratchZeroStatus(good) == Status::kModelArenaMismatch);  // forced scratch 0; everything else is fine
     ModelSpec bad = good;
     bad.networks[0].layers[0].kernel_of_step[3] = 99;
-    CHECK(status(bad) == Status::kModelBadShape);
+    CHECK(ScratchZeroStatus(bad) == Status::kModelBadShape);
     bad = good;
     bad.networks[0].layers[0].steps = 7;
-    CHECK(status(bad) == Status::kModelBadShape);
+    CHECK(ScratchZeroStatus(bad) == Status::kModelBadShape);
     bad = good;
     bad.networks[0].layers[0].weights.pop_back();
-    CHECK(status(bad) == Status::kModelBadShape);
+    CHECK(ScratchZeroStatus(bad) == Status::kModelBadShape);
     bad = good;
     bad.networks[0].layers[0].window_left = bad.networks[0].layers[0].window;
-    CHECK(status(bad) == Status::kModelBadShape);
+    CHECK(ScratchZeroStatus(bad) == Status::kModelBadShape);
     bad = good;
     bad.networks[0].layers[0].weights[5] = std::nanf("");
-    CHECK(status(bad) == Status::kModelNonFinite);
+    CHECK(ScratchZeroStatus(bad) == Status::kModelNonFinite);
     bad = good;
     bad.networks[0].layers[0].bias[1] = INFINITY;
-    CHECK(status(bad) == Status::kModelNonFinite);
+    CHECK(ScratchZeroStatus(bad) == Status::kModelNonFinite);
     FoldOptions h;
     h.weights = WeightType::kFloat16;
     bad = FoldModel(SmallModel(o), h);
     bad.networks[0].layers[0].weights_f16[2] = 0x7c00;  // +inf
-    CHECK(status(bad) == Status::kModelNonFinite);
+    CHECK(ScratchZeroStatus(bad) == Status::kModelNonFinite);
     bad = good;  // 6 channels cannot be blocked by 16
     REQUIRE(bad.networks[0].layers[0].weight_layout == WeightLayout::kPlain);
     bad.networks[0].layers[0].weight_layout = WeightLayout::kBlocked16;
-    CHECK(status(bad) == Status::kModelBadShape);
+    CHECK(ScratchZeroStatus(bad) == Status::kModelBadShape);
     bad.networks[0].layers[0].weight_layout = static_cast<WeightLayout>(7);  // a layout this runtime does not know
-    CHECK(status(bad) == Status::kModelUnsupported);
+    CHECK(ScratchZeroStatus(bad) == Status::kModelUnsupported);
     bad = good;  // a folded op after the pool position
     bad.networks[0].layers.push_back(bad.networks[0].layers[0]);
-    CHECK(status(bad) == Status::kModelBadShape);
+    CHECK(ScratchZeroStatus(bad) == Status::kModelBadShape);
   }
 
   TEST_CASE("float to binary16 rounds to nearest even and saturates to infinity") {
