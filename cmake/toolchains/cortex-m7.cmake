@@ -9,7 +9,9 @@ set(CMAKE_TRY_COMPILE_TARGET_TYPE STATIC_LIBRARY)  # no startup code until our o
 set(CMAKE_FIND_ROOT_PATH_MODE_PROGRAM NEVER)
 set(CMAKE_FIND_ROOT_PATH_MODE_LIBRARY ONLY)
 set(CMAKE_FIND_ROOT_PATH_MODE_INCLUDE ONLY)
-set(trajcast_m7_flags "-mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard -mthumb -ffunction-sections -fdata-sections")
+# -mfp16-format=ieee: __fp16 is IEEE binary16, so HalfToFloat (runtime/src/kernels/kernels.h) converts
+# fp16 weights with FPv5's VCVTB instead of in software.
+set(trajcast_m7_flags "-mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard -mthumb -mfp16-format=ieee -ffunction-sections -fdata-sections")
 include(${CMAKE_CURRENT_LIST_DIR}/host_headers.cmake)
 set(CMAKE_C_FLAGS_INIT "${CMAKE_C_FLAGS_INIT} ${trajcast_m7_flags}")
 # -Wcast-align fires on Arm (strict alignment) at the arena carving in runtime/src/forecaster.cc,

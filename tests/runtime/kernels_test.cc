@@ -494,5 +494,14 @@ TEST_SUITE("runtime.kernels") {
     CHECK(in::HalfToFloat(0x0200) == std::ldexp(1.0f, -15));
     CHECK(in::HalfToFloat(0x8000) == 0.0f);
     CHECK(std::isinf(in::HalfToFloat(0x7c00)));
+    // Every finite half, against its value computed in double (on Arm the FPU converts).
+    size_t wrong = 0;
+    for (uint32_t h = 0; h <= 0xffff; ++h) {
+      if ((h & 0x7c00u) == 0x7c00u) continue;  // infinities and NaNs
+      const float got = in::HalfToFloat(static_cast<uint16_t>(h));
+      const double expect = trajcast::testing::HalfToDouble(static_cast<uint16_t>(h));
+      wrong += double(got) != expect || std::signbit(got) != bool(h & 0x8000u);
+    }
+    CHECK(wrong == 0);
   }
 }

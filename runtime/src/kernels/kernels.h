@@ -95,6 +95,14 @@ struct KernelSet {
 
 // IEEE 754 binary16 bits -> float (exact; every half is a float).
 inline float HalfToFloat(uint16_t h) {
+#if defined(__ARM_FP16_FORMAT_IEEE) && defined(__ARM_FP) && (__ARM_FP & 2)
+  // An FPU with half-precision conversion does it in one instruction (Cortex-M7 FPv5 VCVTB,
+  // AArch64 FCVT) instead of the bit manipulation below: the same float for every finite half
+  // (Init refuses non-finite ones). The portable scalar kernels read fp16 weights through this.
+  __fp16 f;
+  __builtin_memcpy(&f, &h, sizeof f);
+  return static_cast<float>(f);
+#else
   const uint32_t sign = static_cast<uint32_t>(h & 0x8000u) << 16;
   const uint32_t exp = (h >> 10) & 0x1fu;
   uint32_t man = h & 0x3ffu;
@@ -118,6 +126,7 @@ inline float HalfToFloat(uint16_t h) {
   float f;
   __builtin_memcpy(&f, &bits, sizeof f);
   return f;
+#endif
 }
 
 }  // namespace trajcast::internal
