@@ -277,7 +277,7 @@ void MutateDenseWeights(Rng& r, fs::ModelT& m) {
         d->weights.clear();
         d->weight_type = fs::WeightType::Float16;
       } else {
-        for (uint16_t x : h) d->weights.push_back(static_cast<float>(x & 0x3FF) / 1024.0f);
+        d->weights.assign(h.size(), 0.5f);
         h.clear();
         d->weight_type = fs::WeightType::Float32;
       }

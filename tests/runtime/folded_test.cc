@@ -7,6 +7,7 @@
 #include <algorithm>
 #include <cmath>
 #include <random>
+#include <stdexcept>
 #include <string>
 
 #include "tests/support/model_fixtures.h"
@@ -503,6 +504,9 @@ TEST_SUITE("runtime.folded") {
     CHECK(dense.weight_type == WeightType::kFloat16);
     CHECK(dense.weights.empty());
     CHECK(dense.weights_f16.size() == size_t{dense.in} * dense.out);
+    ModelSpec huge = SmallModel(so);  // a dense weight beyond binary16's range is refused, not stored as infinity
+    for (float& w : huge.networks[0].layers.back().weights) w *= 1e6f;
+    CHECK_THROWS_WITH_AS(FoldModel(huge, o), doctest::Contains("dense weight overflows float16"), std::runtime_error);
     o.reduced_dense = false;  // the kernels in fp16, the dense kept in fp32
     CHECK(FoldModel(SmallModel(so), o).networks[0].layers.back().weight_type == WeightType::kFloat32);
     CHECK(FoldModel(SmallModel(so)).networks[0].layers.back().weight_type == WeightType::kFloat32);  // fp32 fold

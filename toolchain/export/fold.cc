@@ -11,6 +11,21 @@
 namespace trajcast::exporter {
 namespace {
 
+// Binary16 bits of each weight (rounded to float first, as the fp32 file would hold it); a weight
+// that overflows to infinity is refused, naming the kind ("folded", "dense").
+template <typename T>
+std::vector<uint16_t> ToHalves(const std::vector<T>& weights, const char* kind) {
+  std::vector<uint16_t> out;
+  out.reserve(weights.size());
+  for (T v : weights) {
+    const uint16_t h = FloatToHalf(float(v));
+    if ((h & 0x7c00u) == 0x7c00u)
+      throw std::runtime_error(std::string("a ") + kind + " weight overflows float16; export with fp32 weights");
+    out.push_back(h);
+  }
+  return out;
+}
+
 using formats::Activation;
 using formats::LayerKind;
 using formats::LayerSpec;
@@ -118,12 +133,7 @@ Folded FoldConvs(const NetworkSpec& net, uint32_t steps, const FoldOptions& o) {
   for (size_t k = 0; k < rep.size(); ++k)
     for (size_t c = 0; c < C; ++c) fc.bias.push_back(float(cur.b[size_t(rep[k]) * C + c]));
   if (o.weights == formats::WeightType::kFloat16) {
-    fc.weights_f16.reserve(w.size());
-    for (double v : w) {
-      const uint16_t h = FloatToHalf(float(v));
-      if ((h & 0x7c00u) == 0x7c00u) throw std::runtime_error("a folded weight overflows float16; export with fp32 weights");
-      fc.weights_f16.push_back(h);
-    }
+    fc.weights_f16 = ToHalves(w, "folded");
   } else if (o.weights == formats::WeightType::kInt8) {
     // Symmetric per-channel quantisation (schema 1.4): one scale per kernel and output channel,
     // max |w| / 127 over its window, rounded to float first so q is chosen against the scale the
@@ -284,12 +294,7 @@ formats::ModelSpec FoldModel(const formats::ModelSpec& spec_in, const FoldOption
       for (LayerSpec& l : layers) {
         if (l.kind != LayerKind::kDense) continue;
         l.weight_type = formats::WeightType::kFloat16;
-        l.weights_f16.clear();
-        for (float v : l.weights) {
-          const uint16_t h = FloatToHalf(v);
-          if ((h & 0x7c00u) == 0x7c00u) throw std::runtime_error("a dense weight overflows float16; export with fp32 weights");
-          l.weights_f16.push_back(h);
-        }
+        l.weights_f16 = ToHalves(l.weights, "dense");
         l.weights.clear();
       }
     }
