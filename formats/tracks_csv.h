@@ -1,4 +1,4 @@
-// The tracks CSV (DESIGN.md): one row per observation of one vehicle.
+// The tracks CSV (formats/README.md): one row per observation of one vehicle.
 //
 //   sequence,track_id,frame,cx,cy,w,h[,score][,class][,failed][,kl_positive][,kl_negative][,lost]
 //

@@ -45,7 +45,7 @@ inline std::vector<ForecastRecord> ForecastFixedPasts(const uint8_t* model, size
   FUZZ_CHECK(info.beta > info.alpha && info.horizon == info.beta - info.alpha && info.horizon <= kMaxHorizon);
   FUZZ_CHECK(info.num_networks >= 1 && info.num_networks <= kMaxNetworks);
   FUZZ_CHECK(info.input_channels == 2 || info.input_channels == 4);
-  const bool box = info.input_channels == 4;  // schema 1.3: observed with the box size
+  const bool box = info.input_channels == 4;  // a box-input model: observed with the box size
   if (box) FUZZ_CHECK(f.Observe(7, 0, 1.0f, 1.0f) == Status::kBoxRequired);
   auto observe = [&](uint32_t id, uint32_t frame, float x, float y, float w) {
     return box ? f.ObserveBox(id, frame, x, y, w, 0.75f * w) : f.Observe(id, frame, x, y);

@@ -122,7 +122,7 @@ inline std::vector<formats::ModelSpec> SeedModelSpecs() {
   one.strategy = Strategy::kIndependent;
   one.block = 1;
   specs.push_back(SmallModel(one));
-  // Box inputs (schema 1.3, input_features [X, Y, BoxWidth, BoxHeight]): a ReLU joint model and
+  // Box inputs (input_features [X, Y, BoxWidth, BoxHeight]): a ReLU joint model and
   // a linear independent one (folded below).
   for (Strategy st : {Strategy::kJoint, Strategy::kIndependent}) {
     SmallModelOptions box;
@@ -135,7 +135,7 @@ inline std::vector<formats::ModelSpec> SeedModelSpecs() {
     box.activation = st == Strategy::kJoint ? formats::Activation::kRelu : formats::Activation::kLinear;
     specs.push_back(SmallModel(box));
   }
-  // The folded form (schema 1.1, FoldedConvPool) of every linear model, fp32, fp16 and (1.4) int8 kernels.
+  // The folded form (FoldedConvPool) of every linear model, with fp32, fp16 and int8 kernels.
   const size_t layer_form = specs.size();
   for (size_t i = 0; i < layer_form; ++i) {
     if (!exporter::CanFold(specs[i])) continue;

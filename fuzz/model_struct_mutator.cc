@@ -160,9 +160,9 @@ fs::FoldedConvPoolT SmallFolded(Rng& r, uint32_t alpha) {
   return f;
 }
 
-// Every field of the folded op (schema 1.1): shapes at their limits, kernel indices out of
-// range, the weight type switched with or without its weights, odd binary16 values, and (1.4)
-// int8 kernels with odd scales.
+// Every field of the folded op: shapes at their limits, kernel indices out of range, the weight
+// type switched with or without its weights, odd binary16 values, and int8 kernels with odd
+// scales.
 void MutateFolded(Rng& r, fs::ModelT& m) {
   fs::FoldedConvPoolT* f = PickFolded(r, m);
   if (!f) return;
@@ -228,7 +228,7 @@ void MutateFolded(Rng& r, fs::ModelT& m) {
       break;
     }
     case 8: *f = SmallFolded(r, r.OneIn(4) ? LimitValue(r, m.alpha) % 300 : m.alpha); break;
-    case 9: {  // int8 (schema 1.4): converted consistently, then a scale or a q at an odd value, or the
+    case 9: {  // int8: converted consistently, then a scale or a q at an odd value, or the
                // scales' count off by one, or scales beside another weight type
       if (f->weight_type != fs::WeightType::Int8 && f->kernels.size() <= (size_t{1} << 16)) {
         f->kernels_i8.clear();
@@ -261,7 +261,7 @@ void MutateFolded(Rng& r, fs::ModelT& m) {
   }
 }
 
-// Schema 1.5: a Dense's weight type (binary16 weights): converted consistently either way, the
+// A Dense's weight type (binary16 weights): converted consistently either way, the
 // type switched alone, an undefined type (Int8 and beyond), both vectors present, an odd half, the
 // half vector's length off by one.
 void MutateDenseWeights(Rng& r, fs::ModelT& m) {
@@ -474,7 +474,7 @@ void MutateOnce(Rng& r, fs::ModelT& m) {
         case 1: if (!x.empty()) x[r.Below(static_cast<uint32_t>(x.size()))] = OddFloat(r); break;
         case 2: x = {OddFloat(r), OddFloat(r)}; break;
         case 3: z.relative_to_last = !z.relative_to_last; break;
-        case 4: {  // schema 1.3 input features: the box list (with 4 statistics), one dropped, an odd one, none
+        case 4: {  // input features: the box list (with 4 statistics), one dropped, an odd one, none
           auto& f = m.input_features;
           switch (r.Below(4)) {
             case 0:

@@ -3,7 +3,7 @@
 // The packer writes a mutated object-API model back to bytes, and can write what the object API
 // cannot: a vector present but empty, absent, one short or one long; a table absent; a union
 // type that disagrees with its table. It packs every op of the schema, the folded op
-// (FoldedConvPool, schema 1.1) and the input features (schema 1.3) included.
+// (FoldedConvPool) and the input features included.
 #include <cstddef>
 #include <cstdint>
 #include <cstring>
@@ -75,7 +75,7 @@ class Packer {
       const auto mv = TableVector(metrics);
       prov = fs::CreateProvenance(b_, tv, cu, sha, me, sj, mv);
     }
-    const auto features = Vec(m.input_features);  // schema 1.3, packed last: earlier twist indices keep their meaning
+    const auto features = Vec(m.input_features);  // packed last: earlier twist indices keep their meaning
     const auto model = fs::CreateModel(b_, m.schema_major, m.schema_minor, m.alpha, m.beta, m.strategy, nets_vec,
                                        norm, m.scratch_arena_bytes, prov, features);
     fs::FinishModelBuffer(b_, model);
@@ -91,7 +91,7 @@ class Packer {
   float Odd(float) { return OddFloat(rng_); }
   uint32_t Odd(uint32_t) { return LimitValue(rng_, 0); }
   fs::InputFeature Odd(fs::InputFeature) { return static_cast<fs::InputFeature>(rng_.Raw()); }  // any byte
-  int8_t Odd(int8_t) {  // int8 kernels (schema 1.4): the value without a symmetric partner, the ends, raw
+  int8_t Odd(int8_t) {  // int8 kernels: the value without a symmetric partner, the ends, raw
     const int8_t q[] = {-128, 127, -127, 0, static_cast<int8_t>(rng_.Raw())};
     return q[rng_.Below(5)];
   }
@@ -163,7 +163,7 @@ class Packer {
         if (const fs::DenseT* d = l.op.AsDense()) {
           const auto w = Vec(d->weights);
           const auto bias = Vec(d->bias);
-          // Schema 1.5, only when present: files without it keep every later vector's twist index.
+          // Packed only when present, so files without it keep every later vector's twist index.
           const auto w16 = d->weights_f16.empty() ? fb::Offset<fb::Vector<uint16_t>>() : Vec(d->weights_f16);
           value = fs::CreateDense(b_, d->in_features, d->out_features, d->activation, w, bias, d->weight_type, w16)
                       .Union();
@@ -184,13 +184,13 @@ class Packer {
     return fs::CreateLayer(b_, type, value);
   }
 
-  // Every field of the folded op (schema 1.1), vectors first (a builder cannot nest them).
+  // Every field of the folded op, vectors first (a builder cannot nest them).
   fb::Offset<fs::FoldedConvPool> Folded(const fs::FoldedConvPoolT& f) {
     const auto kernel_of_step = Vec(f.kernel_of_step);
     const auto kernels = Vec(f.kernels);
     const auto kernels_f16 = Vec(f.kernels_f16);
     const auto bias = Vec(f.bias);
-    // Schema 1.4, only when present: files without them keep every later vector's twist index.
+    // Packed only when present, so files without them keep every later vector's twist index.
     const auto kernels_i8 = f.kernels_i8.empty() ? fb::Offset<fb::Vector<int8_t>>() : Vec(f.kernels_i8);
     const auto kernel_scales = f.kernel_scales.empty() ? fb::Offset<fb::Vector<float>>() : Vec(f.kernel_scales);
     fs::FoldedConvPoolBuilder fb(b_);

@@ -248,7 +248,7 @@ class Harness {
   Forecaster f_;
   std::map<uint32_t, ShadowVehicle> shadow_;
   uint32_t alpha_ = 0;
-  uint32_t ch_ = 2;  // input channels per observation (schema 1.3: 4 with box inputs)
+  uint32_t ch_ = 2;  // input channels per observation (4 with box inputs)
   size_t floats_ = 0;
   bool work_set_ = false;
   uint64_t per_forecast_work_ = 0;
