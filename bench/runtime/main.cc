@@ -38,6 +38,7 @@
 
 #include "bench/runtime/model.h"
 #include "bench/runtime/peer.h"
+#include "bench/runtime/results.h"
 #include "bench/runtime/timing.h"
 
 namespace trajcast::bench {
@@ -145,47 +146,6 @@ std::string UtcNow() {
   return buf;
 }
 
-// ---- timing ----
-
-// CPU time of this thread: excludes the time other processes held the core (not their effect
-// on the caches). The wall clock is the figure; this one shows how much of it was preemption.
-double ThreadCpuUs() {
-  timespec ts{};
-  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
-  return ts.tv_sec * 1e6 + ts.tv_nsec * 1e-3;
-}
-
-class Evictor {
- public:
-  explicit Evictor(size_t mb) : buf_(mb << 20, 1) {}
-  void Evict() {  // write every cache line: dirty lines of the previous Run are pushed out too
-    uint8_t* p = buf_.data();
-    for (size_t i = 0; i < buf_.size(); i += 64) p[i] = static_cast<uint8_t>(p[i] + 1);
-    sink_ += p[buf_.size() / 2];
-  }
-  size_t bytes() const { return buf_.size(); }
-  uint64_t sink_ = 0;
-
- private:
-  std::vector<uint8_t> buf_;
-};
-
-// ---- one row of the table ----
-struct Row {
-  uint32_t kernel = 0;
-  std::string act;
-  uint32_t vehicles = 0;
-  std::string cache;
-  std::string key, name;
-  std::string status = "ok";  // ok | absent | error
-  std::string reason;
-  Stats stats;      // the clock chosen with --clock: ratios, GFLOP/s and targets use it
-  Stats wall, cpu;  // both clocks
-  double gflops = 0, ratio = 0, max_err = 0, tol = 0;
-  bool check_ok = true;
-  bool base = false;  // the trajcast row the ratios are taken against
-};
-
 struct Live {  // a prepared peer within one (model, batch)
   const PeerEntry* entry;
   std::unique_ptr<Peer> peer;
@@ -196,31 +156,9 @@ struct Live {  // a prepared peer within one (model, batch)
   std::map<std::string, std::vector<double>> wall, cpu;  // cache -> microseconds per Run
 };
 
-std::string Fmt(const char* f, double v) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, f, v);
-  return buf;
-}
-
-std::string JsonString(const std::string& s) {
-  std::string o = "\"";
-  for (char c : s) {
-    if (c == '"' || c == '\\') o += '\\';
-    if (c == '\n') { o += "\\n"; continue; }
-    o += c;
-  }
-  return o + "\"";
-}
-
-struct Target {
-  std::string name;
-  uint32_t kernel;
-  std::string detail;
-  std::string result;  // PASS | FAIL | N/A
-};
-
-int Main(int argc, char** argv) {
-  const Options opt = Parse(argc, argv);
+// The process's placement (--pin, --mlock), applied before any peer starts a thread; returns how
+// the header and the JSON describe it.
+std::string ApplyPlacement(const Options& opt) {
   std::string placement = "not pinned";
   if (opt.pin >= 0) {
     cpu_set_t set;
@@ -234,6 +172,11 @@ int Main(int argc, char** argv) {
     if (mlockall(MCL_CURRENT | MCL_FUTURE) != 0) throw std::runtime_error(std::string("--mlock: mlockall failed: ") + std::strerror(errno));
     placement += ", mlockall";
   }
+  return placement;
+}
+
+// Every peer this build knows, in the table's order, keeping those whose key starts with an --only entry.
+std::vector<PeerEntry> SelectPeers(const Options& opt) {
   std::vector<PeerEntry> entries;
   std::vector<PeerEntry> known = TrajcastPeers(opt.paths);
   for (auto fn : {OnednnPeers, XnnpackPeers, OrtPeers, TorchPeers, EigenPeers})
@@ -242,7 +185,11 @@ int Main(int argc, char** argv) {
     if (opt.only.empty() ||
         std::any_of(opt.only.begin(), opt.only.end(), [&](const std::string& k) { return e.key.rfind(k, 0) == 0; }))
       entries.push_back(std::move(e));
+  return entries;
+}
 
+// Prints the header (machine, model, method) and measures the machine's stalls at the start.
+Stalls PrintHeader(const Options& opt, const std::string& placement) {
   std::ostringstream head;
   const Model paper = PaperModel(3, Act::kLinear, kWeightSeed);
   head << "bench/runtime  " << UtcNow() << "\n"
@@ -272,299 +219,229 @@ int Main(int argc, char** argv) {
   head << "stalls: " << Describe(stalls_before) << "\n";
   std::fputs(head.str().c_str(), stdout);
   std::fflush(stdout);
+  return stalls_before;
+}
+
+// One (model, vehicles) of the run: its inputs, their float64 reference and its scale.
+struct Case {
+  const Model* m = nullptr;
+  uint32_t kernel = 0;
+  std::string act_name;
+  uint32_t batch = 0;
+  std::vector<float> in;          // [batch][alpha][2]
+  const std::vector<double>* ref = nullptr;  // the reference outputs (at least batch of them)
+  double ref_scale = 1.0;         // max(1, max |reference|)
+};
+
+// Compares a row's last output with the reference; called after the first run and again after
+// each timing pass (a peer whose state drifts across runs fails too).
+void Check(const Case& c, Live& l, const char* when, bool* any_check_failed) {
+  double max_err = 0;
+  for (size_t i = 0; i < l.out.size(); ++i) {
+    const double err = std::fabs(double{l.out[i]} - (*c.ref)[i]);
+    max_err = std::isnan(err) ? INFINITY : std::max(max_err, err);
+  }
+  l.max_err = std::max(l.max_err, max_err);
+  if (max_err <= l.tol) return;
+  l.check_ok = false;
+  *any_check_failed = true;
+  std::fprintf(stderr, "CHECK FAILED (%s): %s, %s, %u vehicles: max abs error %.3g > %.3g\n", when,
+               l.peer->name().c_str(), c.m->name().c_str(), c.batch, max_err, l.tol);
+}
+
+// Every selected peer prepared for the case (untimed) and run once for the accuracy check; a peer
+// that cannot run it is a row saying why, one that does not apply to it is left out.
+std::vector<Live> PrepareRows(const std::vector<PeerEntry>& entries, const Case& c, bool* any_check_failed) {
+  std::vector<Live> live;
+  for (const PeerEntry& e : entries) {
+    Live l{&e, nullptr, {}, "ok", "", 0, 0, true, {}, {}};
+    if (!e.make) {
+      l.status = "absent";
+      l.reason = e.absent;
+      live.push_back(std::move(l));
+      continue;
+    }
+    try {
+      l.peer = e.make();
+      if (!l.peer->Applies(*c.m, c.batch)) continue;
+      if (std::string why = l.peer->Prepare(*c.m, c.batch); !why.empty()) {
+        l.status = "absent";
+        l.reason = why;
+        l.peer.reset();
+      } else {
+        l.out.assign(size_t{c.batch} * c.m->outputs(), NAN);
+        l.peer->Run(c.in.data(), l.out.data());
+        l.tol = (l.peer->reduced_precision() ? kTolReduced : kTolFp32) * c.ref_scale;
+        Check(c, l, "first run", any_check_failed);
+      }
+    } catch (const std::exception& ex) {
+      l.status = "error";
+      l.reason = ex.what();
+      l.peer.reset();
+    }
+    live.push_back(std::move(l));
+  }
+  return live;
+}
+
+// Rounds over the ready rows in one cache mode: each round gives every row seconds / rounds of runs.
+void TimeRows(const Options& opt, const Case& c, const std::string& cache, Evictor& evictor, std::vector<Live>& live) {
+  const bool cold = cache == "cold";
+  for (int r = 0; r < opt.rounds; ++r) {
+    for (Live& l : live) {
+      if (!l.peer) continue;
+      try {
+        const double budget = opt.seconds / opt.rounds;
+        const int min_iters = (opt.min_iters + opt.rounds - 1) / opt.rounds;
+        std::vector<double>& t = l.wall[cache];
+        std::vector<double>& cpu = l.cpu[cache];
+        if (!cold) l.peer->Run(c.in.data(), l.out.data());  // not counted
+        double spent = 0;
+        const auto wall0 = Clock::now();
+        for (int it = 0; spent < budget || it < min_iters; ++it) {
+          if (cold) evictor.Evict();
+          const double c0 = ThreadCpuUs();
+          const auto t0 = Clock::now();
+          l.peer->Run(c.in.data(), l.out.data());
+          const auto t1 = Clock::now();
+          cpu.push_back(ThreadCpuUs() - c0);
+          const double us = std::chrono::duration<double, std::micro>(t1 - t0).count();
+          t.push_back(us);
+          spent += us * 1e-6;
+          if (std::chrono::duration<double>(t1 - wall0).count() > 4 * budget && it + 1 >= min_iters) break;
+        }
+      } catch (const std::exception& ex) {
+        l.status = "error";
+        l.reason = ex.what();
+        l.peer.reset();
+      }
+    }
+  }
+}
+
+// The case's rows in one cache mode, appended to rows, with their ratios to the trajcast row
+// marked * (folded fp32 ForecastAll when there is one, else layers fp32).
+void AppendRows(const Options& opt, const Case& c, const std::string& cache, std::vector<Live>& live,
+                std::vector<Row>* rows) {
+  const size_t first = rows->size();
+  for (Live& l : live) {
+    Row row;
+    row.kernel = c.kernel;
+    row.act = c.act_name;
+    row.vehicles = c.batch;
+    row.cache = cache;
+    row.key = l.entry->key;
+    row.name = l.peer ? l.peer->name() : l.entry->label;
+    row.status = l.status;
+    row.reason = l.reason;
+    row.max_err = l.max_err;
+    row.tol = l.tol;
+    row.check_ok = l.check_ok;
+    if (l.status == "ok") {
+      row.wall = Summarise(l.wall[cache]);
+      row.cpu = Summarise(l.cpu[cache]);
+      row.stats = opt.cpu_clock ? row.cpu : row.wall;
+      row.gflops = 2.0 * double(c.m->MultiplyAdds()) * c.batch / (row.stats.median * 1e3);
+    }
+    rows->push_back(row);
+  }
+  const Row* base = nullptr;
+  for (const char* k : {"trajcast.folded.all", "trajcast.layers.all"}) {
+    for (size_t i = first; i < rows->size() && !base; ++i)
+      if ((*rows)[i].key == k && (*rows)[i].status == "ok") base = &(*rows)[i];
+    if (base) break;
+  }
+  for (size_t i = first; i < rows->size(); ++i) {
+    Row& w = (*rows)[i];
+    if (base && w.status == "ok") w.ratio = w.stats.median / base->stats.median;
+    w.base = &w == base;
+  }
+}
+
+// Prints rows[first..] as one case's table, at once, so a long run shows progress.
+void PrintCase(const Case& c, const std::string& cache, const std::vector<Row>& rows, size_t first) {
+  const uint32_t batch = c.batch;
+  std::printf("\n== %s, %u vehicle%s, %s cache ==\n", c.m->name().c_str(), batch, batch > 1 ? "s" : "",
+              cache.c_str());
+  std::printf("  %-44s %6s %10s %10s %10s %10s %9s %9s %8s %9s %s\n", "implementation", "n", "median us",
+              "p99 us", "max us", "cpu med", "us/veh", "GFLOP/s", "ratio", "max err", "check");
+  for (size_t i = first; i < rows.size(); ++i) {
+    const Row& w = rows[i];
+    if (w.status != "ok") {
+      std::printf("  %-44s %s: %s\n", w.name.c_str(), w.status.c_str(), w.reason.c_str());
+      continue;
+    }
+    const bool folded = w.key.find("folded") != std::string::npos || w.key.find("fp16") != std::string::npos ||
+                        w.key.find("int8") != std::string::npos;
+    const std::string ratio = w.ratio > 0 ? Fmt("%7.2fx", w.ratio) : "       -";
+    std::printf("  %-44s %6d %10.1f %10.1f %10.1f %10.1f %9.1f %5.1f%-4s %s %9.2g %s\n",
+                (w.name + (w.base ? " *" : "")).c_str(), w.stats.n, w.stats.median, w.stats.p99,
+                w.stats.max, w.cpu.median, w.stats.median / w.vehicles, w.gflops, folded ? " eff" : "", ratio.c_str(),
+                w.max_err, w.check_ok ? "ok" : "FAIL");
+  }
+  std::fflush(stdout);
+}
+
+// Every case of one model (kernel x activation): each vehicle count, each cache mode.
+void RunModel(const Options& opt, const std::vector<PeerEntry>& entries, uint32_t kernel, const std::string& act_name,
+              Evictor& evictor, std::vector<Row>* rows, bool* any_check_failed) {
+  const Act act = act_name == "relu" ? Act::kRelu : Act::kLinear;
+  const Model m = PaperModel(kernel, act, kWeightSeed);
+  const uint32_t max_batch = *std::max_element(opt.vehicles.begin(), opt.vehicles.end());
+  const std::vector<float> inputs = RandomInputs(m, max_batch, kInputSeed);
+  const std::vector<double> ref = ReferenceForward(m, inputs, max_batch);
+  for (uint32_t batch : opt.vehicles) {
+    Case c;
+    c.m = &m;
+    c.kernel = kernel;
+    c.act_name = act_name;
+    c.batch = batch;
+    c.in.assign(inputs.begin(), inputs.begin() + size_t{batch} * m.alpha * 2);
+    c.ref = &ref;
+    for (size_t i = 0; i < size_t{batch} * m.outputs(); ++i) c.ref_scale = std::max(c.ref_scale, std::fabs(ref[i]));
+    std::vector<Live> live = PrepareRows(entries, c, any_check_failed);
+    for (const std::string& cache : opt.caches) {
+      TimeRows(opt, c, cache, evictor, live);
+      for (Live& l : live)
+        if (l.peer) Check(c, l, "after timing", any_check_failed);
+      const size_t first = rows->size();
+      AppendRows(opt, c, cache, live, rows);
+      PrintCase(c, cache, *rows, first);
+    }
+  }
+}
+
+int Main(int argc, char** argv) {
+  const Options opt = Parse(argc, argv);
+  const std::string placement = ApplyPlacement(opt);
+  const std::vector<PeerEntry> entries = SelectPeers(opt);
+  const Stalls stalls_before = PrintHeader(opt, placement);
 
   Evictor evictor(opt.evict_mb);
   std::vector<Row> rows;
   bool any_check_failed = false;
+  for (uint32_t kernel : opt.kernels)
+    for (const std::string& act_name : opt.acts) RunModel(opt, entries, kernel, act_name, evictor, &rows, &any_check_failed);
 
-  for (uint32_t kernel : opt.kernels) {
-    for (const std::string& act_name : opt.acts) {
-      const Act act = act_name == "relu" ? Act::kRelu : Act::kLinear;
-      const Model m = PaperModel(kernel, act, kWeightSeed);
-      const uint32_t max_batch = *std::max_element(opt.vehicles.begin(), opt.vehicles.end());
-      const std::vector<float> inputs = RandomInputs(m, max_batch, kInputSeed);
-      const std::vector<double> ref = ReferenceForward(m, inputs, max_batch);
-      for (uint32_t batch : opt.vehicles) {
-        std::vector<float> in(inputs.begin(), inputs.begin() + size_t{batch} * m.alpha * 2);
-        double ref_scale = 1.0;
-        for (size_t i = 0; i < size_t{batch} * m.outputs(); ++i) ref_scale = std::max(ref_scale, std::fabs(ref[i]));
-        std::vector<Live> live;
-        // Compares a row's last output with the reference; called after the first run and again
-        // after each timing pass (a peer whose state drifts across runs fails too).
-        auto check = [&](Live& l, const char* when) {
-          double max_err = 0;
-          for (size_t i = 0; i < l.out.size(); ++i) {
-            const double err = std::fabs(double{l.out[i]} - ref[i]);
-            max_err = std::isnan(err) ? INFINITY : std::max(max_err, err);
-          }
-          l.max_err = std::max(l.max_err, max_err);
-          if (max_err <= l.tol) return;
-          l.check_ok = false;
-          any_check_failed = true;
-          std::fprintf(stderr, "CHECK FAILED (%s): %s, %s, %u vehicles: max abs error %.3g > %.3g\n", when,
-                       l.peer->name().c_str(), m.name().c_str(), batch, max_err, l.tol);
-        };
-        for (const PeerEntry& e : entries) {
-          Live l{&e, nullptr, {}, "ok", "", 0, 0, true, {}, {}};
-          if (!e.make) {
-            l.status = "absent";
-            l.reason = e.absent;
-            live.push_back(std::move(l));
-            continue;
-          }
-          try {
-            l.peer = e.make();
-            if (!l.peer->Applies(m, batch)) continue;
-            if (std::string why = l.peer->Prepare(m, batch); !why.empty()) {
-              l.status = "absent";
-              l.reason = why;
-              l.peer.reset();
-            } else {
-              l.out.assign(size_t{batch} * m.outputs(), NAN);
-              l.peer->Run(in.data(), l.out.data());
-              l.tol = (l.peer->reduced_precision() ? kTolReduced : kTolFp32) * ref_scale;
-              check(l, "first run");
-            }
-          } catch (const std::exception& ex) {
-            l.status = "error";
-            l.reason = ex.what();
-            l.peer.reset();
-          }
-          live.push_back(std::move(l));
-        }
-        // ---- timing: rounds over the ready rows, each cache mode ----
-        for (const std::string& cache : opt.caches) {
-          const bool cold = cache == "cold";
-          for (int r = 0; r < opt.rounds; ++r) {
-            for (Live& l : live) {
-              if (!l.peer) continue;
-              try {
-                const double budget = opt.seconds / opt.rounds;
-                const int min_iters = (opt.min_iters + opt.rounds - 1) / opt.rounds;
-                std::vector<double>& t = l.wall[cache];
-                std::vector<double>& c = l.cpu[cache];
-                if (!cold) l.peer->Run(in.data(), l.out.data());  // not counted
-                double spent = 0;
-                const auto wall0 = Clock::now();
-                for (int it = 0; spent < budget || it < min_iters; ++it) {
-                  if (cold) evictor.Evict();
-                  const double c0 = ThreadCpuUs();
-                  const auto t0 = Clock::now();
-                  l.peer->Run(in.data(), l.out.data());
-                  const auto t1 = Clock::now();
-                  c.push_back(ThreadCpuUs() - c0);
-                  const double us = std::chrono::duration<double, std::micro>(t1 - t0).count();
-                  t.push_back(us);
-                  spent += us * 1e-6;
-                  if (std::chrono::duration<double>(t1 - wall0).count() > 4 * budget && it + 1 >= min_iters) break;
-                }
-              } catch (const std::exception& ex) {
-                l.status = "error";
-                l.reason = ex.what();
-                l.peer.reset();
-              }
-            }
-          }
-          for (Live& l : live)
-            if (l.peer) check(l, "after timing");
-          // ---- rows of this case ----
-          const size_t first = rows.size();
-          for (Live& l : live) {
-            Row row;
-            row.kernel = kernel;
-            row.act = act_name;
-            row.vehicles = batch;
-            row.cache = cache;
-            row.key = l.entry->key;
-            row.name = l.peer ? l.peer->name() : l.entry->label;
-            row.status = l.status;
-            row.reason = l.reason;
-            row.max_err = l.max_err;
-            row.tol = l.tol;
-            row.check_ok = l.check_ok;
-            if (l.status == "ok") {
-              row.wall = Summarise(l.wall[cache]);
-              row.cpu = Summarise(l.cpu[cache]);
-              row.stats = opt.cpu_clock ? row.cpu : row.wall;
-              row.gflops = 2.0 * double(m.MultiplyAdds()) * batch / (row.stats.median * 1e3);
-            }
-            rows.push_back(row);
-          }
-          const Row* base = nullptr;
-          for (const char* k : {"trajcast.folded.all", "trajcast.layers.all"}) {
-            for (size_t i = first; i < rows.size() && !base; ++i)
-              if (rows[i].key == k && rows[i].status == "ok") base = &rows[i];
-            if (base) break;
-          }
-          for (size_t i = first; i < rows.size(); ++i) {
-            if (base && rows[i].status == "ok") rows[i].ratio = rows[i].stats.median / base->stats.median;
-            rows[i].base = &rows[i] == base;
-          }
-          // print this case now, so a long run shows progress
-          std::printf("\n== %s, %u vehicle%s, %s cache ==\n", m.name().c_str(), batch, batch > 1 ? "s" : "",
-                      cache.c_str());
-          std::printf("  %-44s %6s %10s %10s %10s %10s %9s %9s %8s %9s %s\n", "implementation", "n", "median us",
-                      "p99 us", "max us", "cpu med", "us/veh", "GFLOP/s", "ratio", "max err", "check");
-          for (size_t i = first; i < rows.size(); ++i) {
-            const Row& w = rows[i];
-            if (w.status != "ok") {
-              std::printf("  %-44s %s: %s\n", w.name.c_str(), w.status.c_str(), w.reason.c_str());
-              continue;
-            }
-            const bool folded = w.key.find("folded") != std::string::npos || w.key.find("fp16") != std::string::npos ||
-                                w.key.find("int8") != std::string::npos;
-            const std::string ratio = w.ratio > 0 ? Fmt("%7.2fx", w.ratio) : "       -";
-            std::printf("  %-44s %6d %10.1f %10.1f %10.1f %10.1f %9.1f %5.1f%-4s %s %9.2g %s\n",
-                        (w.name + (w.base ? " *" : "")).c_str(), w.stats.n, w.stats.median, w.stats.p99,
-                        w.stats.max, w.cpu.median, w.stats.median / w.vehicles, w.gflops, folded ? " eff" : "", ratio.c_str(),
-                        w.max_err, w.check_ok ? "ok" : "FAIL");
-          }
-          std::fflush(stdout);
-        }
-      }
-    }
-  }
-
-  // ---- targets (issue #9) ----
-  auto find = [&](uint32_t k, const char* act, uint32_t veh, const char* cache, const char* key) -> const Row* {
-    for (const Row& r : rows)
-      if (r.kernel == k && r.act == act && r.vehicles == veh && r.cache == cache && r.key == key && r.status == "ok")
-        return &r;
-    return nullptr;
-  };
-  std::vector<Target> targets;
   const Stalls stalls_after = MeasureStalls(1.0);
-  for (uint32_t k : opt.kernels) {
-    const std::string note = k == 3 ? "" : " (kernel 5: not one of the issue's targets)";
-    auto speedup = [&](const char* name, const char* key, double need) {
-      const Row* dnn = find(k, "linear", 1, "warm", "onednn");
-      const Row* ours = find(k, "linear", 1, "warm", key);
-      Target t{name, k, "", "N/A"};
-      if (dnn && ours) {
-        const double x = dnn->stats.median / ours->stats.median;
-        t.detail = Fmt("%.2fx", x) + " (oneDNN " + Fmt("%.1f", dnn->stats.median) + " us / trajcast " +
-                   Fmt("%.1f", ours->stats.median) + " us), need >= " + Fmt("%.0fx", need);
-        t.result = x >= need ? "PASS" : "FAIL";
-      } else {
-        t.detail = std::string("not measured (") + (dnn ? "" : "oneDNN ") + (ours ? "" : key) + " missing)";
-      }
-      t.detail += note;
-      targets.push_back(t);
-    };
-    speedup("folded fp32 vs oneDNN, 1 vehicle, warm", "trajcast.folded.all", 15);
-    speedup("reduced precision (fp16) vs oneDNN, 1 vehicle, warm", "trajcast.fp16.all", 30);
-    speedup("reduced precision (int8) vs oneDNN, 1 vehicle, warm", "trajcast.int8.all", 30);
-    for (const char* form : {"folded", "fp16", "int8", "layers"}) {
-      for (const char* act : {"linear", "relu"}) {
-        if (std::string(form) != "layers" && std::string(act) == "relu") continue;
-        const std::string all = std::string("trajcast.") + form + ".all";
-        const std::string single = std::string("trajcast.") + form + ".single";
-        const Row* a = find(k, act, 16, "warm", all.c_str());
-        const Row* s = find(k, act, 16, "warm", single.c_str());
-        Target t{std::string("ForecastAll(16) vs 16 Forecast, ") + form + ", " + act + ", warm", k, "", "N/A"};
-        if (a && s) {
-          const double x = s->stats.median / a->stats.median;
-          t.detail = Fmt("%.2fx cheaper per vehicle", x) + " (" + Fmt("%.1f", a->stats.median / 16) + " vs " +
-                     Fmt("%.1f", s->stats.median / 16) + " us/vehicle), need >= 1.5x";
-          t.result = x >= 1.5 ? "PASS" : "FAIL";
-        } else {
-          t.detail = "not measured";
-        }
-        t.detail += note;
-        targets.push_back(t);
-      }
-    }
-    {
-      const Row* dnn = find(k, "relu", 1, "warm", "onednn");
-      const Row* ours = find(k, "relu", 1, "warm", "trajcast.layers.all");
-      Target t{"ReLU (layers) within 25% of oneDNN, 1 vehicle, warm", k, "", "N/A"};
-      if (dnn && ours) {
-        const double x = ours->stats.median / dnn->stats.median;
-        t.detail = Fmt("trajcast / oneDNN = %.2f", x) + " (" + Fmt("%.1f", ours->stats.median) + " vs " +
-                   Fmt("%.1f", dnn->stats.median) + " us), need <= 1.25";
-        t.result = x <= 1.25 ? "PASS" : "FAIL";
-      } else {
-        t.detail = "not measured";
-      }
-      t.detail += note;
-      targets.push_back(t);
-    }
-    {
-      const Row* worst = nullptr;
-      for (const Row& r : rows)
-        if (r.kernel == k && r.cache == "warm" && r.status == "ok" && r.key.rfind("trajcast.", 0) == 0 &&
-            (!worst || r.stats.p99 / r.stats.median > worst->stats.p99 / worst->stats.median))
-          worst = &r;
-      Target t{"warm p99 <= 1.5 x median, every trajcast row", k, "", "N/A"};
-      if (worst) {
-        const double x = worst->stats.p99 / worst->stats.median;
-        const Stats floor = JitterFloor(worst->stats.median, std::max(worst->stats.n, 2000));
-        t.detail = Fmt("worst %.2f", x) + " (" + worst->name + ", " + worst->act + ", " +
-                   std::to_string(worst->vehicles) + " veh, " + Fmt("%.2f%%", 100 * worst->stats.slow) +
-                   " of runs over 1.5 x median); machine floor at that median: " +
-                   Fmt("%.2f", floor.median > 0 ? floor.p99 / floor.median : 0) + " (a plain scalar loop of the same " +
-                   "length, wall clock, " + Fmt("%.2f%%", 100 * floor.slow) + " of its runs over 1.5 x median); " +
-                   "stalls at the end of the run: " + Describe(stalls_after) + ", so about " +
-                   Fmt("%.2f%%", 100 * stalls_after.per_second * worst->stats.median * 1e-6) + " of runs of " +
-                   Fmt("%.1f us", worst->stats.median) + " meet one";
-        t.result = x <= 1.5 ? "PASS" : "FAIL";
-      } else {
-        t.detail = "not measured";
-      }
-      t.detail += note;
-      targets.push_back(t);
-    }
-  }
-  std::ostringstream tail;
-  tail << "\n== targets (issue #9; ratios from this run) ==\n";
-  for (const Target& t : targets)
-    tail << "  " << (t.result == "N/A" ? "N/A " : t.result) << "  k" << t.kernel << "  " << t.name << ": " << t.detail
-         << "\n";
-  tail << "  cold-cache figures: " << (std::find(opt.caches.begin(), opt.caches.end(), "cold") != opt.caches.end()
-                                           ? "reported above"
-                                           : "not run (--caches)")
-       << "\n";
-  tail << (any_check_failed ? "\nACCURACY CHECK FAILED for at least one row (see FAIL above)\n"
-                            : "\nevery measured row matches the float64 reference within tolerance\n");
-  std::fputs(tail.str().c_str(), stdout);
+  const std::vector<Target> targets = EvaluateTargets(rows, opt.kernels, stalls_after);
+  const bool cold_ran = std::find(opt.caches.begin(), opt.caches.end(), "cold") != opt.caches.end();
+  std::fputs(Summary(targets, cold_ran, any_check_failed).c_str(), stdout);
 
-  // ---- the JSON (bench/run_runtime_bench keeps the printed table beside it) ----
-  {
-    std::ofstream js(opt.json);
-    js << "{\n  \"date_utc\": " << JsonString(UtcNow()) << ",\n  \"cpu\": " << JsonString(CpuModel())
-       << ",\n  \"uptime\": " << JsonString(Command("uptime")) << ",\n  \"placement\": " << JsonString(placement) << ",\n  \"threads\": 1,\n  \"rounds\": " << opt.rounds
-       << ",\n  \"clock\": " << (opt.cpu_clock ? "\"cpu\"" : "\"wall\"") << ",\n  \"seconds_per_row\": " << opt.seconds << ",\n  \"evict_mb\": " << opt.evict_mb
-       << ",\n  \"stalls\": {\"before\": {\"per_second\": " << stalls_before.per_second << ", \"median_us\": "
-       << stalls_before.median_us << ", \"p90_us\": " << stalls_before.p90_us << "}, \"after\": {\"per_second\": "
-       << stalls_after.per_second << ", \"median_us\": " << stalls_after.median_us << ", \"p90_us\": " << stalls_after.p90_us
-       << "}}"
-       << ",\n  \"multiply_adds_per_vehicle\": {\"k3\": " << paper.MultiplyAdds()
-       << ", \"k5\": " << PaperModel(5, Act::kLinear, kWeightSeed).MultiplyAdds() << "},\n  \"rows\": [\n";
-    for (size_t i = 0; i < rows.size(); ++i) {
-      const Row& r = rows[i];
-      js << "    {\"kernel\": " << r.kernel << ", \"activation\": " << JsonString(r.act) << ", \"vehicles\": " << r.vehicles
-         << ", \"cache\": " << JsonString(r.cache) << ", \"key\": " << JsonString(r.key)
-         << ", \"name\": " << JsonString(r.name) << ", \"status\": " << JsonString(r.status);
-      if (r.status == "ok")
-        js << ", \"n\": " << r.stats.n << ", \"median_us\": " << r.stats.median << ", \"p99_us\": " << r.stats.p99
-           << ", \"runs_over_1_5x_median\": " << r.stats.slow << ", \"max_us\": " << r.stats.max << ", \"mean_us\": " << r.stats.mean
-           << ", \"wall_median_us\": " << r.wall.median << ", \"cpu_median_us\": " << r.cpu.median
-           << ", \"cpu_p99_us\": " << r.cpu.p99
-           << ", \"per_vehicle_us\": " << r.stats.median / r.vehicles << ", \"gflops\": " << r.gflops
-           << ", \"ratio_to_trajcast\": " << r.ratio << ", \"trajcast_base\": " << (r.base ? "true" : "false")
-           << ", \"max_abs_error\": " << r.max_err << ", \"tolerance\": " << r.tol
-           << ", \"check\": " << (r.check_ok ? "\"pass\"" : "\"fail\"");
-      else
-        js << ", \"reason\": " << JsonString(r.reason);
-      js << "}" << (i + 1 < rows.size() ? "," : "") << "\n";
-    }
-    js << "  ],\n  \"targets\": [\n";
-    for (size_t i = 0; i < targets.size(); ++i)
-      js << "    {\"kernel\": " << targets[i].kernel << ", \"name\": " << JsonString(targets[i].name)
-         << ", \"result\": " << JsonString(targets[i].result) << ", \"detail\": " << JsonString(targets[i].detail)
-         << "}" << (i + 1 < targets.size() ? "," : "") << "\n";
-    js << "  ],\n  \"accuracy_ok\": " << (any_check_failed ? "false" : "true") << "\n}\n";
-  }
+  RunFacts facts;
+  facts.date_utc = UtcNow();
+  facts.cpu = CpuModel();
+  facts.uptime = Command("uptime");
+  facts.placement = placement;
+  facts.rounds = opt.rounds;
+  facts.cpu_clock = opt.cpu_clock;
+  facts.seconds_per_row = opt.seconds;
+  facts.evict_mb = opt.evict_mb;
+  facts.stalls_before = stalls_before;
+  facts.stalls_after = stalls_after;
+  facts.multiply_adds_k3 = PaperModel(3, Act::kLinear, kWeightSeed).MultiplyAdds();
+  facts.multiply_adds_k5 = PaperModel(5, Act::kLinear, kWeightSeed).MultiplyAdds();
+  WriteJson(opt.json, facts, rows, targets, !any_check_failed);
   std::printf("\nJSON: %s\n", opt.json.c_str());
   return any_check_failed ? 1 : 0;
 }

@@ -3,13 +3,41 @@
 #ifndef TRAJCAST_BENCH_RUNTIME_TIMING_H_
 #define TRAJCAST_BENCH_RUNTIME_TIMING_H_
 
+#include <time.h>
+
 #include <chrono>
+#include <cstddef>
+#include <cstdint>
 #include <string>
 #include <vector>
 
 namespace trajcast::bench {
 
 using Clock = std::chrono::steady_clock;
+
+// CPU time of this thread: excludes the time other processes held the core (not their effect
+// on the caches). The wall clock is the figure; this one shows how much of it was preemption.
+inline double ThreadCpuUs() {
+  timespec ts{};
+  clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e6 + ts.tv_nsec * 1e-3;
+}
+
+// Cold-cache runs: a buffer larger than L2 + L3, written through before each run, untimed.
+class Evictor {
+ public:
+  explicit Evictor(size_t mb) : buf_(mb << 20, 1) {}
+  void Evict() {  // write every cache line: dirty lines of the previous Run are pushed out too
+    uint8_t* p = buf_.data();
+    for (size_t i = 0; i < buf_.size(); i += 64) p[i] = static_cast<uint8_t>(p[i] + 1);
+    sink_ += p[buf_.size() / 2];
+  }
+  size_t bytes() const { return buf_.size(); }
+  uint64_t sink_ = 0;
+
+ private:
+  std::vector<uint8_t> buf_;
+};
 
 struct Stats {
   int n = 0;
