@@ -23,78 +23,53 @@ constexpr int kRequired = 7;
 // keeps it from poisoning normalisation statistics and error figures downstream.
 constexpr float kMaxPixels = 1e6f;
 
-}  // namespace
-
-TracksFile ParseTracksCsv(const std::string& text, const std::string& name) {
-  TracksFile file;
-  CsvReader csv(text, name, {std::begin(kColumnNames), std::end(kColumnNames)}, kRequired);
-  std::map<std::pair<std::string, int64_t>, size_t> track_of;
-  std::map<std::pair<std::string, int64_t>, size_t> first_line_of;
-  while (csv.Next()) {
-    const size_t line = csv.line();
-    const std::string sequence(csv.Field(kSequence));
-    if (sequence.empty()) csv.Fail("column 'sequence' is empty");
-    Observation o;
-    const int64_t track_id = csv.Int(kTrackId);
-    o.frame = csv.Int(kFrame);
-    o.cx = csv.Float(kCx);
-    o.cy = csv.Float(kCy);
-    o.w = csv.Float(kW);
-    o.h = csv.Float(kH);
-    if (o.w < 0 || o.h < 0) csv.Fail("box size must not be negative");
-    for (const Column c : {kCx, kCy, kW, kH}) {
-      const float v = c == kCx ? o.cx : c == kCy ? o.cy : c == kW ? o.w : o.h;
-      if (std::fabs(v) > kMaxPixels) {
-        csv.Fail(std::string("column '") + kColumnNames[c] + "': '" + std::string(csv.Field(c)) +
-                 "' is beyond +-1e6 pixels (not an image coordinate)");
-      }
+// One row's observation (frame, box, score), checked: box size not negative, every coordinate
+// within +-kMaxPixels.
+Observation ReadObservation(const CsvReader& csv) {
+  Observation o;
+  o.frame = csv.Int(kFrame);
+  o.cx = csv.Float(kCx);
+  o.cy = csv.Float(kCy);
+  o.w = csv.Float(kW);
+  o.h = csv.Float(kH);
+  if (o.w < 0 || o.h < 0) csv.Fail("box size must not be negative");
+  for (const Column c : {kCx, kCy, kW, kH}) {
+    const float v = c == kCx ? o.cx : c == kCy ? o.cy : c == kW ? o.w : o.h;
+    if (std::fabs(v) > kMaxPixels) {
+      csv.Fail(std::string("column '") + kColumnNames[c] + "': '" + std::string(csv.Field(c)) +
+               "' is beyond +-1e6 pixels (not an image coordinate)");
     }
-    if (csv.Has(kScore)) o.score = csv.Float(kScore);
-    std::string cls = csv.Has(kClass) ? std::string(csv.Field(kClass)) : std::string();
-    bool failed = false;
-    if (csv.Has(kFailed)) {
-      const int64_t f = csv.Int(kFailed);
-      if (f != 0 && f != 1) csv.Fail("column 'failed' must be 0 or 1");
-      failed = f == 1;
-    }
-    bool lost = false;
-    if (csv.Has(kLost)) {
-      const int64_t l = csv.Int(kLost);
-      if (l != 0 && l != 1) csv.Fail("column 'lost' must be 0 or 1");
-      lost = l == 1;
-    }
-    const float kl_pos = csv.Has(kKlPos) ? csv.Float(kKlPos) : 0.0f;
-    const float kl_neg = csv.Has(kKlNeg) ? csv.Float(kKlNeg) : 0.0f;
-
-    const auto key = std::make_pair(sequence, track_id);
-    auto it = track_of.find(key);
-    if (it == track_of.end()) {
-      it = track_of.emplace(key, file.tracks.size()).first;
-      first_line_of[key] = line;
-      Track t;
-      t.sequence = sequence;
-      t.track_id = track_id;
-      t.cls = cls;
-      t.failed = failed;
-      t.lost = lost;
-      t.kl_positive = kl_pos;
-      t.kl_negative = kl_neg;
-      file.tracks.push_back(std::move(t));
-    } else {
-      const Track& t = file.tracks[it->second];
-      if (t.cls != cls || t.failed != failed || t.lost != lost) {
-        csv.Fail("track " + sequence + "/" + std::to_string(track_id) +
-                 " has a different class, failed or lost flag than on line " + std::to_string(first_line_of[key]));
-      }
-    }
-    file.tracks[it->second].observations.push_back(o);
   }
-  file.has_score = csv.Has(kScore);  // the header has been read, even when no row followed
-  file.has_class = csv.Has(kClass);
-  file.has_failed = csv.Has(kFailed);
-  file.has_kl = csv.Has(kKlPos) || csv.Has(kKlNeg);
-  file.has_lost = csv.Has(kLost);
+  if (csv.Has(kScore)) o.score = csv.Float(kScore);
+  return o;
+}
 
+// The columns that belong to a whole track (the same on each of its rows), as one row gives them.
+struct TrackFields {
+  std::string cls;
+  bool failed = false, lost = false;
+  float kl_pos = 0, kl_neg = 0;
+};
+
+bool ReadFlag(const CsvReader& csv, Column c) {
+  const int64_t v = csv.Int(c);
+  if (v != 0 && v != 1) csv.Fail(std::string("column '") + kColumnNames[c] + "' must be 0 or 1");
+  return v == 1;
+}
+
+TrackFields ReadTrackFields(const CsvReader& csv) {
+  TrackFields t;
+  if (csv.Has(kClass)) t.cls = std::string(csv.Field(kClass));
+  if (csv.Has(kFailed)) t.failed = ReadFlag(csv, kFailed);
+  if (csv.Has(kLost)) t.lost = ReadFlag(csv, kLost);
+  t.kl_pos = csv.Has(kKlPos) ? csv.Float(kKlPos) : 0.0f;
+  t.kl_neg = csv.Has(kKlNeg) ? csv.Float(kKlNeg) : 0.0f;
+  return t;
+}
+
+// Each track's observations in frame order (a frame twice is an error naming the file), and the
+// tracks in (sequence, track_id) order.
+void SortTracks(TracksFile& file, const std::string& name) {
   for (Track& t : file.tracks) {
     auto& obs = t.observations;
     std::stable_sort(obs.begin(), obs.end(), [](const Observation& a, const Observation& b) { return a.frame < b.frame; });
@@ -108,6 +83,52 @@ TracksFile ParseTracksCsv(const std::string& text, const std::string& name) {
   std::sort(file.tracks.begin(), file.tracks.end(), [](const Track& a, const Track& b) {
     return a.sequence != b.sequence ? a.sequence < b.sequence : a.track_id < b.track_id;
   });
+}
+
+}  // namespace
+
+TracksFile ParseTracksCsv(const std::string& text, const std::string& name) {
+  TracksFile file;
+  CsvReader csv(text, name, {std::begin(kColumnNames), std::end(kColumnNames)}, kRequired);
+  std::map<std::pair<std::string, int64_t>, size_t> track_of;
+  std::map<std::pair<std::string, int64_t>, size_t> first_line_of;
+  while (csv.Next()) {
+    const size_t line = csv.line();
+    const std::string sequence(csv.Field(kSequence));
+    if (sequence.empty()) csv.Fail("column 'sequence' is empty");
+    const int64_t track_id = csv.Int(kTrackId);
+    const Observation o = ReadObservation(csv);
+    TrackFields fields = ReadTrackFields(csv);
+
+    const auto key = std::make_pair(sequence, track_id);
+    auto it = track_of.find(key);
+    if (it == track_of.end()) {
+      it = track_of.emplace(key, file.tracks.size()).first;
+      first_line_of[key] = line;
+      Track t;
+      t.sequence = sequence;
+      t.track_id = track_id;
+      t.cls = std::move(fields.cls);
+      t.failed = fields.failed;
+      t.lost = fields.lost;
+      t.kl_positive = fields.kl_pos;
+      t.kl_negative = fields.kl_neg;
+      file.tracks.push_back(std::move(t));
+    } else {
+      const Track& t = file.tracks[it->second];
+      if (t.cls != fields.cls || t.failed != fields.failed || t.lost != fields.lost) {
+        csv.Fail("track " + sequence + "/" + std::to_string(track_id) +
+                 " has a different class, failed or lost flag than on line " + std::to_string(first_line_of[key]));
+      }
+    }
+    file.tracks[it->second].observations.push_back(o);
+  }
+  file.has_score = csv.Has(kScore);  // the header has been read, even when no row followed
+  file.has_class = csv.Has(kClass);
+  file.has_failed = csv.Has(kFailed);
+  file.has_kl = csv.Has(kKlPos) || csv.Has(kKlNeg);
+  file.has_lost = csv.Has(kLost);
+  SortTracks(file, name);
   return file;
 }
 

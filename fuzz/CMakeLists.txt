@@ -7,8 +7,8 @@
 #   input checked in there (each crash the fuzzers found stays fixed).
 #
 # Targets (fuzz/<target>_fuzz.cc): model_loader, model_struct (the loader's TestOneInput with the
-# structure-aware mutator of model_struct_mutator.cc and model_struct_pack.cc), sequence, tracks_csv, kitti_labels,
-# decisions_csv, model_file_reader.
+# structure-aware mutator of model_struct_mutator.cc, model_struct_ops.cc and model_struct_pack.cc),
+# sequence, tracks_csv, kitti_labels, decisions_csv, model_file_reader.
 set(fuzz_targets model_loader sequence tracks_csv kitti_labels decisions_csv model_file_reader)
 
 function(trajcast_fuzz_common target)
@@ -40,7 +40,8 @@ if(TRAJCAST_BUILD_FUZZ)
     trajcast_fuzz_common(fuzz_${t})
     target_link_options(fuzz_${t} PRIVATE -fsanitize=fuzzer)
   endforeach()
-  add_executable(fuzz_model_struct model_loader_fuzz.cc model_struct_mutator.cc model_struct_pack.cc)
+  add_executable(fuzz_model_struct model_loader_fuzz.cc model_struct_mutator.cc model_struct_ops.cc
+                 model_struct_pack.cc)
   trajcast_fuzz_common(fuzz_model_struct)
   target_include_directories(fuzz_model_struct PRIVATE ${fuzz_gen})
   add_dependencies(fuzz_model_struct trajcast_fuzz_schema_gen)

@@ -1,6 +1,7 @@
-// The structure-aware mutator of the model_struct target, in two files: model_struct_pack.cc
-// (the packer, which writes what the FlatBuffers object API cannot, and the raw-word corruption)
-// and model_struct_mutator.cc (seeds, field-by-field mutations, libFuzzer's entry points).
+// The structure-aware mutator of the model_struct target, in three files: model_struct_pack.cc
+// (the packer, which writes what the FlatBuffers object API cannot, and the raw-word corruption),
+// model_struct_ops.cc (changes inside one layer's op table) and model_struct_mutator.cc (seeds,
+// model-level mutations, libFuzzer's entry points).
 // Both work on the object API of a copy of the schema (namespace trajcast::fuzzschema, generated
 // by fuzz/CMakeLists.txt), so no class is defined twice. libFuzzer builds only.
 #ifndef TRAJCAST_FUZZ_MODEL_STRUCT_MUTATOR_H_
@@ -49,6 +50,20 @@ std::vector<uint8_t> Pack(const fs::ModelT& m, const Twist& twist, Rng& r);
 // scalar found by walking the buffer (or any aligned word), with a limit, a nearby value or the
 // distance to another object.
 void CorruptRaw(Rng& r, std::vector<uint8_t>& bytes);
+
+// ---- changes inside one layer's op table (model_struct_ops.cc) ----
+// A weights or bias vector of the layer's op (a static empty one for an op without them).
+std::vector<float>& PickVector(Rng& r, fs::LayerT& l);
+// A layer of a random network (null when there is none); *net_out receives the network.
+fs::LayerT* PickLayer(Rng& r, fs::ModelT& m, fs::NetworkT** net_out = nullptr);
+// Sets a Conv1D's or Dense's output width and resizes what follows so the chain stays valid.
+void Reshape(Rng& r, fs::NetworkT& n);
+// A small folded op for alpha steps: window 1..4, out channels 1..4, 1..3 kernels, consistent.
+fs::FoldedConvPoolT SmallFolded(Rng& r, uint32_t alpha);
+// One field of a folded op of the model (none when it has no folded op).
+void MutateFolded(Rng& r, fs::ModelT& m);
+// The weight type or binary16 weights of a Dense of the model.
+void MutateDenseWeights(Rng& r, fs::ModelT& m);
 
 }  // namespace trajcast::fuzz::model_struct
 

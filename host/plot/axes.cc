@@ -84,34 +84,46 @@ void SetLogTicks(Axis& axis) {
 
 int TextScaleFor(int width, int height) { return (width >= 1600 && height >= 1000) ? 2 : 1; }
 
-// Lays out the frame (margins from the text), draws title, labels, grid, ticks and the frame
-// border, and returns the mapping for the data.
-Frame DrawAxes(Canvas& canvas, const AxesText& text, Range xr, Range yr, bool log_y) {
+namespace {
+
+// The spacing of the frame's text, from the text scale s.
+struct Spacing {
+  int margin, tick_len, gap;
+  explicit Spacing(int s) : margin(10 * s), tick_len(4 * s), gap(3 * s) {}
+};
+
+// Where the axis labels go: rows above the frame (y) and below it (x).
+struct LabelRows {
+  int y_label_top = 0, x_label_top = 0;
+};
+
+// Draws the title and lays out the frame: margins from the text, then the ticks of both axes (the
+// y labels set the left margin; the x axis gets as many ticks as fit without the labels touching).
+Frame LayOutFrame(Canvas& canvas, const AxesText& text, Range xr, Range yr, bool log_y, LabelRows* rows) {
   const int s = TextScaleFor(canvas.width(), canvas.height());
-  const int margin = 10 * s, tick_len = 4 * s, gap = 3 * s;
+  const Spacing sp(s);
   Frame f;
   f.scale = s;
   f.x.lo = xr.lo, f.x.hi = xr.hi;
   f.y.lo = yr.lo, f.y.hi = yr.hi, f.y.log = log_y;
 
-  int top = margin;
+  int top = sp.margin;
   int title_scale = 2 * s;
   std::string title = text.title;
   if (!title.empty()) {
-    if (TextWidth(title, title_scale) > canvas.width() - 2 * margin) title_scale = s;
-    title = FitText(title, title_scale, canvas.width() - 2 * margin);
+    if (TextWidth(title, title_scale) > canvas.width() - 2 * sp.margin) title_scale = s;
+    title = FitText(title, title_scale, canvas.width() - 2 * sp.margin);
     canvas.Text((canvas.width() - TextWidth(title, title_scale)) / 2, top, title, title_scale, kText);
     top += TextHeight(title_scale) + 4 * s;
   }
-  const int y_label_top = top;
+  rows->y_label_top = top;
   top += text.y_label.empty() ? CapHeight(s) / 2 + 2 * s : TextHeight(s) + 5 * s;
 
-  int bottom = canvas.height() - margin;
-  const int x_label_top = bottom - TextHeight(s);
-  if (!text.x_label.empty()) bottom = x_label_top - 4 * s;
-  bottom -= CapHeight(s) + gap + tick_len;
+  int bottom = canvas.height() - sp.margin;
+  rows->x_label_top = bottom - TextHeight(s);
+  if (!text.x_label.empty()) bottom = rows->x_label_top - 4 * s;
+  bottom -= CapHeight(s) + sp.gap + sp.tick_len;
 
-  // y ticks first: their labels set the left margin.
   const int plot_height = std::max(1, bottom - top);
   if (log_y) {
     SetLogTicks(f.y);
@@ -120,12 +132,11 @@ Frame DrawAxes(Canvas& canvas, const AxesText& text, Range xr, Range yr, bool lo
   }
   int y_label_width = 0;
   for (const auto& l : f.y.labels) y_label_width = std::max(y_label_width, TextWidth(l, s));
-  const int left = margin + y_label_width + gap + tick_len;
-  const int right = canvas.width() - margin - 2 * font::kCellWidth * s;
+  const int left = sp.margin + y_label_width + sp.gap + sp.tick_len;
+  const int right = canvas.width() - sp.margin - 2 * font::kCellWidth * s;
   f.area = {left, top, std::max(left + 1, right), std::max(top + 1, bottom)};
   const int plot_width = f.area.right - f.area.left;
 
-  // x ticks: as many as fit without the labels touching.
   for (int max_ticks = std::clamp(plot_width / (80 * s), 2, 10);; --max_ticks) {
     SetLinearTicks(f.x, max_ticks);
     int widest = 0;
@@ -133,8 +144,15 @@ Frame DrawAxes(Canvas& canvas, const AxesText& text, Range xr, Range yr, bool lo
     const double spacing = f.x.ticks.size() < 2 ? 1e9 : f.X(f.x.ticks[1]) - f.X(f.x.ticks[0]);
     if (spacing >= widest + 8 * s || max_ticks <= 1) break;
   }
+  return f;
+}
 
-  // Grid, then frame border just outside the plot area, ticks and their labels.
+// Grid, then the frame border just outside the plot area, ticks and their labels, then the axis
+// labels.
+void DrawFrame(Canvas& canvas, const AxesText& text, const Frame& f, const LabelRows& rows) {
+  const int s = f.scale;
+  const Spacing sp(s);
+  const int tick_len = sp.tick_len, gap = sp.gap;
   const PlotArea& a = f.area;
   for (double v : f.x.ticks) {
     const int px = static_cast<int>(std::floor(f.X(v)));
@@ -163,14 +181,24 @@ Frame DrawAxes(Canvas& canvas, const AxesText& text, Range xr, Range yr, bool lo
     canvas.Fill(a.left - 1 - tick_len / 2, py, a.left - 1, py + 1, kFrame);
   }
   if (!text.y_label.empty()) {
-    canvas.Text(margin, y_label_top, FitText(text.y_label, s, canvas.width() - 2 * margin), s, kText);
+    canvas.Text(sp.margin, rows.y_label_top, FitText(text.y_label, s, canvas.width() - 2 * sp.margin), s, kText);
   }
   if (!text.x_label.empty()) {
-    const std::string l = FitText(text.x_label, s, canvas.width() - 2 * margin);
+    const std::string l = FitText(text.x_label, s, canvas.width() - 2 * sp.margin);
     const int lx = std::clamp(a.left + (a.right - a.left - TextWidth(l, s)) / 2, 0,
                               std::max(0, canvas.width() - TextWidth(l, s)));
-    canvas.Text(lx, x_label_top, l, s, kText);
+    canvas.Text(lx, rows.x_label_top, l, s, kText);
   }
+}
+
+}  // namespace
+
+// Lays out the frame (margins from the text), draws title, labels, grid, ticks and the frame
+// border, and returns the mapping for the data.
+Frame DrawAxes(Canvas& canvas, const AxesText& text, Range xr, Range yr, bool log_y) {
+  LabelRows rows;
+  const Frame f = LayOutFrame(canvas, text, xr, yr, log_y, &rows);
+  DrawFrame(canvas, text, f, rows);
   return f;
 }
 
