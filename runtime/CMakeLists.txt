@@ -1,5 +1,5 @@
 # The ECU runtime: C++17 standard headers + header-only FlatBuffers, no heap, no exceptions,
-# no RTTI, no iostream, no threads, no clocks (DESIGN.md). Public headers in include/trajcast/;
+# no RTTI, no iostream, no threads, no clocks (docs/DESIGN.md). Public headers in include/trajcast/;
 # planning/trajcast/planning.h is for host tools only (never installed).
 #
 # TRAJCAST_RUNTIME_KERNELS picks the kernel sets compiled in (the scalar set always is):
@@ -12,6 +12,11 @@ set_property(CACHE TRAJCAST_RUNTIME_KERNELS PROPERTY STRINGS auto scalar avx2 av
 add_library(trajcast_runtime STATIC
   src/status.cc
   src/model_check.cc
+  src/ops/conv1d.cc
+  src/ops/dense.cc
+  src/ops/global_max_pool.cc
+  src/ops/folded_conv_pool.cc
+  src/ops/registry.cc
   src/planner.cc
   src/forecaster.cc
   src/c_api.cc

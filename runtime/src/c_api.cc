@@ -35,6 +35,20 @@ const Forecaster* Get(const tc_forecaster* fc) {
 }
 tc_status C(Status s) { return static_cast<tc_status>(s); }
 
+void ToC(const trajcast::ModelInfo& m, tc_model_info* info) {
+  info->alpha = m.alpha;
+  info->beta = m.beta;
+  info->horizon = m.horizon;
+  info->strategy = static_cast<tc_strategy>(m.strategy);
+  info->num_networks = m.num_networks;
+  info->scratch_arena_bytes = m.scratch_arena_bytes;
+  info->folded = m.folded ? 1u : 0u;
+  info->batch_capacity = m.batch_capacity;
+  info->input_channels = m.input_channels;
+  info->weights = static_cast<uint32_t>(m.weights);
+  info->arena_bytes = m.arena_bytes;
+}
+
 }  // namespace
 
 extern "C" {
@@ -44,6 +58,14 @@ const char* tc_status_name(tc_status status) { return trajcast::StatusName(stati
 tc_status tc_required_arena_bytes(const uint8_t* model, size_t model_size, uint32_t max_vehicles,
                                   size_t* bytes) {
   return C(Forecaster::RequiredArenaBytes(model, model_size, max_vehicles, bytes));
+}
+
+tc_status tc_verify(const uint8_t* model, size_t model_size, uint32_t max_vehicles, tc_model_info* info) {
+  if (info == nullptr) return TC_INVALID_ARGUMENT;
+  trajcast::ModelInfo m;
+  const Status s = Forecaster::Verify(model, model_size, max_vehicles, &m);
+  if (s == Status::kOk) ToC(m, info);
+  return C(s);
 }
 
 tc_status tc_init(tc_forecaster* fc, const uint8_t* model, size_t model_size, uint8_t* arena,
@@ -69,17 +91,7 @@ tc_status tc_model_info_get(const tc_forecaster* fc, tc_model_info* info) {
   if (fc == nullptr || info == nullptr) return TC_INVALID_ARGUMENT;
   const Forecaster* f = Get(fc);
   if (!f->initialized()) return TC_NOT_INITIALIZED;
-  const trajcast::ModelInfo& m = f->info();
-  info->alpha = m.alpha;
-  info->beta = m.beta;
-  info->horizon = m.horizon;
-  info->strategy = static_cast<tc_strategy>(m.strategy);
-  info->num_networks = m.num_networks;
-  info->scratch_arena_bytes = m.scratch_arena_bytes;
-  info->folded = m.folded ? 1u : 0u;
-  info->batch_capacity = m.batch_capacity;
-  info->input_channels = m.input_channels;
-  info->weights = static_cast<uint32_t>(m.weights);
+  ToC(f->info(), info);
   return TC_OK;
 }
 

@@ -9,9 +9,7 @@
 namespace trajcast {
 namespace {
 
-using internal::LayerPlan;
 using internal::NetworkPlan;
-using internal::OpKind;
 using internal::Plan;
 using internal::VehicleSlot;
 
@@ -20,33 +18,11 @@ using internal::VehicleSlot;
 // stride). Work comes from the plan: the network's multiply-adds and one call per layer.
 const float* RunNetwork(const Plan& plan, const NetworkPlan& net, uint32_t batch, float* a, float* b,
                         size_t stride, Work* work) {
-  const uint32_t steps = plan.info.alpha;
   float* cur = a;
   float* next = b;
   for (uint32_t i = 0; i < net.num_layers; ++i) {
-    const LayerPlan& l = plan.layers[net.first_layer + i];
-    switch (l.kind) {
-      case OpKind::kConv1D: {
-        const internal::Conv1DParams p{steps, l.in, l.out, l.kernel_size, l.activation, l.weights, l.bias, l.layout};
-        for (uint32_t v = 0; v < batch; ++v) l.conv1d(p, cur + v * stride, next + v * stride);
-        break;
-      }
-      case OpKind::kDense: {
-        const internal::DenseParams p{l.in, l.out, l.activation, l.weights, l.bias, l.weights_f16};
-        l.dense(p, batch, cur, stride, next, stride);
-        break;
-      }
-      case OpKind::kGlobalMaxPool1D:
-        for (uint32_t v = 0; v < batch; ++v) l.global_max_pool(steps, l.in, cur + v * stride, next + v * stride);
-        break;
-      case OpKind::kFoldedConvPool: {
-        const internal::FoldedParams p{steps,    l.in,           l.out,     l.window, l.window_left,
-                                       l.kernel_of_step, l.weights, l.weights_f16, l.weights_i8,
-                                       l.scales, l.bias, l.num_kernels, l.layout};
-        l.folded(p, batch, cur, stride, next, stride);
-        break;
-      }
-    }
+    const internal::Step& step = plan.layers[net.first_layer + i];
+    internal::OpOf(step.op).run(step, batch, cur, next, stride);
     float* t = cur;
     cur = next;
     next = t;
@@ -73,7 +49,7 @@ void Normalise(const Plan& plan, const float* window, float* dst, float ref[2]) 
 }
 
 // Output rows j of a network whose first row is horizon step first_step; the base is ref, or the
-// constant-velocity extrapolation of the window (schema 1.1 residual_base).
+// constant-velocity extrapolation of the window (residual_base).
 void Denormalise(const Plan& plan, const float* net_out, uint32_t steps, uint32_t first_step, const float ref[2],
                  const float* window, float* out) {
   float base[2] = {ref[0], ref[1]};
@@ -121,14 +97,22 @@ const char* Forecaster::WeightTypeName(WeightType type) {
 
 const char* Forecaster::kernel_path_name() const { return plan_ == nullptr ? "none" : plan_->kernels->name; }
 
-Status Forecaster::RequiredArenaBytes(const uint8_t* model, size_t model_size, uint32_t max_vehicles,
-                                      size_t* bytes) {
-  if (bytes == nullptr || max_vehicles == 0) return Status::kInvalidArgument;
-  if (max_vehicles > kMaxVehicles) return Status::kInvalidArgument;
+Status Forecaster::Verify(const uint8_t* model, size_t model_size, uint32_t max_vehicles, ModelInfo* info) {
+  if (info == nullptr || max_vehicles == 0 || max_vehicles > kMaxVehicles) return Status::kInvalidArgument;
   internal::ModelSizes sizes{};
   TRAJCAST_RETURN_IF_ERROR(internal::CheckModel(model, model_size, &sizes));
-  if (sizes.stored_scratch != sizes.scratch_bytes) return Status::kModelArenaMismatch;
-  *bytes = internal::LayoutFor(sizes, max_vehicles).total;
+  if (sizes.stored_scratch != sizes.info.scratch_arena_bytes) return Status::kModelArenaMismatch;
+  *info = sizes.info;
+  info->arena_bytes = internal::LayoutFor(sizes, max_vehicles).total;
+  return Status::kOk;
+}
+
+Status Forecaster::RequiredArenaBytes(const uint8_t* model, size_t model_size, uint32_t max_vehicles,
+                                      size_t* bytes) {
+  if (bytes == nullptr) return Status::kInvalidArgument;
+  ModelInfo info;
+  TRAJCAST_RETURN_IF_ERROR(Verify(model, model_size, max_vehicles, &info));
+  *bytes = info.arena_bytes;
   return Status::kOk;
 }
 
@@ -146,21 +130,21 @@ Status Forecaster::Init(const uint8_t* model, size_t model_size, uint8_t* arena,
   const KernelPath path = kernels == KernelPath::kAuto ? internal::ResolveAuto() : kernels;
   const internal::KernelSet* set = internal::KernelSetFor(path);
   if (set == nullptr) return Status::kKernelUnavailable;
-  size_t needed = 0;
-  TRAJCAST_RETURN_IF_ERROR(RequiredArenaBytes(model, model_size, max_vehicles, &needed));
+  if (max_vehicles == 0 || max_vehicles > kMaxVehicles) return Status::kInvalidArgument;
+  internal::ModelSizes sizes{};
+  TRAJCAST_RETURN_IF_ERROR(internal::CheckModel(model, model_size, &sizes));  // the one check
+  if (sizes.stored_scratch != sizes.info.scratch_arena_bytes) return Status::kModelArenaMismatch;
   if (arena == nullptr) return Status::kInvalidArgument;
   if (reinterpret_cast<uintptr_t>(arena) % kArenaAlignment != 0) return Status::kArenaMisaligned;
-  if (arena_size < needed) return Status::kArenaTooSmall;
-
-  internal::ModelSizes sizes{};
-  TRAJCAST_RETURN_IF_ERROR(internal::CheckModel(model, model_size, &sizes));
   const internal::ArenaLayout layout = internal::LayoutFor(sizes, max_vehicles);
+  if (arena_size < layout.total) return Status::kArenaTooSmall;
+
   uint8_t* p = arena;
   Plan* plan = new (p) Plan{};
   p += layout.plan;
   NetworkPlan* networks = reinterpret_cast<NetworkPlan*>(p);
   p += layout.networks;
-  LayerPlan* layers = reinterpret_cast<LayerPlan*>(p);
+  internal::Step* layers = reinterpret_cast<internal::Step*>(p);
   p += layout.layers;
   VehicleSlot* slots = reinterpret_cast<VehicleSlot*>(p);
   p += layout.slots;
@@ -169,7 +153,8 @@ Status Forecaster::Init(const uint8_t* model, size_t model_size, uint8_t* arena,
   float* scratch = reinterpret_cast<float*>(p);
 
   internal::BuildPlan(model, sizes, plan, networks, layers);
-  internal::BindKernels(*set, plan, layers);
+  TRAJCAST_RETURN_IF_ERROR(internal::BindKernels(*set, plan, layers));
+  plan->info.arena_bytes = layout.total;
   for (uint32_t i = 0; i < max_vehicles; ++i) slots[i] = VehicleSlot{};
   for (size_t i = 0; i < layout.history / sizeof(float); ++i) history[i] = 0.0f;
   for (size_t i = 0; i < layout.scratch / sizeof(float); ++i) scratch[i] = 0.0f;

@@ -1,17 +1,16 @@
-// The validated model, as the forecaster runs it. Built by model_check.cc (the only translation
-// unit that reads the FlatBuffers schema) into the arena; pointers to weights point into the
-// caller's model bytes. Everything here has been checked: shapes chain, sizes agree, values finite.
-// Verify (model_check.cc) -> plan (planner.cc, from each op's prepare step in ops.h) -> run
-// (forecaster.cc, each layer's eval step through the kernel bound to it at Init).
+// The validated model, as the forecaster runs it. Built by model_check.cc and the op units (ops/,
+// the only code that reads the FlatBuffers schema) into the arena; pointers to weights point into
+// the caller's model bytes. Everything here has been checked: shapes chain, sizes agree, values
+// finite. Verify (model_check.cc, each op's check and prepare step) -> plan (planner.cc) -> run
+// (forecaster.cc, each step through the kernel bound to it at Init).
 //
 // Arena map (each part 16-byte aligned, in this order):
-//   [Plan][NetworkPlan x networks][LayerPlan x layers][VehicleSlot x max_vehicles]
+//   [Plan][NetworkPlan x networks][Step x layers][VehicleSlot x max_vehicles]
 //   [history: max_vehicles x alpha x C floats][scratch: scratch_arena_bytes]
 // scratch = [activation A x batch][activation B x batch][window (alpha x C floats) x batch]
-//   C = input channels: 2 = (x, y), or 4 = (x, y, w, h) with box inputs (schema 1.3; 2-channel
-//   models plan exactly as before).
-//   batch = 1 for layer-by-layer models (the same scratch as schema 1.0 planned), kFoldedBatch
-//   when every network is folded (ForecastAll then runs up to that many vehicles per call).
+//   C = input channels: 2 = (x, y), or 4 = (x, y, w, h) with box inputs.
+//   batch = 1 for layer-by-layer models, kFoldedBatch when every network is folded (ForecastAll
+//   then runs up to that many vehicles per call).
 #ifndef TRAJCAST_RUNTIME_PLAN_H_
 #define TRAJCAST_RUNTIME_PLAN_H_
 
@@ -19,43 +18,18 @@
 #include <cstdint>
 
 #include "kernels/kernels.h"
+#include "ops/op.h"
 #include "trajcast/forecaster.h"
 
 namespace trajcast::internal {
 
 inline constexpr uint32_t kFoldedBatch = 16;
-inline constexpr uint32_t kMaxWindow = 4096;  // folded op: taps per position
 
-enum class OpKind : uint8_t { kConv1D, kDense, kGlobalMaxPool1D, kFoldedConvPool };
 enum class Residual : uint8_t { kNone = 0, kConstantVelocity = 1 };
 
-struct LayerPlan {
-  OpKind kind;
-  Activation activation;
-  uint32_t in;           // channels (Conv1D, pool, folded) or features (Dense)
-  uint32_t out;
-  uint32_t kernel_size;  // Conv1D only
-  const float* weights;  // in the model bytes; layout as in kernels.h (folded, Dense: Float32 ops)
-  const float* bias;
-  const uint16_t* weights_f16;  // FoldedConvPool and (schema 1.5) Dense: Float16 ops
-  // FoldedConvPool only:
-  uint32_t window, window_left;
-  const uint32_t* kernel_of_step;
-  const int8_t* weights_i8;     // Int8 files (schema 1.4), with
-  const float* scales;          //   [num_kernels][out] per-channel scales
-  uint32_t num_kernels;
-  WeightLayout layout;          // of weights / weights_f16 / weights_i8 (Conv1D and FoldedConvPool)
-  uint64_t multiply_adds;       // per vehicle, from the op's prepare step
-  // Bound at Init from the chosen kernel set (one of them, by kind).
-  Conv1DFn conv1d;
-  DenseFn dense;
-  GlobalMaxPoolFn global_max_pool;
-  FoldedFn folded;
-};
-
 struct NetworkPlan {
-  uint32_t first_step;
-  uint32_t output_steps;
+  uint32_t first_step;    // the horizon step of its first output row
+  uint32_t output_steps;  // rows of (x, y) it outputs
   uint32_t first_layer;  // index into Plan::layers
   uint32_t num_layers;
   uint64_t multiply_adds;  // per vehicle: the sum of its layers'
@@ -66,10 +40,10 @@ struct Plan {
   bool relative_to_last;
   Residual residual;
   uint32_t velocity_span;
-  uint32_t input_channels;  // 2 or 4 (schema 1.3 input_features)
+  uint32_t input_channels;  // 2 or 4 (input_features)
   float input_mean[4], input_std[4], output_mean[2], output_std[2];  // input_*: [input_channels]
   const NetworkPlan* networks;  // [info.num_networks]
-  const LayerPlan* layers;      // all networks' layers, network after network
+  const Step* layers;           // every network's layers as plan steps, network after network
   uint32_t num_layers;
   const KernelSet* kernels;
   size_t activation_floats;  // per vehicle, capacity of each of the two activation buffers
@@ -89,23 +63,20 @@ constexpr size_t AlignUp(size_t n) { return (n + kArenaAlignment - 1) / kArenaAl
 
 // What a verified model needs, before any arena exists.
 struct ModelSizes {
-  uint32_t num_networks;
-  uint32_t num_layers;
-  uint32_t alpha;
-  uint32_t input_channels;   // 2 or 4
+  ModelInfo info;            // all but arena_bytes (it depends on max_vehicles); PlanScratch fills
+                             // batch_capacity and scratch_arena_bytes
+  uint32_t num_layers;       // of all networks
   size_t activation_floats;  // largest op output (or the input window), per vehicle
-  bool all_folded;           // no Conv1D layer in any network
-  uint32_t batch;
-  uint64_t scratch_bytes;   // what the runtime plans (compare with the file's field)
-  uint64_t stored_scratch;  // what the file says
+  uint64_t stored_scratch;   // what the file says (compare with info.scratch_arena_bytes)
 };
 
-// Verifies the bytes (FlatBuffers verifier, then every semantic check) and measures them with
-// each op's prepare step; calls PlanScratch. (model_check.cc)
+// Verifies the bytes (FlatBuffers verifier, then every semantic check, each op's by its unit) and
+// measures them with each op's prepare step; calls PlanScratch. The only check of a model: Init
+// and Forecaster::Verify each call it once. (model_check.cc)
 Status CheckModel(const uint8_t* model, size_t model_size, ModelSizes* sizes);
 
 // ---- planner.cc: the one place the arena is planned --------------------------------------------
-// Fills sizes->batch and sizes->scratch_bytes from the rest of sizes.
+// Fills sizes->info.batch_capacity and scratch_arena_bytes from the rest of sizes.
 void PlanScratch(ModelSizes* sizes);
 // Floats between one vehicle's activation buffer and the next (16-byte aligned).
 size_t ActivationStride(size_t activation_floats);
@@ -117,14 +88,15 @@ struct ArenaLayout {
 };
 ArenaLayout LayoutFor(const ModelSizes& sizes, uint32_t max_vehicles);
 
-// Binds each layer's eval step to a kernel of `set` (layers too narrow for its vectors take the
-// scalar one) and records the set in the plan.
-void BindKernels(const KernelSet& set, Plan* plan, LayerPlan* layers);
+// Binds each step to its variant in `set`, or to the scalar set's where `set` lacks it or the
+// step is too narrow for its vectors, and records the set in the plan. Fails (kModelUnsupported)
+// only if the scalar set lacks a variant the check accepted, which the tests rule out.
+Status BindKernels(const KernelSet& set, Plan* plan, Step* layers);
 
 // Fills plan, network and layer tables (already carved out of the arena) from a model that
 // CheckModel accepted. (model_check.cc)
 void BuildPlan(const uint8_t* model, const ModelSizes& sizes, Plan* plan, NetworkPlan* networks,
-               LayerPlan* layers);
+               Step* layers);
 
 }  // namespace trajcast::internal
 

@@ -12,59 +12,38 @@ size_t WindowStride(uint32_t alpha, uint32_t channels) {
 }
 
 void PlanScratch(ModelSizes* sizes) {
-  sizes->batch = sizes->all_folded ? kFoldedBatch : 1;
-  sizes->scratch_bytes = sizes->batch * (2 * ActivationStride(sizes->activation_floats) + WindowStride(sizes->alpha, sizes->input_channels)) *
-                         sizeof(float);
+  ModelInfo& info = sizes->info;
+  info.batch_capacity = info.folded ? kFoldedBatch : 1;
+  info.scratch_arena_bytes = info.batch_capacity *
+                             (2 * ActivationStride(sizes->activation_floats) + WindowStride(info.alpha, info.input_channels)) *
+                             sizeof(float);
 }
 
 ArenaLayout LayoutFor(const ModelSizes& sizes, uint32_t max_vehicles) {
+  const ModelInfo& info = sizes.info;
   ArenaLayout a{};
   a.plan = AlignUp(sizeof(Plan));
-  a.networks = AlignUp(sizeof(NetworkPlan) * sizes.num_networks);
-  a.layers = AlignUp(sizeof(LayerPlan) * sizes.num_layers);
+  a.networks = AlignUp(sizeof(NetworkPlan) * info.num_networks);
+  a.layers = AlignUp(sizeof(Step) * sizes.num_layers);
   a.slots = AlignUp(sizeof(VehicleSlot) * max_vehicles);
-  a.history = AlignUp(sizeof(float) * sizes.input_channels * static_cast<size_t>(sizes.alpha) * max_vehicles);
-  a.scratch = static_cast<size_t>(sizes.scratch_bytes);
+  a.history = AlignUp(sizeof(float) * info.input_channels * static_cast<size_t>(info.alpha) * max_vehicles);
+  a.scratch = static_cast<size_t>(info.scratch_arena_bytes);
   a.total = a.plan + a.networks + a.layers + a.slots + a.history + a.scratch;
   return a;
 }
 
-void BindKernels(const KernelSet& set, Plan* plan, LayerPlan* layers) {
+Status BindKernels(const KernelSet& set, Plan* plan, Step* layers) {
   const KernelSet& scalar = reference::Kernels();
   for (uint32_t i = 0; i < plan->num_layers; ++i) {
-    LayerPlan& l = layers[i];
-    l.conv1d = nullptr;
-    l.dense = nullptr;
-    l.global_max_pool = nullptr;
-    l.folded = nullptr;
-    switch (l.kind) {
-      case OpKind::kConv1D:  // plain: a dot product over K x Cin; too short for a vector goes scalar
-        if (l.layout == WeightLayout::kBlocked16) {  // vectors over output channels: any Cin
-          l.conv1d = set.conv1d_blocked;
-        } else {
-          l.conv1d = (l.in * l.kernel_size >= set.vector_floats ? set : scalar).conv1d;
-        }
-        break;
-      case OpKind::kDense: {
-        const KernelSet& from = l.in >= set.vector_floats ? set : scalar;
-        l.dense = l.weights_f16 != nullptr ? from.dense_f16 : from.dense;
-        break;
-      }
-      case OpKind::kGlobalMaxPool1D:
-        l.global_max_pool = set.global_max_pool;
-        break;
-      case OpKind::kFoldedConvPool:
-        if (l.layout == WeightLayout::kBlocked16) {
-          l.folded = l.weights_i8 != nullptr    ? set.folded_i8_blocked
-                     : l.weights_f16 != nullptr ? set.folded_f16_blocked
-                                                : set.folded_f32_blocked;
-        } else {
-          l.folded = l.weights_i8 != nullptr ? set.folded_i8 : l.weights_f16 != nullptr ? set.folded_f16 : set.folded_f32;
-        }
-        break;
-    }
+    Step& step = layers[i];
+    const KernelEntry* e = nullptr;
+    if (OpOf(step.op).fits_vectors(step, set.vector_floats)) e = FindKernel(set, step.op, step.weights, step.layout);
+    if (e == nullptr) e = FindKernel(scalar, step.op, step.weights, step.layout);
+    if (e == nullptr) return Status::kModelUnsupported;
+    step.kernel = e->fn;
   }
   plan->kernels = &set;
+  return Status::kOk;
 }
 
 }  // namespace trajcast::internal
@@ -75,7 +54,7 @@ Status PlanScratchBytes(const uint8_t* model, size_t model_size, uint64_t* bytes
   if (bytes == nullptr) return Status::kInvalidArgument;
   internal::ModelSizes sizes{};
   TRAJCAST_RETURN_IF_ERROR(internal::CheckModel(model, model_size, &sizes));
-  *bytes = sizes.scratch_bytes;
+  *bytes = sizes.info.scratch_arena_bytes;
   return Status::kOk;
 }
 

@@ -1,6 +1,6 @@
 // Every compiled kernel path (scalar, AVX2, AVX-512, NEON: whichever this build carries and
 // this CPU runs) against a straightforward double-precision implementation; the work each op
-// reports comes from its prepare step (ops.h), checked against a count of the valid taps.
+// reports comes from its prepare step (ops/), checked against a count of the valid taps.
 #include <doctest/doctest.h>
 
 #include <algorithm>
@@ -13,7 +13,9 @@
 
 #include "kernels/reference/reference.h"
 #include "kernels/select.h"
-#include "ops.h"
+#include "ops/conv1d.h"
+#include "ops/dense.h"
+#include "ops/folded_conv_pool.h"
 #include "tests/support/model_fixtures.h"
 #include "toolchain/export/fold.h"
 
@@ -46,7 +48,26 @@ std::vector<const in::KernelSet*> Sets() {
   return sets;
 }
 
-// blocked: the weights handed to set.conv1d_blocked in WeightLayout::kBlocked16 (cout % 16 == 0).
+using trajcast::WeightType;
+using WL = in::WeightLayout;
+
+// The set's variant for a key (the test fails when the set lacks it).
+in::KernelFn Variant(const in::KernelSet& set, in::OpKind op, WeightType w, WL layout) {
+  const in::KernelEntry* e = in::FindKernel(set, op, w, layout);
+  REQUIRE_MESSAGE(e != nullptr, set.name << " lacks a variant");
+  return e->fn;
+}
+in::FoldedFn FoldedVariant(const in::KernelSet& set, WeightType w, bool blocked) {
+  return Variant(set, in::OpKind::kFoldedConvPool, w, blocked ? WL::kBlocked16 : WL::kPlain).folded;
+}
+in::DenseFn DenseVariant(const in::KernelSet& set, WeightType w) {
+  return Variant(set, in::OpKind::kDense, w, WL::kPlain).dense;
+}
+in::GlobalMaxPoolFn PoolVariant(const in::KernelSet& set) {
+  return Variant(set, in::OpKind::kGlobalMaxPool1D, WeightType::kFloat32, WL::kPlain).global_max_pool;
+}
+
+// blocked: the weights handed to the Blocked16 Conv1D variant in WeightLayout::kBlocked16 (cout % 16 == 0).
 void CheckConv(const in::KernelSet& set, uint32_t steps, uint32_t cin, uint32_t cout, uint32_t kernel, Activation act,
                bool blocked = false) {
   LayerSpec l;
@@ -76,7 +97,7 @@ void CheckConv(const in::KernelSet& set, uint32_t steps, uint32_t cin, uint32_t 
                            packed.data(),
                            l.bias.data(),
                            blocked ? in::WeightLayout::kBlocked16 : in::WeightLayout::kPlain};
-  (blocked ? set.conv1d_blocked : set.conv1d)(p, x.data(), y.data());
+  Variant(set, in::OpKind::kConv1D, WeightType::kFloat32, blocked ? WL::kBlocked16 : WL::kPlain).conv1d(p, x.data(), y.data());
   const uint64_t macs = in::PrepareConv1D(steps, cin, cout, kernel).multiply_adds;
   double worst = 0;
   for (size_t i = 0; i < y.size(); ++i) worst = std::max(worst, std::abs(double(y[i]) - expect[i]));
@@ -188,14 +209,14 @@ TEST_SUITE("runtime.kernels") {
       std::vector<float> y(batch * size_t{l.out + 3}, -999.0f);
       const in::DenseParams p{l.in, l.out, act == Activation::kRelu ? in::Activation::kRelu : in::Activation::kLinear,
                               l.weights.data(), l.bias.data(), nullptr};
-      set->dense(p, batch, x.data(), stride, y.data(), l.out + 3);
+      DenseVariant(*set, WeightType::kFloat32)(p, batch, x.data(), stride, y.data(), l.out + 3);
       double worst = 0;
       int zeros = 0;
       for (uint32_t b = 0; b < batch; ++b) {
         const auto expect = trajcast::testing::RefDense(
             l, std::vector<double>(x.begin() + long(b * stride), x.begin() + long(b * stride + l.in)));
         std::vector<float> single(l.out);
-        set->dense(p, 1, x.data() + b * stride, stride, single.data(), l.out);
+        DenseVariant(*set, WeightType::kFloat32)(p, 1, x.data() + b * stride, stride, single.data(), l.out);
         for (size_t i = 0; i < l.out; ++i) {
           const float got = y[b * (l.out + 3) + i];
           worst = std::max(worst, std::abs(double(got) - expect[i]));
@@ -231,13 +252,13 @@ TEST_SUITE("runtime.kernels") {
         const in::DenseParams p{l.in, l.out, act == Activation::kRelu ? in::Activation::kRelu : in::Activation::kLinear,
                                 nullptr, l.bias.data(), l.weights_f16.data()};
         std::vector<float> y(batch * size_t{l.out}, -999.0f);
-        set->dense_f16(p, batch, x.data(), stride, y.data(), l.out);
+        DenseVariant(*set, WeightType::kFloat16)(p, batch, x.data(), stride, y.data(), l.out);
         double worst = 0;
         for (uint32_t b = 0; b < batch; ++b) {
           const auto expect = trajcast::testing::RefDense(
               l, std::vector<double>(x.begin() + long(b * stride), x.begin() + long(b * stride + l.in)));
           std::vector<float> single(l.out);
-          set->dense_f16(p, 1, x.data() + b * stride, stride, single.data(), l.out);
+          DenseVariant(*set, WeightType::kFloat16)(p, 1, x.data() + b * stride, stride, single.data(), l.out);
           for (size_t i = 0; i < l.out; ++i) {
             worst = std::max(worst, std::abs(double(y[b * l.out + i]) - expect[i]));
             CHECK(y[b * l.out + i] == single[i]);  // a vehicle's result does not depend on the batch
@@ -255,17 +276,17 @@ TEST_SUITE("runtime.kernels") {
     for (const in::KernelSet* set : Sets()) {
       CAPTURE(set->name);
       float y[3];
-      set->global_max_pool(3, 3, x, y);
+      PoolVariant(*set)({3, 3}, x, y);
       CHECK(y[0] == 4);
       CHECK(y[1] == -1);
       CHECK(y[2] == 3);
       float single[3];
-      set->global_max_pool(1, 3, x, single);
+      PoolVariant(*set)({1, 3}, x, single);
       CHECK(single[1] == -5);
       // Wide enough for whole vectors plus a tail.
       const std::vector<float> big = RandomVector(25 * 37, 9);
       std::vector<float> m(37);
-      set->global_max_pool(25, 37, big.data(), m.data());
+      PoolVariant(*set)({25, 37}, big.data(), m.data());
       for (size_t c = 0; c < 37; ++c) {
         float e = big[c];
         for (size_t t = 1; t < 25; ++t) e = std::max(e, big[t * 37 + c]);
@@ -344,8 +365,8 @@ TEST_SUITE("runtime.kernels") {
                                    bias.data(),
                                    nk,
                                    blocked ? in::WeightLayout::kBlocked16 : in::WeightLayout::kPlain};
-          const in::FoldedFn fn = blocked ? (int8 ? set->folded_i8_blocked : half ? set->folded_f16_blocked : set->folded_f32_blocked)
-                                          : (int8 ? set->folded_i8 : half ? set->folded_f16 : set->folded_f32);
+          const WeightType wt = int8 ? WeightType::kInt8 : half ? WeightType::kFloat16 : WeightType::kFloat32;
+          const in::FoldedFn fn = FoldedVariant(*set, wt, blocked);
           std::vector<float> y(batch * size_t{cout}, -999.0f);
           fn(p, batch, x.data(), stride, y.data(), cout);
           // One vehicle alone gives the same bits as inside the batch (the determinism rule).
@@ -440,8 +461,9 @@ TEST_SUITE("runtime.kernels") {
             blk.kernels_i8 = q_blocked.data();
             plain.scales = blk.scales = scales.data();
           }
-          const in::FoldedFn fn = int8 ? set->folded_i8 : set->folded_f32;
-          const in::FoldedFn fn_blocked = int8 ? set->folded_i8_blocked : set->folded_f32_blocked;
+          const WeightType wt = int8 ? WeightType::kInt8 : WeightType::kFloat32;
+          const in::FoldedFn fn = FoldedVariant(*set, wt, false);
+          const in::FoldedFn fn_blocked = FoldedVariant(*set, wt, true);
           std::vector<float> y3(3 * size_t{cout}), y2(2 * size_t{cout}), y1(cout), yb(3 * size_t{cout});
           fn(plain, 3, x.data(), stride, y3.data(), cout);
           fn(plain, 2, x.data() + stride, stride, y2.data(), cout);

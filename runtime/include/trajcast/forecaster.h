@@ -12,7 +12,7 @@
 // Vehicles: at most max_vehicles ids at once, each with a ring buffer of its last alpha positions
 // (and box sizes, for a model with box inputs).
 //  - Observe(id, frame, x, y) on an unknown id takes a free slot, or returns kCapacityFull.
-//  - A model with box inputs (schema 1.3 input_features [X, Y, BoxWidth, BoxHeight];
+//  - A model with box inputs (input_features [X, Y, BoxWidth, BoxHeight];
 //    info().input_channels == 4) is fed with ObserveBox(id, frame, x, y, w, h); Observe returns
 //    kBoxRequired there and stores nothing. On a 2-channel model ObserveBox checks the box and
 //    stores x, y only. Non-finite or negative w, h return kNonFiniteInput, nothing stored.
@@ -40,16 +40,12 @@ enum class Strategy : uint8_t { kJoint = 0, kIndependent = 1, kIterative = 2 };
 enum class KernelPath : uint8_t { kAuto = 0, kScalar = 1, kAvx2 = 2, kAvx512 = 3, kNeon = 4 };
 
 // How a model's weights are stored (same values as the schema's WeightType and tc_weight_type).
-// Layer-form networks are always fp32; a folded network is fp32, fp16 (schema 1.1) or int8 with one
-// scale per kernel and output channel (schema 1.4), as chosen at export (--weights), its dense
-// layers then fp16 (schema 1.5).
+// Layer-form networks are always fp32; a folded network is fp32, fp16 or int8 with one scale per
+// kernel and output channel, as chosen at export (--weights), its dense layers then fp16.
 enum class WeightType : uint8_t { kFloat32 = 0, kFloat16 = 1, kInt8 = 2 };
 
-// Version of the model schema this runtime reads (schemas/trajcast_model.fbs). Minor 1 added the
-// folded network form (FoldedConvPool) and the constant-velocity residual base; minor 2 the
-// folded kernels' blocked layout (FoldedConvPool.weight_layout); minor 3 box inputs
-// (Model.input_features); minor 4 int8 folded kernels with per-channel scales (WeightType Int8);
-// minor 5 binary16 Dense weights (Dense.weight_type, Dense.weights_f16).
+// Version of the model schema this runtime reads (schemas/trajcast_model.fbs; what each minor
+// version added, and what an older runtime does with a newer file: schemas/README.md).
 inline constexpr uint16_t kSchemaMajor = 1;
 inline constexpr uint16_t kSchemaMinor = 5;
 
@@ -71,10 +67,11 @@ struct ModelInfo {
   Strategy strategy = Strategy::kJoint;
   uint32_t num_networks = 0;
   uint64_t scratch_arena_bytes = 0;  // per-model part of the arena
-  bool folded = false;               // every network is in the folded form (schema 1.1)
+  bool folded = false;               // every network is in the folded form (FoldedConvPool)
   uint32_t batch_capacity = 1;       // vehicles ForecastAll runs together per network call
   uint32_t input_channels = 2;       // per observed step: 2 = (x, y), 4 = (x, y, w, h) (ObserveBox)
   WeightType weights = WeightType::kFloat32;  // the least precise weights of any network
+  size_t arena_bytes = 0;  // the arena Init needs for the max_vehicles given to Verify or Init
 };
 
 // Work done by the last Forecast (all vehicles for ForecastAll), taken from the plan Init made
@@ -104,11 +101,17 @@ class Forecaster {
   Forecaster(const Forecaster&) = delete;
   Forecaster& operator=(const Forecaster&) = delete;
 
-  // Arena bytes Init needs for this model and capacity (verifies the model first).
+  // Verifies the model exactly as Init does, without an arena, and describes it: alpha, beta,
+  // strategy, input channels, form, weights, and the arena bytes Init needs for max_vehicles.
+  // A host tool (or an ECU at start-up) reads a model through this one call. *info is written
+  // only on success.
+  static Status Verify(const uint8_t* model, size_t model_size, uint32_t max_vehicles, ModelInfo* info);
+
+  // Verify's arena_bytes alone.
   static Status RequiredArenaBytes(const uint8_t* model, size_t model_size, uint32_t max_vehicles,
                                    size_t* bytes);
 
-  // Verifies the model and carves the arena. May be called again to re-initialise; on failure
+  // Verifies the model (once) and carves the arena. May be called again to re-initialise; on failure
   // the forecaster is left uninitialised. `kernels` other than kAuto forces a path
   // (kKernelUnavailable when this build or CPU cannot run it).
   Status Init(const uint8_t* model, size_t model_size, uint8_t* arena, size_t arena_size,

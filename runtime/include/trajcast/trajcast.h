@@ -108,10 +108,11 @@ typedef struct tc_model_info {
   tc_strategy strategy;
   uint32_t num_networks;
   uint64_t scratch_arena_bytes;
-  uint32_t folded;          /* 1 when every network is in the folded form (schema 1.1) */
+  uint32_t folded;          /* 1 when every network is in the folded form (FoldedConvPool) */
   uint32_t batch_capacity;  /* vehicles run together per network call by tc_forecast_all */
-  uint32_t input_channels;  /* 2: (x, y); 4: (x, y, box w, h), observe with tc_observe_box (schema 1.3) */
+  uint32_t input_channels;  /* 2: (x, y); 4: (x, y, box w, h), observe with tc_observe_box */
   uint32_t weights;         /* a tc_weight_type: the least precise weights of any network */
+  uint64_t arena_bytes;     /* arena tc_init needs for the max_vehicles given to tc_verify or tc_init */
 } tc_model_info;
 
 /* Work done by the last forecast; it depends on the model only, never on the values. */
@@ -129,6 +130,11 @@ typedef struct tc_forecast_entry {
 } tc_forecast_entry;
 
 const char* tc_status_name(tc_status status);
+
+/* Verifies the model exactly as tc_init does, without an arena, and describes it in *info
+ * (written only on success), arena_bytes for max_vehicles included: one call tells a host tool or
+ * an ECU at start-up everything about a model file. */
+tc_status tc_verify(const uint8_t* model, size_t model_size, uint32_t max_vehicles, tc_model_info* info);
 
 /* Arena bytes Init will need for this model and vehicle capacity. Verifies the model too. */
 tc_status tc_required_arena_bytes(const uint8_t* model, size_t model_size, uint32_t max_vehicles,

@@ -1,10 +1,10 @@
-// Kernel interface: one function pointer per op, bound per layer at Init (planner.cc) from the
-// kernel set of the chosen path. Sets: kernels/reference/ (scalar, always built), kernels/simd/
+// Kernel interface: each op's params and function type, and the table of variants a kernel set
+// carries, keyed by (op, weight type, layout); Init binds each plan step to one (planner.cc). Sets: kernels/reference/ (scalar, always built), kernels/simd/
 // (AVX2+FMA, AVX-512, NEON, one source instantiated per instruction set). Every set must match
 // the float64 reference within the tolerance the tests state.
 //
 // Kernels compute; they do not count. The work counter comes from the plan (each op's prepare
-// step, ops.h). Loop bounds depend on shapes only, never on values. Inputs and outputs never
+// step, ops/). Loop bounds depend on shapes only, never on values. Inputs and outputs never
 // overlap. Batched kernels take `batch` vehicles, vehicle b's data at in + b * in_stride floats.
 // Weights are read in place from the model bytes, in the layout the schema stores (the folded op:
 // plain or blocked by 16 output channels, one kernel per layout, bound at Init).
@@ -13,6 +13,8 @@
 
 #include <cstddef>
 #include <cstdint>
+
+#include "trajcast/forecaster.h"  // WeightType
 
 namespace trajcast::internal {
 
@@ -41,14 +43,14 @@ struct DenseParams {
   Activation activation;
   const float* weights;          // [out][in] (Float32 Dense), else null
   const float* bias;             // [out]
-  const uint16_t* weights_f16;   // [out][in] binary16 (Float16 Dense, schema 1.5), else null
+  const uint16_t* weights_f16;   // [out][in] binary16 (Float16 Dense), else null
 };
 
 
 // The folded Conv1D* -> GlobalMaxPool1D chain (schema FoldedConvPool):
 //   y[t][c] = bias[k][c] + sum_{d, i} W[k][d][i][c] * x[t - window_left + d][i], k = kernel_of_step[t]
 //   out[c] = max_t y[t][c]; taps outside [0, steps) are skipped.
-// Int8 files (schema 1.4): W = q * scale[k][c], and the scale multiplies the integer-weight sum
+// Int8 weights: W = q * scale[k][c], and the scale multiplies the integer-weight sum
 // once per position: y[t][c] = bias[k][c] + scale[k][c] * sum_{d, i} q[k][d][i][c] * x[...].
 struct FoldedParams {
   uint32_t steps;          // T
@@ -57,13 +59,18 @@ struct FoldedParams {
   uint32_t window;         // R
   uint32_t window_left;    // < R
   const uint32_t* kernel_of_step;  // [T]
-  const float* kernels;            // [num_kernels][R][Cin][C] (Float32 files), else null
-  const uint16_t* kernels_f16;     // the same in binary16 (Float16 files), else null
-  const int8_t* kernels_i8;        // the same quantised, q in [-127, 127] (Int8 files), else null
-  const float* scales;             // [num_kernels][C] (Int8 files), else null
+  const float* kernels;            // [num_kernels][R][Cin][C] (Float32 weights), else null
+  const uint16_t* kernels_f16;     // the same in binary16 (Float16 weights), else null
+  const int8_t* kernels_i8;        // the same quantised, q in [-127, 127] (Int8 weights), else null
+  const float* scales;             // [num_kernels][C] (Int8 weights), else null
   const float* bias;               // [num_kernels][C]
   uint32_t num_kernels;            // bias has num_kernels x C floats
   WeightLayout layout;             // the order of kernels / kernels_f16
+};
+
+struct GlobalMaxPoolParams {
+  uint32_t steps;     // T >= 1
+  uint32_t channels;  // C
 };
 
 // input [T][Cin] -> output [T][Cout].
@@ -71,27 +78,60 @@ using Conv1DFn = void (*)(const Conv1DParams& p, const float* input, float* outp
 // input [batch][in] (stride in_stride) -> output [batch][out] (stride out_stride).
 using DenseFn = void (*)(const DenseParams& p, uint32_t batch, const float* input, size_t in_stride,
                          float* output, size_t out_stride);
-// input [T][C] -> output [C], the maximum over time (first maximum on ties). T >= 1.
-using GlobalMaxPoolFn = void (*)(uint32_t steps, uint32_t channels, const float* input, float* output);
+// input [T][C] -> output [C], the maximum over time (first maximum on ties).
+using GlobalMaxPoolFn = void (*)(const GlobalMaxPoolParams& p, const float* input, float* output);
 // input [batch][T][Cin] (stride in_stride) -> output [batch][C] (stride out_stride).
 using FoldedFn = void (*)(const FoldedParams& p, uint32_t batch, const float* input, size_t in_stride,
                           float* output, size_t out_stride);
 
+// The ops the runtime runs (each one unit in ops/: its params above, checks, prepare step, kernel).
+enum class OpKind : uint8_t { kConv1D, kDense, kGlobalMaxPool1D, kFoldedConvPool };
+
+// A kernel function of any op; the member in use is the one of the entry's (or step's) op.
+union KernelFn {
+  Conv1DFn conv1d;
+  DenseFn dense;
+  GlobalMaxPoolFn global_max_pool;
+  FoldedFn folded;
+  constexpr KernelFn() : conv1d(nullptr) {}
+  constexpr KernelFn(Conv1DFn f) : conv1d(f) {}  // NOLINT: implicit on purpose (Kernel() below)
+  constexpr KernelFn(DenseFn f) : dense(f) {}
+  constexpr KernelFn(GlobalMaxPoolFn f) : global_max_pool(f) {}
+  constexpr KernelFn(FoldedFn f) : folded(f) {}
+};
+
+// One kernel variant, keyed by what it runs: the op (from the function's type), the weight type it
+// reads and their order. A set lists its variants in any order; Init looks a step's key up.
+struct KernelEntry {
+  OpKind op;
+  WeightType weights;
+  WeightLayout layout;
+  KernelFn fn;
+};
+constexpr KernelEntry Kernel(WeightType w, WeightLayout l, Conv1DFn f) { return {OpKind::kConv1D, w, l, f}; }
+constexpr KernelEntry Kernel(WeightType w, WeightLayout l, DenseFn f) { return {OpKind::kDense, w, l, f}; }
+constexpr KernelEntry Kernel(GlobalMaxPoolFn f) {  // no weights
+  return {OpKind::kGlobalMaxPool1D, WeightType::kFloat32, WeightLayout::kPlain, f};
+}
+constexpr KernelEntry Kernel(WeightType w, WeightLayout l, FoldedFn f) { return {OpKind::kFoldedConvPool, w, l, f}; }
+
+// The kernels of one path. The scalar set (kernels/reference/) has every variant Init accepts;
+// another set may leave some out, and a step whose variant it lacks runs the scalar one.
 struct KernelSet {
   const char* name;
-  Conv1DFn conv1d;          // WeightLayout::kPlain
-  Conv1DFn conv1d_blocked;  // WeightLayout::kBlocked16
-  DenseFn dense;
-  DenseFn dense_f16;  // DenseParams::weights_f16 (schema 1.5)
-  GlobalMaxPoolFn global_max_pool;
-  FoldedFn folded_f32;          // WeightLayout::kPlain
-  FoldedFn folded_f16;
-  FoldedFn folded_f32_blocked;  // WeightLayout::kBlocked16
-  FoldedFn folded_f16_blocked;
-  FoldedFn folded_i8;           // WeightLayout::kPlain
-  FoldedFn folded_i8_blocked;   // WeightLayout::kBlocked16
-  uint32_t vector_floats;  // floats per SIMD register (1 for scalar): layers narrower go scalar
+  uint32_t vector_floats;  // floats per SIMD register (1 for scalar): ops narrower go scalar
+  const KernelEntry* entries;
+  uint32_t num_entries;
 };
+
+// The set's variant for this key, or null.
+inline const KernelEntry* FindKernel(const KernelSet& set, OpKind op, WeightType w, WeightLayout l) {
+  for (uint32_t i = 0; i < set.num_entries; ++i) {
+    const KernelEntry& e = set.entries[i];
+    if (e.op == op && e.weights == w && e.layout == l) return &e;
+  }
+  return nullptr;
+}
 
 // IEEE 754 binary16 bits -> float (exact; every half is a float).
 inline float HalfToFloat(uint16_t h) {

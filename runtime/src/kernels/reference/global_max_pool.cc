@@ -2,7 +2,8 @@
 
 namespace trajcast::internal::reference {
 
-void GlobalMaxPool(uint32_t steps, uint32_t channels, const float* input, float* output) {
+void GlobalMaxPool(const GlobalMaxPoolParams& p, const float* input, float* output) {
+  const uint32_t steps = p.steps, channels = p.channels;
   for (uint32_t c = 0; c < channels; ++c) output[c] = input[c];
   for (uint32_t t = 1; t < steps; ++t) {
     const float* x = input + static_cast<uint64_t>(t) * channels;

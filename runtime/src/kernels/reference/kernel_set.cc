@@ -1,12 +1,15 @@
 #include "kernels/reference/reference.h"
 
 namespace trajcast::internal::reference {
+namespace {
+
+#include "kernels/kernel_entries.inc"
+
+}  // namespace
 
 const KernelSet& Kernels() {
   // Constant-initialised: no guard variable, no dynamic initialisation.
-  static constexpr KernelSet kSet{"scalar", &Conv1D, &Conv1DBlocked, &Dense, &DenseF16, &GlobalMaxPool,
-                                  &FoldedF32, &FoldedF16, &FoldedF32Blocked, &FoldedF16Blocked,
-                                  &FoldedI8,  &FoldedI8Blocked,  1};
+  static constexpr KernelSet kSet{"scalar", 1, kEntries, sizeof kEntries / sizeof kEntries[0]};
   return kSet;
 }
 

@@ -11,10 +11,10 @@ void Conv1D(const Conv1DParams& p, const float* input, float* output);
 void Conv1DBlocked(const Conv1DParams& p, const float* input, float* output);  // WeightLayout::kBlocked16
 void Dense(const DenseParams& p, uint32_t batch, const float* input, size_t in_stride, float* output,
            size_t out_stride);
-// The same over binary16 weights (DenseParams::weights_f16, schema 1.5).
+// The same over binary16 weights (DenseParams::weights_f16).
 void DenseF16(const DenseParams& p, uint32_t batch, const float* input, size_t in_stride, float* output,
               size_t out_stride);
-void GlobalMaxPool(uint32_t steps, uint32_t channels, const float* input, float* output);
+void GlobalMaxPool(const GlobalMaxPoolParams& p, const float* input, float* output);
 void FoldedF32(const FoldedParams& p, uint32_t batch, const float* input, size_t in_stride, float* output,
                size_t out_stride);
 void FoldedF16(const FoldedParams& p, uint32_t batch, const float* input, size_t in_stride, float* output,
@@ -24,7 +24,7 @@ void FoldedF32Blocked(const FoldedParams& p, uint32_t batch, const float* input,
                       size_t out_stride);
 void FoldedF16Blocked(const FoldedParams& p, uint32_t batch, const float* input, size_t in_stride, float* output,
                       size_t out_stride);
-// Int8 weights (schema 1.4) with per-channel scales, both layouts.
+// Int8 weights with per-channel scales, both layouts.
 void FoldedI8(const FoldedParams& p, uint32_t batch, const float* input, size_t in_stride, float* output,
               size_t out_stride);
 void FoldedI8Blocked(const FoldedParams& p, uint32_t batch, const float* input, size_t in_stride, float* output,

@@ -42,9 +42,7 @@ inline float HSum(V v) { return _mm512_reduce_add_ps(v); }
 }  // namespace
 
 const KernelSet& Kernels() {
-  static constexpr KernelSet kSet{"avx512", &Conv1D, &Conv1DBlocked, &Dense, &DenseF16, &GlobalMaxPool,
-                                  &FoldedF32, &FoldedF16, &FoldedF32Blocked, &FoldedF16Blocked,
-                                  &FoldedI8,  &FoldedI8Blocked,  kW};
+  static constexpr KernelSet kSet{"avx512", kW, kEntries, sizeof kEntries / sizeof kEntries[0]};
   return kSet;
 }
 

@@ -2,8 +2,8 @@
 // define, inside their own namespace and target region:
 //   V (vector type), kW (floats per vector), Zero(), Load(p), LoadHalf(p) (kW binary16 -> V),
 //   LoadInt8(p) (kW int8 -> V),
-//   Set1(x), Fma(a, b, acc) = a * b + acc, Max(a, b), Add(a, b), Store(p, v), HSum(v),
-//   kSetName (the set's name).
+//   Set1(x), Fma(a, b, acc) = a * b + acc, Max(a, b), Add(a, b), Store(p, v), HSum(v).
+// It defines the kernels and kEntries, the variants every SIMD set carries (kernels.h).
 // Every accumulator of a block is computed by the same instruction sequence whatever the block
 // size, so a vehicle's result does not depend on how many vehicles share the call.
 // The loops over a block's registers are unrolled on purpose (TRAJCAST_UNROLL): without it GCC
@@ -27,7 +27,7 @@ inline float ScalarW(const uint16_t* p) { return HalfToFloat(*p); }
 inline float ScalarW(const int8_t* p) { return static_cast<float>(*p); }
 
 // sums[j * TB + t] = sum_i w[j * w_stride + i] * x[t * x_stride + i], i < n (w: float, or binary16
-// for the schema 1.5 Dense).
+// for the Float16 Dense).
 template <int OB, int TB, typename Wt>
 inline void DotBlock(const Wt* w, size_t w_stride, const float* x, size_t x_stride, uint32_t n,
                      float* sums) {
@@ -151,7 +151,8 @@ void DenseF16(const DenseParams& p, uint32_t batch, const float* input, size_t i
   DenseOf(p, p.weights_f16, batch, input, in_stride, output, out_stride);
 }
 
-void GlobalMaxPool(uint32_t steps, uint32_t channels, const float* input, float* output) {
+void GlobalMaxPool(const GlobalMaxPoolParams& p, const float* input, float* output) {
+  const uint32_t steps = p.steps, channels = p.channels;
   uint32_t c = 0;
   for (; c + kW <= channels; c += kW) {
     V m = Load(input + c);
@@ -171,3 +172,5 @@ void GlobalMaxPool(uint32_t steps, uint32_t channels, const float* input, float*
 // Conv1D over blocked weights (outer product), and the folded op (FoldedConvPool) in both layouts.
 #include "kernels/simd/conv_blocked_impl.inc"
 #include "kernels/simd/folded_impl.inc"
+
+#include "kernels/kernel_entries.inc"

@@ -1,0 +1,30 @@
+// The ops the runtime knows, by the model file's layer type and by kind.
+#include "ops/checks.h"
+#include "ops/conv1d.h"
+#include "ops/dense.h"
+#include "ops/folded_conv_pool.h"
+#include "ops/global_max_pool.h"
+
+namespace trajcast::internal {
+
+const OpDef* OpOfLayer(const schema::Layer& layer) {
+  switch (layer.op_type()) {
+    case s::LayerOp::Conv1D: return &kConv1DOp;
+    case s::LayerOp::GlobalMaxPool1D: return &kGlobalMaxPoolOp;
+    case s::LayerOp::Dense: return &kDenseOp;
+    case s::LayerOp::FoldedConvPool: return &kFoldedConvPoolOp;
+    default: return nullptr;  // NONE, or a member from a newer schema
+  }
+}
+
+const OpDef& OpOf(OpKind kind) {
+  switch (kind) {
+    case OpKind::kConv1D: return kConv1DOp;
+    case OpKind::kDense: return kDenseOp;
+    case OpKind::kGlobalMaxPool1D: return kGlobalMaxPoolOp;
+    case OpKind::kFoldedConvPool: break;
+  }
+  return kFoldedConvPoolOp;
+}
+
+}  // namespace trajcast::internal
