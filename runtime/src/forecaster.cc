@@ -3,6 +3,7 @@
 #include <cmath>
 #include <new>
 
+#include "fpu.h"
 #include "kernels/select.h"
 #include "plan.h"
 
@@ -260,6 +261,8 @@ bool Forecaster::IsReady(uint32_t vehicle_id) const {
 }
 
 void Forecaster::ForecastSlots(const VehicleSlot* const* slots, uint32_t n, float* const* out, Status* statuses) {
+  const internal::ScopedFlushToZero flush;  // subnormals cannot stretch the forecast (fpu.h)
+  (void)flush;
   const Plan& plan = *plan_;
   const uint32_t alpha = info_.alpha;
   const size_t act = internal::ActivationStride(plan.activation_floats);

@@ -3,8 +3,12 @@
 //   firmware_sim_make_test_model small OUT.tcm   the tests' small model (alpha 8, beta 14)
 //   ... paper-folded | paper-fp16 OUT.tcm        the paper's CNN in the exporter's folded form
 //   ... small-schema9 OUT.tcm                    the small model stamped schema 9.0 (for refusals)
+//   ... default OUT.tcm                          the network `trajcast train` writes by default
+//   ... default-subnormal OUT.tcm                the same with subnormal activations (fpu.h)
 // Random weights: latency and work figures are real, accuracy figures are meaningless.
+#include <algorithm>
 #include <cstdio>
+#include <iterator>
 #include <exception>
 #include <string>
 
@@ -15,15 +19,20 @@
 
 int main(int argc, char** argv) {
   const std::string kind = argc == 3 ? argv[1] : "";
-  if (kind != "paper" && kind != "small" && kind != "paper-folded" && kind != "paper-fp16" && kind != "paper-int8" &&
-      kind != "small-schema9") {
-    std::fprintf(stderr, "usage: %s paper|paper-folded|paper-fp16|paper-int8|small|small-schema9 OUT.tcm\n", argv[0]);
+  const char* kinds[] = {"paper", "paper-folded", "paper-fp16", "paper-int8", "small", "small-schema9", "default",
+                         "default-subnormal"};
+  if (std::find(std::begin(kinds), std::end(kinds), kind) == std::end(kinds)) {
+    std::fprintf(stderr, "usage: %s paper|paper-folded|paper-fp16|paper-int8|small|small-schema9|default|"
+                         "default-subnormal OUT.tcm\n", argv[0]);
     return 2;
   }
   try {
     const bool small = kind == "small" || kind == "small-schema9";
-    trajcast::formats::ModelSpec spec = small ? trajcast::testing::SmallModel(trajcast::testing::SmallModelOptions())
+    const bool default_shape = kind == "default" || kind == "default-subnormal";
+    trajcast::formats::ModelSpec spec = small           ? trajcast::testing::SmallModel(trajcast::testing::SmallModelOptions())
+                                        : default_shape ? trajcast::testing::DefaultTrainModel()
                                                         : trajcast::testing::PaperJointModel();
+    if (kind == "default-subnormal") spec = trajcast::testing::SubnormalModel(spec);
     if (kind == "paper-folded" || kind == "paper-fp16" || kind == "paper-int8") {
       trajcast::exporter::FoldOptions fold;
       if (kind == "paper-fp16") fold.weights = trajcast::formats::WeightType::kFloat16;

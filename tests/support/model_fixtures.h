@@ -110,6 +110,32 @@ inline formats::ModelSpec PaperJointModel(uint32_t seed = 7) {
   return spec;
 }
 
+// The network `trajcast train` writes by default (train::DefaultCnnOptions: Conv1D 32-64-64,
+// kernel 3, ReLU, dense 64, joint head of 25 steps, layer form), with random weights.
+inline formats::ModelSpec DefaultTrainModel(uint32_t seed = 11) {
+  formats::ModelSpec spec;
+  spec.alpha = 25;
+  spec.beta = 50;
+  spec.strategy = Strategy::kJoint;
+  formats::NetworkSpec n;
+  n.output_steps = 25;
+  n.layers = formats::CnnLayerShapes({32, 64, 64}, 3, {64}, 25, formats::Activation::kRelu);
+  FillRandom(n, seed, 2.0);  // gain about 1 per ReLU layer, so activations keep their scale
+  spec.networks.push_back(std::move(n));
+  return spec;
+}
+
+// The same model with its first layer's weights and biases scaled by 1e-39: every later
+// activation is subnormal (a float below 1.18e-38), every value finite, and the verifier accepts
+// it. Without flush-to-zero each operation on such values takes a microcode assist on x86.
+inline formats::ModelSpec SubnormalModel(formats::ModelSpec spec) {
+  for (formats::NetworkSpec& n : spec.networks) {
+    for (float& w : n.layers.front().weights) w *= 1e-39f;
+    for (float& b : n.layers.front().bias) b *= 1e-39f;
+  }
+  return spec;
+}
+
 // ---- double-precision reference -------------------------------------------------------------
 
 // IEEE 754 binary16 bits -> their exact value (finite halves; the runtime refuses the rest).
