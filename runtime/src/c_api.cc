@@ -137,6 +137,13 @@ tc_status tc_forecast_all(tc_forecaster* fc, tc_forecast_entry* entries, size_t 
   return C(f->ForecastAll(reinterpret_cast<trajcast::ForecastEntry*>(entries), max_entries, out, out_floats, count));
 }
 
+tc_status tc_forecast_selected(tc_forecaster* fc, const uint32_t* ids, size_t n, tc_forecast_entry* entries,
+                               size_t max_entries, float* out, size_t out_floats) {
+  if (fc == nullptr) return TC_INVALID_ARGUMENT;
+  return C(Get(fc)->ForecastSelected(ids, n, reinterpret_cast<trajcast::ForecastEntry*>(entries), max_entries, out,
+                                     out_floats));
+}
+
 tc_status tc_last_work(const tc_forecaster* fc, tc_work* work) {
   if (fc == nullptr || work == nullptr) return TC_INVALID_ARGUMENT;
   const Forecaster* f = Get(fc);

@@ -332,6 +332,13 @@ Status Forecaster::Forecast(uint32_t vehicle_id, float* out, size_t out_floats) 
   return status;
 }
 
+void Forecaster::ForecastGroup(const VehicleSlot* const* group, float* const* out, ForecastEntry* const* entries,
+                               uint32_t n) {
+  Status statuses[internal::kFoldedBatch];
+  ForecastSlots(group, n, out, statuses);
+  for (uint32_t k = 0; k < n; ++k) entries[k]->status = statuses[k];
+}
+
 Status Forecaster::ForecastAll(ForecastEntry* entries, size_t max_entries, float* out, size_t out_floats,
                                size_t* count) {
   if (plan_ == nullptr) return Status::kNotInitialized;
@@ -346,30 +353,54 @@ Status Forecaster::ForecastAll(ForecastEntry* entries, size_t max_entries, float
   // once per group instead of once per vehicle.
   const VehicleSlot* group[internal::kFoldedBatch];
   float* group_out[internal::kFoldedBatch];
-  Status group_status[internal::kFoldedBatch];
-  size_t n = 0, first = 0;
+  ForecastEntry* group_entries[internal::kFoldedBatch];
+  size_t n = 0;
   uint32_t g = 0;
   for (uint32_t i = 0; i < max_vehicles_; ++i) {
     const VehicleSlot& s = slots_[i];
     if (!s.used || s.count < info_.alpha) continue;
-    entries[n].vehicle_id = s.id;
-    entries[n].output_offset = static_cast<uint32_t>(n * block);
+    entries[n] = ForecastEntry{s.id, Status::kOk, static_cast<uint32_t>(n * block)};
     group[g] = &s;
     group_out[g] = out + n * block;
-    ++g;
+    group_entries[g] = &entries[n];
     ++n;
-    if (g == plan_->batch) {
-      ForecastSlots(group, g, group_out, group_status);
-      for (uint32_t k = 0; k < g; ++k) entries[first + k].status = group_status[k];
-      first = n;
+    if (++g == plan_->batch) {
+      ForecastGroup(group, group_out, group_entries, g);
       g = 0;
     }
   }
-  if (g > 0) {
-    ForecastSlots(group, g, group_out, group_status);
-    for (uint32_t k = 0; k < g; ++k) entries[first + k].status = group_status[k];
-  }
+  if (g > 0) ForecastGroup(group, group_out, group_entries, g);
   *count = n;
+  return Status::kOk;
+}
+
+Status Forecaster::ForecastSelected(const uint32_t* ids, size_t n, ForecastEntry* entries, size_t max_entries,
+                                    float* out, size_t out_floats) {
+  if (plan_ == nullptr) return Status::kNotInitialized;
+  const size_t block = 2 * static_cast<size_t>(info_.horizon);
+  if (n > 0 && (ids == nullptr || entries == nullptr || out == nullptr)) return Status::kInvalidArgument;
+  if (n > max_entries || n > out_floats / block) return Status::kOutputTooSmall;
+  work_ = Work{};
+  const VehicleSlot* group[internal::kFoldedBatch];
+  float* group_out[internal::kFoldedBatch];
+  ForecastEntry* group_entries[internal::kFoldedBatch];
+  uint32_t g = 0;
+  for (size_t i = 0; i < n; ++i) {
+    entries[i] = ForecastEntry{ids[i], Status::kOk, static_cast<uint32_t>(i * block)};
+    const VehicleSlot* slot = FindSlot(ids[i]);
+    if (slot == nullptr || slot->count < info_.alpha) {  // no forecast; its block is left as it was
+      entries[i].status = slot == nullptr ? Status::kUnknownVehicle : Status::kTooFewObservations;
+      continue;
+    }
+    group[g] = slot;
+    group_out[g] = out + i * block;
+    group_entries[g] = &entries[i];
+    if (++g == plan_->batch) {
+      ForecastGroup(group, group_out, group_entries, g);
+      g = 0;
+    }
+  }
+  if (g > 0) ForecastGroup(group, group_out, group_entries, g);
   return Status::kOk;
 }
 

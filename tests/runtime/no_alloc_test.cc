@@ -65,10 +65,14 @@ TEST_SUITE("runtime.no_alloc") {
           if ((frame + v) % 97 == 0) f.Remove(v);
           f.Observe(v, frame, float(frame + v), float(frame) * 0.5f);
         }
-        if (frame % 2 == 0) {
+        if (frame % 4 == 0) {
           size_t n = 0;
           f.ForecastAll(entries, 8, out.data(), out.size(), &n);
           forecasts += n;
+        } else if (frame % 4 == 2) {
+          const uint32_t due[3] = {frame % 10, (frame + 3) % 10, (frame + 6) % 10};
+          f.ForecastSelected(due, 3, entries, 8, out.data(), out.size());
+          for (uint32_t i = 0; i < 3; ++i) forecasts += entries[i].status == Status::kOk;
         } else {
           forecasts += f.Forecast(frame % 10, out.data(), 12) == Status::kOk;
         }

@@ -149,6 +149,15 @@ class Forecaster {
   Status ForecastAll(ForecastEntry* entries, size_t max_entries, float* out, size_t out_floats,
                      size_t* count);
 
+  // The vehicles named in ids[0 .. n), forecast together as ForecastAll forecasts every ready one
+  // (groups of batch_capacity per network call): entries[i] is ids[i]'s, its [horizon][2] block at
+  // out + 2 * horizon * i. A vehicle that is not tracked (kUnknownVehicle) or not ready
+  // (kTooFewObservations) gets that status in its entry and its block is left as it was. The work
+  // is the same per forecast as ever, and vehicles not named cost nothing: an ECU names the ones
+  // due this frame. kOutputTooSmall, with nothing forecast, when entries or out cannot hold n.
+  Status ForecastSelected(const uint32_t* ids, size_t n, ForecastEntry* entries, size_t max_entries, float* out,
+                          size_t out_floats);
+
   // Streaming form of ForecastAll, without an entries array: start with *cursor = 0; each call
   // forecasts the next ready vehicle after the cursor into out ([horizon][2]) and names it.
   // Returns kUnknownVehicle when no ready vehicle is left (then *cursor is past the end).
@@ -162,6 +171,9 @@ class Forecaster {
   // Forecasts n <= batch_capacity slots together; out[i] is slot i's [horizon][2] block.
   void ForecastSlots(const internal::VehicleSlot* const* slots, uint32_t n, float* const* out,
                      Status* statuses);
+  // ForecastSlots for one group, each vehicle's status into its entry.
+  void ForecastGroup(const internal::VehicleSlot* const* group, float* const* out, ForecastEntry* const* entries,
+                     uint32_t n);
   internal::VehicleSlot* FindSlot(uint32_t vehicle_id) const;
   // Stores one observation ([input_channels] values) after the caller's checks.
   Status Store(uint32_t vehicle_id, uint32_t frame, const float* values);

@@ -184,6 +184,14 @@ tc_status tc_forecast(tc_forecaster* fc, uint32_t vehicle_id, float* out, size_t
 tc_status tc_forecast_all(tc_forecaster* fc, tc_forecast_entry* entries, size_t max_entries,
                           float* out, size_t out_floats, size_t* count);
 
+/* The vehicles named in ids[0 .. n), forecast together as tc_forecast_all does: entries[i] is
+ * ids[i]'s, its [horizon][2] block at out + 2 * horizon * i. An id not tracked (TC_UNKNOWN_VEHICLE)
+ * or not ready (TC_TOO_FEW_OBSERVATIONS) gets that status and its block is left as it was.
+ * Vehicles not named cost nothing: name the ones due this frame. TC_OUTPUT_TOO_SMALL, with
+ * nothing forecast, when entries or out cannot hold n. */
+tc_status tc_forecast_selected(tc_forecaster* fc, const uint32_t* ids, size_t n, tc_forecast_entry* entries,
+                               size_t max_entries, float* out, size_t out_floats);
+
 tc_status tc_last_work(const tc_forecaster* fc, tc_work* work);
 
 #ifdef __cplusplus
