@@ -58,6 +58,7 @@ class ScopedFlushToZero {
   uint32_t saved_;
 #else
   static constexpr bool kActive = false;
+  ScopedFlushToZero() = default;
 #endif
   ScopedFlushToZero(const ScopedFlushToZero&) = delete;
   ScopedFlushToZero& operator=(const ScopedFlushToZero&) = delete;

@@ -43,6 +43,9 @@ void Run(const Step& step, uint32_t batch, const float* in, float* out, size_t s
 
 }  // namespace
 
-const OpDef kConv1DOp{OpKind::kConv1D, &Check, &Build, &FitsVectors, &Run};
+const OpDef& Conv1DOp() {
+  static constexpr OpDef kOp{OpKind::kConv1D, &Check, &Build, &FitsVectors, &Run};
+  return kOp;
+}
 
 }  // namespace trajcast::internal

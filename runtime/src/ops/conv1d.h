@@ -6,7 +6,9 @@
 
 namespace trajcast::internal {
 
-extern const OpDef kConv1DOp;
+// The op's unit (a function, not an extern object: on a bare-metal PIC build an extern object
+// is reached through a GOT that a minimal linker script may not load).
+const OpDef& Conv1DOp();
 
 constexpr OpNeeds PrepareConv1D(uint32_t steps, uint32_t in, uint32_t out, uint32_t kernel) {
   return OpNeeds{size_t{steps} * out, ValidTaps(steps, kernel, (kernel - 1) / 2) * in * out, WeightType::kFloat32};

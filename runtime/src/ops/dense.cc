@@ -53,6 +53,9 @@ void Run(const Step& step, uint32_t batch, const float* in, float* out, size_t s
 
 }  // namespace
 
-const OpDef kDenseOp{OpKind::kDense, &Check, &Build, &FitsVectors, &Run};
+const OpDef& DenseOp() {
+  static constexpr OpDef kOp{OpKind::kDense, &Check, &Build, &FitsVectors, &Run};
+  return kOp;
+}
 
 }  // namespace trajcast::internal

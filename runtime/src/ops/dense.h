@@ -6,7 +6,9 @@
 
 namespace trajcast::internal {
 
-extern const OpDef kDenseOp;
+// The op's unit (a function, not an extern object: on a bare-metal PIC build an extern object
+// is reached through a GOT that a minimal linker script may not load).
+const OpDef& DenseOp();
 
 constexpr OpNeeds PrepareDense(uint32_t in, uint32_t out, WeightType weights = WeightType::kFloat32) {
   return OpNeeds{out, uint64_t{in} * out, weights};

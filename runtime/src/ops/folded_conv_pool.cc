@@ -98,6 +98,9 @@ void Run(const Step& step, uint32_t batch, const float* in, float* out, size_t s
 
 }  // namespace
 
-const OpDef kFoldedConvPoolOp{OpKind::kFoldedConvPool, &Check, &Build, &FitsVectors, &Run};
+const OpDef& FoldedConvPoolOp() {
+  static constexpr OpDef kOp{OpKind::kFoldedConvPool, &Check, &Build, &FitsVectors, &Run};
+  return kOp;
+}
 
 }  // namespace trajcast::internal

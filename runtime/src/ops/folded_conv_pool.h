@@ -10,7 +10,9 @@ namespace trajcast::internal {
 
 inline constexpr uint32_t kMaxWindow = 4096;  // taps per position
 
-extern const OpDef kFoldedConvPoolOp;
+// The op's unit (a function, not an extern object: on a bare-metal PIC build an extern object
+// is reached through a GOT that a minimal linker script may not load).
+const OpDef& FoldedConvPoolOp();
 
 constexpr OpNeeds PrepareFolded(uint32_t steps, uint32_t in, uint32_t out, uint32_t window, uint32_t left,
                                 WeightType weights = WeightType::kFloat32) {

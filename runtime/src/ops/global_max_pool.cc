@@ -31,6 +31,9 @@ void Run(const Step& step, uint32_t batch, const float* in, float* out, size_t s
 
 }  // namespace
 
-const OpDef kGlobalMaxPoolOp{OpKind::kGlobalMaxPool1D, &Check, &Build, &FitsVectors, &Run};
+const OpDef& GlobalMaxPoolOp() {
+  static constexpr OpDef kOp{OpKind::kGlobalMaxPool1D, &Check, &Build, &FitsVectors, &Run};
+  return kOp;
+}
 
 }  // namespace trajcast::internal

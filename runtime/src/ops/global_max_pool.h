@@ -6,7 +6,9 @@
 
 namespace trajcast::internal {
 
-extern const OpDef kGlobalMaxPoolOp;
+// The op's unit (a function, not an extern object: on a bare-metal PIC build an extern object
+// is reached through a GOT that a minimal linker script may not load).
+const OpDef& GlobalMaxPoolOp();
 
 constexpr OpNeeds PrepareGlobalMaxPool(uint32_t /*steps*/, uint32_t channels) {
   return OpNeeds{channels, 0, WeightType::kFloat32};

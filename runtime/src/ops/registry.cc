@@ -9,22 +9,22 @@ namespace trajcast::internal {
 
 const OpDef* OpOfLayer(const schema::Layer& layer) {
   switch (layer.op_type()) {
-    case s::LayerOp::Conv1D: return &kConv1DOp;
-    case s::LayerOp::GlobalMaxPool1D: return &kGlobalMaxPoolOp;
-    case s::LayerOp::Dense: return &kDenseOp;
-    case s::LayerOp::FoldedConvPool: return &kFoldedConvPoolOp;
+    case s::LayerOp::Conv1D: return &Conv1DOp();
+    case s::LayerOp::GlobalMaxPool1D: return &GlobalMaxPoolOp();
+    case s::LayerOp::Dense: return &DenseOp();
+    case s::LayerOp::FoldedConvPool: return &FoldedConvPoolOp();
     default: return nullptr;  // NONE, or a member from a newer schema
   }
 }
 
 const OpDef& OpOf(OpKind kind) {
   switch (kind) {
-    case OpKind::kConv1D: return kConv1DOp;
-    case OpKind::kDense: return kDenseOp;
-    case OpKind::kGlobalMaxPool1D: return kGlobalMaxPoolOp;
+    case OpKind::kConv1D: return Conv1DOp();
+    case OpKind::kDense: return DenseOp();
+    case OpKind::kGlobalMaxPool1D: return GlobalMaxPoolOp();
     case OpKind::kFoldedConvPool: break;
   }
-  return kFoldedConvPoolOp;
+  return FoldedConvPoolOp();
 }
 
 }  // namespace trajcast::internal
