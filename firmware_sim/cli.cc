@@ -68,8 +68,8 @@ void AddSimulateOptions(CLI::App& app, CommandLine& cl) {
   app.add_flag("!--no-degraded-mode", cl.sim.degraded_mode,
                "always run the network, even when the frame's budget is spent");
   app.add_option("--forecast", cl.sim.batch,
-                 "batch: one ForecastAll per frame for the ready vehicles (weights read once per group of the "
-                 "model's batch capacity); single: one Forecast per vehicle (default: batch)")
+                 "batch: one ForecastSelected per frame for the ready vehicles seen in it (weights read once per "
+                 "group of the model's batch capacity); single: one Forecast per vehicle (default: batch)")
       ->transform(CLI::CheckedTransformer(std::map<std::string, bool>{{"batch", true}, {"single", false}}));
   app.add_option("--warmup", cl.sim.warmup_forecasts, "timed warm-up forecasts (degraded-mode cost estimate)")
       ->check(CLI::Range(1u, 10000u))
@@ -120,10 +120,10 @@ void RunSimulate(const CommandLine& cl) {
   inputs.tracks_path = tracks_path;
   inputs.tracks_format = kitti ? "kitti" : "tracks_csv";
   inputs.faults = cl.faults;
-  const formats::ModelSpec spec = formats::ParseModelFile(model);
-  inputs.model_method = spec.provenance.method;
-  inputs.model_tool_version = spec.provenance.tool_version;
-  inputs.model_created_utc = spec.provenance.created_utc;
+  const formats::ProvenanceSpec provenance = formats::ReadProvenance(model.data(), model.size());
+  inputs.model_method = provenance.method;
+  inputs.model_tool_version = provenance.tool_version;
+  inputs.model_created_utc = provenance.created_utc;
   const nlohmann::ordered_json report = ReportJson(result, feed, inputs);
 
   if (!cl.histogram_png.empty()) {

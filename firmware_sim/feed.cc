@@ -52,59 +52,68 @@ const char* VehicleOriginName(VehicleOrigin origin) {
   return "unknown";
 }
 
-Feed BuildFeed(const formats::TracksFile& tracks, const FaultOptions& faults) {
-  CheckProbability(faults.drop, "drop");
-  CheckProbability(faults.nan, "nan");
-  CheckProbability(faults.duplicate, "duplicate");
-  CheckProbability(faults.shuffle, "shuffle");
-  CheckProbability(faults.id_switch, "id-switch");
+namespace {
 
-  Feed feed;
-  // Sequences in order of first appearance; their frame ranges.
-  std::map<std::string, uint32_t> sequence_index;
+// What the steps of BuildFeed hand each other: per sequence its frame range and first replay frame,
+// per replay frame the on-time and the late (shuffled) arrivals.
+struct FeedLayout {
+  std::vector<uint32_t> track_sequence;  // [track]
   std::vector<int64_t> seq_min, seq_max;
-  std::vector<uint32_t> track_sequence(tracks.tracks.size(), 0);
+  std::vector<uint64_t> seq_first_replay;
+  uint64_t total_frames = 0;
+  std::vector<std::vector<FeedObservation>> on_time, late;  // [replay frame]
+};
+
+// Sequences in order of first appearance, their frame ranges, and one replay frame per source
+// frame of each, sequence after sequence.
+FeedLayout LayOutFrames(const formats::TracksFile& tracks, Feed& feed) {
+  FeedLayout l;
+  std::map<std::string, uint32_t> sequence_index;
+  l.track_sequence.assign(tracks.tracks.size(), 0);
   for (size_t t = 0; t < tracks.tracks.size(); ++t) {
     const formats::Track& track = tracks.tracks[t];
     if (track.observations.empty()) continue;
     auto [it, inserted] = sequence_index.emplace(track.sequence, static_cast<uint32_t>(feed.sequences.size()));
     if (inserted) {
       feed.sequences.push_back(track.sequence);
-      seq_min.push_back(track.observations.front().frame);
-      seq_max.push_back(track.observations.back().frame);
+      l.seq_min.push_back(track.observations.front().frame);
+      l.seq_max.push_back(track.observations.back().frame);
     }
     const uint32_t s = it->second;
-    track_sequence[t] = s;
-    seq_min[s] = std::min(seq_min[s], track.observations.front().frame);
-    seq_max[s] = std::max(seq_max[s], track.observations.back().frame);
+    l.track_sequence[t] = s;
+    l.seq_min[s] = std::min(l.seq_min[s], track.observations.front().frame);
+    l.seq_max[s] = std::max(l.seq_max[s], track.observations.back().frame);
     feed.clean_observations += track.observations.size();
   }
   if (feed.clean_observations == 0) throw std::runtime_error("the tracks hold no observation to replay");
-
-  std::vector<uint64_t> seq_first_replay(feed.sequences.size(), 0);
-  uint64_t total_frames = 0;
+  l.seq_first_replay.assign(feed.sequences.size(), 0);
   for (size_t s = 0; s < feed.sequences.size(); ++s) {
-    seq_first_replay[s] = total_frames;
-    total_frames += static_cast<uint64_t>(seq_max[s] - seq_min[s]) + 1;
-    if (total_frames > kMaxIds) throw std::runtime_error("the replay has more than 2^32 - 2 frames");
+    l.seq_first_replay[s] = l.total_frames;
+    l.total_frames += static_cast<uint64_t>(l.seq_max[s] - l.seq_min[s]) + 1;
+    if (l.total_frames > kMaxIds) throw std::runtime_error("the replay has more than 2^32 - 2 frames");
   }
-  feed.frames.resize(total_frames);
+  feed.frames.resize(l.total_frames);
   for (size_t s = 0; s < feed.sequences.size(); ++s) {
-    for (int64_t fr = seq_min[s]; fr <= seq_max[s]; ++fr) {
-      FeedFrame& frame = feed.frames[seq_first_replay[s] + static_cast<uint64_t>(fr - seq_min[s])];
+    for (int64_t fr = l.seq_min[s]; fr <= l.seq_max[s]; ++fr) {
+      FeedFrame& frame = feed.frames[l.seq_first_replay[s] + static_cast<uint64_t>(fr - l.seq_min[s])];
       frame.sequence = static_cast<uint32_t>(s);
       frame.source_frame = fr;
-      frame.last_of_sequence = fr == seq_max[s];
+      frame.last_of_sequence = fr == l.seq_max[s];
     }
   }
+  l.on_time.resize(l.total_frames);
+  l.late.resize(l.total_frames);
+  return l;
+}
 
-  // Arrivals per replay frame: on-time observations first, then the late (shuffled) ones.
-  std::vector<std::vector<FeedObservation>> on_time(total_frames), late(total_frames);
+// Every track's observations as arrivals, with the faults drawn per observation (five draws each,
+// always in this order, so a seed gives the same feed whatever the probabilities).
+void AddTrackArrivals(const formats::TracksFile& tracks, const FaultOptions& faults, FeedLayout& l, Feed& feed) {
   Rng rng(faults.seed);
   for (size_t t = 0; t < tracks.tracks.size(); ++t) {
     const formats::Track& track = tracks.tracks[t];
     if (track.observations.empty()) continue;
-    const uint32_t s = track_sequence[t];
+    const uint32_t s = l.track_sequence[t];
     uint32_t current = AddVehicle(feed, s, track.track_id, VehicleOrigin::kTrack);
     for (size_t i = 0; i < track.observations.size(); ++i) {
       const formats::Observation& obs = track.observations[i];
@@ -118,14 +127,14 @@ Feed BuildFeed(const formats::TracksFile& tracks, const FaultOptions& faults) {
         ++feed.injected.dropped;
         continue;
       }
-      const uint64_t replay = seq_first_replay[s] + static_cast<uint64_t>(obs.frame - seq_min[s]);
+      const uint64_t replay = l.seq_first_replay[s] + static_cast<uint64_t>(obs.frame - l.seq_min[s]);
       FeedObservation o{current, static_cast<uint32_t>(replay), obs.cx, obs.cy, obs.w, obs.h};
       if (u_nan < faults.nan) {
         o.x = std::numeric_limits<float>::quiet_NaN();
         ++feed.injected.nan;
       }
       const bool delayed = u_shuffle < faults.shuffle && !feed.frames[replay].last_of_sequence;
-      std::vector<FeedObservation>& arrivals = delayed ? late[replay + 1] : on_time[replay];
+      std::vector<FeedObservation>& arrivals = delayed ? l.late[replay + 1] : l.on_time[replay];
       if (delayed) ++feed.injected.shuffled;
       arrivals.push_back(o);
       if (u_duplicate < faults.duplicate) {
@@ -134,48 +143,64 @@ Feed BuildFeed(const formats::TracksFile& tracks, const FaultOptions& faults) {
       }
     }
   }
+}
 
-  if (faults.burst > 0) {
-    const int64_t b = faults.burst_frame < 0 ? static_cast<int64_t>(total_frames / 2) : faults.burst_frame;
-    if (b >= static_cast<int64_t>(total_frames)) {
-      throw std::invalid_argument("--burst-frame " + std::to_string(b) + " is outside the replay (" +
-                                  std::to_string(total_frames) + " frames)");
-    }
-    float x_lo = std::numeric_limits<float>::max(), x_hi = std::numeric_limits<float>::lowest();
-    float y_lo = x_lo, y_hi = x_hi;
-    double w_sum = 0, h_sum = 0, n_obs = 0;
-    for (const formats::Track& track : tracks.tracks) {
-      for (const formats::Observation& obs : track.observations) {
-        x_lo = std::min(x_lo, obs.cx), x_hi = std::max(x_hi, obs.cx);
-        y_lo = std::min(y_lo, obs.cy), y_hi = std::max(y_hi, obs.cy);
-        w_sum += obs.w, h_sum += obs.h, n_obs += 1;
-      }
-    }
-    const float bw = n_obs > 0 ? static_cast<float>(w_sum / n_obs) : 0.0f;
-    const float bh = n_obs > 0 ? static_cast<float>(h_sum / n_obs) : 0.0f;
-    Rng burst_rng(faults.seed ^ 0xD1B54A32D192ED03ull);
-    const uint32_t s = feed.frames[static_cast<size_t>(b)].sequence;
-    for (uint32_t k = 0; k < faults.burst; ++k) {
-      const uint32_t id = AddVehicle(feed, s, -static_cast<int64_t>(k) - 1, VehicleOrigin::kBurst);
-      const double x0 = x_lo + (x_hi - x_lo) * burst_rng.Uniform();
-      const double y0 = y_lo + (y_hi - y_lo) * burst_rng.Uniform();
-      const double vx = 6.0 * burst_rng.Uniform() - 3.0, vy = 2.0 * burst_rng.Uniform() - 1.0;
-      for (uint32_t j = 0; j < faults.burst_length; ++j) {
-        const uint64_t r = static_cast<uint64_t>(b) + j;
-        if (r >= total_frames || feed.frames[r].sequence != s) break;
-        on_time[r].push_back(FeedObservation{id, static_cast<uint32_t>(r), static_cast<float>(x0 + vx * j),
-                                             static_cast<float>(y0 + vy * j), bw, bh});
-        ++feed.injected.burst_observations;
-      }
-      ++feed.injected.burst_vehicles;
+// A burst of faults.burst new vehicles at one frame, inside the data's bounding box, with the data's
+// mean box size, each moving straight for burst_length frames (within its sequence).
+void AddBurst(const formats::TracksFile& tracks, const FaultOptions& faults, FeedLayout& l, Feed& feed) {
+  const int64_t b = faults.burst_frame < 0 ? static_cast<int64_t>(l.total_frames / 2) : faults.burst_frame;
+  if (b >= static_cast<int64_t>(l.total_frames)) {
+    throw std::invalid_argument("--burst-frame " + std::to_string(b) + " is outside the replay (" +
+                                std::to_string(l.total_frames) + " frames)");
+  }
+  float x_lo = std::numeric_limits<float>::max(), x_hi = std::numeric_limits<float>::lowest();
+  float y_lo = x_lo, y_hi = x_hi;
+  double w_sum = 0, h_sum = 0, n_obs = 0;
+  for (const formats::Track& track : tracks.tracks) {
+    for (const formats::Observation& obs : track.observations) {
+      x_lo = std::min(x_lo, obs.cx), x_hi = std::max(x_hi, obs.cx);
+      y_lo = std::min(y_lo, obs.cy), y_hi = std::max(y_hi, obs.cy);
+      w_sum += obs.w, h_sum += obs.h, n_obs += 1;
     }
   }
+  const float bw = n_obs > 0 ? static_cast<float>(w_sum / n_obs) : 0.0f;
+  const float bh = n_obs > 0 ? static_cast<float>(h_sum / n_obs) : 0.0f;
+  Rng burst_rng(faults.seed ^ 0xD1B54A32D192ED03ull);
+  const uint32_t s = feed.frames[static_cast<size_t>(b)].sequence;
+  for (uint32_t k = 0; k < faults.burst; ++k) {
+    const uint32_t id = AddVehicle(feed, s, -static_cast<int64_t>(k) - 1, VehicleOrigin::kBurst);
+    const double x0 = x_lo + (x_hi - x_lo) * burst_rng.Uniform();
+    const double y0 = y_lo + (y_hi - y_lo) * burst_rng.Uniform();
+    const double vx = 6.0 * burst_rng.Uniform() - 3.0, vy = 2.0 * burst_rng.Uniform() - 1.0;
+    for (uint32_t j = 0; j < faults.burst_length; ++j) {
+      const uint64_t r = static_cast<uint64_t>(b) + j;
+      if (r >= l.total_frames || feed.frames[r].sequence != s) break;
+      l.on_time[r].push_back(FeedObservation{id, static_cast<uint32_t>(r), static_cast<float>(x0 + vx * j),
+                                             static_cast<float>(y0 + vy * j), bw, bh});
+      ++feed.injected.burst_observations;
+    }
+    ++feed.injected.burst_vehicles;
+  }
+}
 
-  for (uint64_t r = 0; r < total_frames; ++r) {
+}  // namespace
+
+Feed BuildFeed(const formats::TracksFile& tracks, const FaultOptions& faults) {
+  CheckProbability(faults.drop, "drop");
+  CheckProbability(faults.nan, "nan");
+  CheckProbability(faults.duplicate, "duplicate");
+  CheckProbability(faults.shuffle, "shuffle");
+  CheckProbability(faults.id_switch, "id-switch");
+  Feed feed;
+  FeedLayout l = LayOutFrames(tracks, feed);
+  AddTrackArrivals(tracks, faults, l, feed);
+  if (faults.burst > 0) AddBurst(tracks, faults, l, feed);
+  // Arrivals per replay frame: on-time observations first, then the late (shuffled) ones.
+  for (uint64_t r = 0; r < l.total_frames; ++r) {
     FeedFrame& frame = feed.frames[r];
     frame.first_observation = static_cast<uint32_t>(feed.observations.size());
-    feed.observations.insert(feed.observations.end(), on_time[r].begin(), on_time[r].end());
-    feed.observations.insert(feed.observations.end(), late[r].begin(), late[r].end());
+    feed.observations.insert(feed.observations.end(), l.on_time[r].begin(), l.on_time[r].end());
+    feed.observations.insert(feed.observations.end(), l.late[r].begin(), l.late[r].end());
     if (feed.observations.size() > kMaxIds) throw std::runtime_error("the replay has too many observations");
     frame.observation_count = static_cast<uint32_t>(feed.observations.size()) - frame.first_observation;
   }

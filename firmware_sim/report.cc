@@ -30,6 +30,80 @@ json Statuses(const StatusCounts& counts) {
   return out;
 }
 
+json Timing(const SimResult& r, const Feed& feed) {
+  return {{"late_frames", r.late_frames},
+          {"forecast_cost_estimate_us", r.forecast_cost_estimate_us},
+          {"batch_cost_estimate_us", r.batch_cost_estimate_us},
+          {"batch_fallback_frames", r.batch_fallback_frames},
+          {"worst_frame",
+           {{"index", r.worst.index},
+            {"sequence", feed.sequences.at(r.worst.sequence)},
+            {"source_frame", r.worst.source_frame},
+            {"latency_us", r.worst.latency_us},
+            {"observations", r.worst.observations},
+            {"forecasts", r.worst.forecasts},
+            {"degraded", r.worst.degraded}}},
+          {"histogram", {{"bin_edges_us", r.histogram.edges_us}, {"counts", r.histogram.counts}}}};
+}
+
+json Counts(const SimResult& r) {
+  return {{"observations", r.observations},
+          {"network_forecasts", r.network_forecasts},
+          {"network_calls", r.network_calls},
+          {"batch_unrequested_forecasts", r.batch_unrequested_forecasts},
+          {"degraded_forecasts", r.degraded_forecasts},
+          {"unscored_forecasts", r.unscored_forecasts},
+          {"refused_observations", r.refused_observations},
+          {"refused_vehicles", r.refused_vehicles},
+          {"evictions", r.evictions},
+          {"history_restarts", r.history_restarts},
+          {"end_of_sequence_removals", r.end_of_sequence_removals},
+          {"mirror_mismatches", r.mirror_mismatches},
+          {"observe_status", Statuses(r.observe_status)},
+          {"forecast_errors", Statuses(r.forecast_status)},
+          {"remove_status", Statuses(r.remove_status)}};
+}
+
+json Faults(const SimResult& r, const ReportInputs& in) {
+  return {{"seed", in.faults.seed},
+          {"settings",
+           {{"drop", in.faults.drop},
+            {"nan", in.faults.nan},
+            {"duplicate", in.faults.duplicate},
+            {"shuffle", in.faults.shuffle},
+            {"id_switch", in.faults.id_switch},
+            {"burst", in.faults.burst}}},
+          {"injected",
+           {{"dropped", r.injected.dropped},
+            {"nan", r.injected.nan},
+            {"duplicated", r.injected.duplicated},
+            {"shuffled", r.injected.shuffled},
+            {"id_switches", r.injected.id_switches},
+            {"burst_vehicles", r.injected.burst_vehicles},
+            {"burst_observations", r.injected.burst_observations}}}};
+}
+
+json Vehicles(const SimResult& r, const Feed& feed) {
+  json vehicles = json::array();
+  for (size_t v = 0; v < r.vehicles.size(); ++v) {
+    const VehicleResult& vr = r.vehicles[v];
+    const FeedVehicle& fv = feed.vehicles[v];
+    vehicles.push_back({{"id", v},
+                        {"sequence", feed.sequences.at(fv.sequence)},
+                        {"track_id", fv.track_id},
+                        {"origin", VehicleOriginName(fv.origin)},
+                        {"observations", vr.observations},
+                        {"accepted", vr.accepted},
+                        {"refused", vr.refused},
+                        {"forecasts", vr.forecasts},
+                        {"degraded", vr.degraded},
+                        {"ade", Number(vr.error.ade)},
+                        {"fde", Number(vr.error.fde)},
+                        {"scored_forecasts", vr.error.ade_count}});
+  }
+  return vehicles;
+}
+
 }  // namespace
 
 const std::vector<std::string>& RequiredReportKeys() {
@@ -89,72 +163,14 @@ json ReportJson(const SimResult& r, const Feed& feed, const ReportInputs& in) {
                {"method", r.allocation_counter_method}};
   j["forecast_latency_us"] = Latency(r.forecast_latency);
   j["batch_capacity"] = r.model.batch_capacity;
-  j["timing"] = {{"late_frames", r.late_frames},
-                 {"forecast_cost_estimate_us", r.forecast_cost_estimate_us},
-                 {"batch_cost_estimate_us", r.batch_cost_estimate_us},
-                 {"batch_fallback_frames", r.batch_fallback_frames},
-                 {"worst_frame",
-                  {{"index", r.worst.index},
-                   {"sequence", feed.sequences.at(r.worst.sequence)},
-                   {"source_frame", r.worst.source_frame},
-                   {"latency_us", r.worst.latency_us},
-                   {"observations", r.worst.observations},
-                   {"forecasts", r.worst.forecasts},
-                   {"degraded", r.worst.degraded}}},
-                 {"histogram", {{"bin_edges_us", r.histogram.edges_us}, {"counts", r.histogram.counts}}}};
-  j["counts"] = {{"observations", r.observations},
-                 {"network_forecasts", r.network_forecasts},
-                 {"network_calls", r.network_calls},
-                 {"batch_unrequested_forecasts", r.batch_unrequested_forecasts},
-                 {"degraded_forecasts", r.degraded_forecasts},
-                 {"unscored_forecasts", r.unscored_forecasts},
-                 {"refused_observations", r.refused_observations},
-                 {"refused_vehicles", r.refused_vehicles},
-                 {"evictions", r.evictions},
-                 {"history_restarts", r.history_restarts},
-                 {"end_of_sequence_removals", r.end_of_sequence_removals},
-                 {"mirror_mismatches", r.mirror_mismatches},
-                 {"observe_status", Statuses(r.observe_status)},
-                 {"forecast_errors", Statuses(r.forecast_status)},
-                 {"remove_status", Statuses(r.remove_status)}};
-  j["faults"] = {{"seed", in.faults.seed},
-                 {"settings",
-                  {{"drop", in.faults.drop},
-                   {"nan", in.faults.nan},
-                   {"duplicate", in.faults.duplicate},
-                   {"shuffle", in.faults.shuffle},
-                   {"id_switch", in.faults.id_switch},
-                   {"burst", in.faults.burst}}},
-                 {"injected",
-                  {{"dropped", r.injected.dropped},
-                   {"nan", r.injected.nan},
-                   {"duplicated", r.injected.duplicated},
-                   {"shuffled", r.injected.shuffled},
-                   {"id_switches", r.injected.id_switches},
-                   {"burst_vehicles", r.injected.burst_vehicles},
-                   {"burst_observations", r.injected.burst_observations}}}};
+  j["timing"] = Timing(r, feed);
+  j["counts"] = Counts(r);
+  j["faults"] = Faults(r, in);
   j["accuracy"] = {{"all", Means(r.all)},
                    {"network", Means(r.network)},
                    {"degraded", Means(r.degraded)},
                    {"constant_velocity_baseline", Means(r.cv_baseline)}};
-  json vehicles = json::array();
-  for (size_t v = 0; v < r.vehicles.size(); ++v) {
-    const VehicleResult& vr = r.vehicles[v];
-    const FeedVehicle& fv = feed.vehicles[v];
-    vehicles.push_back({{"id", v},
-                        {"sequence", feed.sequences.at(fv.sequence)},
-                        {"track_id", fv.track_id},
-                        {"origin", VehicleOriginName(fv.origin)},
-                        {"observations", vr.observations},
-                        {"accepted", vr.accepted},
-                        {"refused", vr.refused},
-                        {"forecasts", vr.forecasts},
-                        {"degraded", vr.degraded},
-                        {"ade", Number(vr.error.ade)},
-                        {"fde", Number(vr.error.fde)},
-                        {"scored_forecasts", vr.error.ade_count}});
-  }
-  j["vehicles"] = std::move(vehicles);
+  j["vehicles"] = Vehicles(r, feed);
   return j;
 }
 

@@ -67,65 +67,66 @@ namespace s = ::trajcast::schema;
 
 namespace {
 
+fb::Offset<s::Layer> SerializeLayer(fb::FlatBufferBuilder& b, const LayerSpec& l) {
+  const auto act = static_cast<s::Activation>(l.activation);
+  switch (l.kind) {
+    case LayerKind::kConv1D: {
+      auto w = b.CreateVector(l.weights);
+      auto bias = b.CreateVector(l.bias);
+      auto op = s::CreateConv1D(b, l.in, l.out, l.kernel_size, act, w, bias,
+                                static_cast<s::WeightLayout>(l.weight_layout));
+      return s::CreateLayer(b, s::LayerOp::Conv1D, op.Union());
+    }
+    case LayerKind::kDense: {  // float32 weights, or binary16
+      if (l.weight_type != WeightType::kFloat32 && l.weight_type != WeightType::kFloat16)
+        throw std::runtime_error("a Dense layer holds float32 or float16 weights only");
+      const bool half = l.weight_type == WeightType::kFloat16;
+      fb::Offset<fb::Vector<float>> w;
+      fb::Offset<fb::Vector<uint16_t>> w16;
+      if (half) {
+        w16 = b.CreateVector(l.weights_f16);
+      } else {
+        w = b.CreateVector(l.weights);
+      }
+      auto bias = b.CreateVector(l.bias);
+      auto op = s::CreateDense(b, l.in, l.out, act, w, bias, static_cast<s::WeightType>(l.weight_type), w16);
+      return s::CreateLayer(b, s::LayerOp::Dense, op.Union());
+    }
+    case LayerKind::kGlobalMaxPool1D: {
+      auto op = s::CreateGlobalMaxPool1D(b);
+      return s::CreateLayer(b, s::LayerOp::GlobalMaxPool1D, op.Union());
+    }
+    case LayerKind::kFoldedConvPool: {
+      auto steps = b.CreateVector(l.kernel_of_step);
+      fb::Offset<fb::Vector<float>> w32;
+      fb::Offset<fb::Vector<uint16_t>> w16;
+      fb::Offset<fb::Vector<int8_t>> w8;
+      fb::Offset<fb::Vector<float>> scales;
+      if (l.weight_type == WeightType::kFloat16) {
+        w16 = b.CreateVector(l.weights_f16);
+      } else if (l.weight_type == WeightType::kInt8) {
+        w8 = b.CreateVector(l.weights_i8);
+        scales = b.CreateVector(l.weight_scales);
+      } else {
+        w32 = b.CreateVector(l.weights);
+      }
+      auto bias = b.CreateVector(l.bias);
+      auto op = s::CreateFoldedConvPool(b, l.steps, l.in, l.out, l.window, l.window_left, steps,
+                                        static_cast<s::WeightType>(l.weight_type), w32, w16, bias,
+                                        static_cast<s::WeightLayout>(l.weight_layout), w8, scales);
+      return s::CreateLayer(b, s::LayerOp::FoldedConvPool, op.Union());
+    }
+  }
+  throw std::runtime_error("unknown layer kind");
+}
+
 std::vector<uint8_t> Serialize(const ModelSpec& spec, uint64_t scratch_bytes) {
   fb::FlatBufferBuilder b(1 << 16);
   std::vector<fb::Offset<s::Network>> networks;
   for (const NetworkSpec& n : spec.networks) {
     std::vector<fb::Offset<s::Layer>> layers;
     for (const LayerSpec& l : n.layers) {
-      const auto act = static_cast<s::Activation>(l.activation);
-      switch (l.kind) {
-        case LayerKind::kConv1D: {
-          auto w = b.CreateVector(l.weights);
-          auto bias = b.CreateVector(l.bias);
-          auto op = s::CreateConv1D(b, l.in, l.out, l.kernel_size, act, w, bias,
-                                    static_cast<s::WeightLayout>(l.weight_layout));
-          layers.push_back(s::CreateLayer(b, s::LayerOp::Conv1D, op.Union()));
-          break;
-        }
-        case LayerKind::kDense: {  // float32 weights, or binary16 (schema 1.5)
-          if (l.weight_type != WeightType::kFloat32 && l.weight_type != WeightType::kFloat16)
-            throw std::runtime_error("a Dense layer holds float32 or float16 weights only");
-          const bool half = l.weight_type == WeightType::kFloat16;
-          fb::Offset<fb::Vector<float>> w;
-          fb::Offset<fb::Vector<uint16_t>> w16;
-          if (half) {
-            w16 = b.CreateVector(l.weights_f16);
-          } else {
-            w = b.CreateVector(l.weights);
-          }
-          auto bias = b.CreateVector(l.bias);
-          auto op = s::CreateDense(b, l.in, l.out, act, w, bias, static_cast<s::WeightType>(l.weight_type), w16);
-          layers.push_back(s::CreateLayer(b, s::LayerOp::Dense, op.Union()));
-          break;
-        }
-        case LayerKind::kGlobalMaxPool1D: {
-          auto op = s::CreateGlobalMaxPool1D(b);
-          layers.push_back(s::CreateLayer(b, s::LayerOp::GlobalMaxPool1D, op.Union()));
-          break;
-        }
-        case LayerKind::kFoldedConvPool: {
-          auto steps = b.CreateVector(l.kernel_of_step);
-          fb::Offset<fb::Vector<float>> w32;
-          fb::Offset<fb::Vector<uint16_t>> w16;
-          fb::Offset<fb::Vector<int8_t>> w8;
-          fb::Offset<fb::Vector<float>> scales;
-          if (l.weight_type == WeightType::kFloat16) {
-            w16 = b.CreateVector(l.weights_f16);
-          } else if (l.weight_type == WeightType::kInt8) {
-            w8 = b.CreateVector(l.weights_i8);
-            scales = b.CreateVector(l.weight_scales);
-          } else {
-            w32 = b.CreateVector(l.weights);
-          }
-          auto bias = b.CreateVector(l.bias);
-          auto op = s::CreateFoldedConvPool(b, l.steps, l.in, l.out, l.window, l.window_left, steps,
-                                            static_cast<s::WeightType>(l.weight_type), w32, w16, bias,
-                                            static_cast<s::WeightLayout>(l.weight_layout), w8, scales);
-          layers.push_back(s::CreateLayer(b, s::LayerOp::FoldedConvPool, op.Union()));
-          break;
-        }
-      }
+      layers.push_back(SerializeLayer(b, l));
     }
     networks.push_back(s::CreateNetwork(b, n.first_step, n.output_steps, b.CreateVector(layers)));
   }
@@ -140,7 +141,7 @@ std::vector<uint8_t> Serialize(const ModelSpec& spec, uint64_t scratch_bytes) {
   auto prov = s::CreateProvenance(b, b.CreateString(ps.tool_version), b.CreateString(ps.created_utc),
                                   b.CreateString(ps.training_data_sha256), b.CreateString(ps.method),
                                   b.CreateString(ps.settings_json), b.CreateVectorOfSortedTables(&metrics));
-  fb::Offset<fb::Vector<s::InputFeature>> features = 0;  // absent when empty (the 1.2 layout)
+  fb::Offset<fb::Vector<s::InputFeature>> features = 0;  // absent when empty: [X, Y]
   if (!spec.input_features.empty()) {
     std::vector<s::InputFeature> f;
     for (InputFeature x : spec.input_features) f.push_back(static_cast<s::InputFeature>(x));
@@ -173,16 +174,118 @@ std::vector<uint8_t> BuildModelFile(const ModelSpec& spec, std::optional<uint64_
   return Serialize(spec, scratch);
 }
 
-ModelSpec ParseModelFile(const std::vector<uint8_t>& bytes) {
-  if (bytes.empty()) throw std::runtime_error("empty model file");
+namespace {
+
+// The bytes as a structurally valid model file (FlatBuffers verifier), or std::runtime_error.
+const s::Model* VerifiedModel(const uint8_t* bytes, size_t size) {
+  if (size == 0) throw std::runtime_error("empty model file");
   // The identifier sits after the 4-byte root offset: fewer than 8 bytes cannot hold one.
-  if (bytes.size() < 8) throw std::runtime_error("not a trajcast model file (" + std::to_string(bytes.size()) + " bytes)");
-  if (!s::ModelBufferHasIdentifier(bytes.data())) {
+  if (size < 8) throw std::runtime_error("not a trajcast model file (" + std::to_string(size) + " bytes)");
+  if (!s::ModelBufferHasIdentifier(bytes)) {
     throw std::runtime_error("not a trajcast model file (identifier is not \"TCM1\")");
   }
-  fb::Verifier verifier(bytes.data(), bytes.size());
+  fb::Verifier verifier(bytes, size);
   if (!s::VerifyModelBuffer(verifier)) throw std::runtime_error("corrupt model file (FlatBuffers verifier failed)");
-  const s::Model* m = s::GetModel(bytes.data());
+  return s::GetModel(bytes);
+}
+
+ProvenanceSpec ProvenanceOf(const s::Model* m) {
+  ProvenanceSpec spec;
+  if (const s::Provenance* p = m->provenance()) {
+    spec.tool_version = Str(p->tool_version());
+    spec.created_utc = Str(p->created_utc());
+    spec.training_data_sha256 = Str(p->training_data_sha256());
+    spec.method = Str(p->method());
+    spec.settings_json = Str(p->settings_json());
+    if (p->metrics()) {
+      for (const s::Metric* mt : *p->metrics()) spec.metrics.emplace_back(Str(mt->name()), mt->value());
+    }
+  }
+  return spec;
+}
+
+LayerSpec ParseDense(const s::Dense* d) {
+  LayerSpec ls;
+  ls.kind = LayerKind::kDense;
+  ls.in = d->in_features();
+  ls.out = d->out_features();
+  ls.activation = static_cast<Activation>(d->activation());
+  ls.weight_type = static_cast<WeightType>(d->weight_type());
+  if (ls.weight_type != WeightType::kFloat32 && ls.weight_type != WeightType::kFloat16)
+    throw std::runtime_error("model file's Dense has a weight_type other than float32 or float16");
+  if ((d->weights() != nullptr) == (d->weights_f16() != nullptr) ||
+      (d->weights_f16() != nullptr) != (ls.weight_type == WeightType::kFloat16))
+    throw std::runtime_error("model file's Dense must hold exactly the weight vector its weight_type names");
+  ls.weights = Floats(d->weights());
+  if (d->weights_f16()) ls.weights_f16.assign(d->weights_f16()->begin(), d->weights_f16()->end());
+  ls.bias = Floats(d->bias());
+  return ls;
+}
+
+LayerSpec ParseFolded(const s::FoldedConvPool* f) {
+  LayerSpec ls;
+  ls.kind = LayerKind::kFoldedConvPool;
+  ls.steps = f->steps();
+  ls.in = f->in_channels();
+  ls.out = f->out_channels();
+  ls.window = f->window();
+  ls.window_left = f->window_left();
+  if (f->kernel_of_step()) ls.kernel_of_step.assign(f->kernel_of_step()->begin(), f->kernel_of_step()->end());
+  ls.weight_type = static_cast<WeightType>(f->weight_type());
+  // One weight vector, the one weight_type names (what the runtime's check requires too).
+  const int vectors = (f->kernels() != nullptr) + (f->kernels_f16() != nullptr) + (f->kernels_i8() != nullptr);
+  if (vectors != 1) {
+    throw std::runtime_error("model file's FoldedConvPool holds " +
+                             std::string(vectors == 0 ? "no kernels" : "more than one kernel vector") +
+                             " (exactly one of kernels, kernels_f16, kernels_i8 is allowed)");
+  }
+  const bool type_matches = ls.weight_type == WeightType::kFloat16 ? f->kernels_f16() != nullptr
+                            : ls.weight_type == WeightType::kInt8  ? f->kernels_i8() != nullptr
+                            : ls.weight_type == WeightType::kFloat32 ? f->kernels() != nullptr
+                                                                     : false;
+  if (!type_matches) {
+    throw std::runtime_error("model file's FoldedConvPool weight_type does not match its kernel vector");
+  }
+  if ((f->kernel_scales() != nullptr) != (ls.weight_type == WeightType::kInt8)) {
+    throw std::runtime_error("model file's FoldedConvPool has kernel_scales without int8 kernels, or int8 "
+                             "kernels without kernel_scales");
+  }
+  ls.weights = Floats(f->kernels());
+  if (f->kernels_f16()) ls.weights_f16.assign(f->kernels_f16()->begin(), f->kernels_f16()->end());
+  if (f->kernels_i8()) ls.weights_i8.assign(f->kernels_i8()->begin(), f->kernels_i8()->end());
+  ls.weight_scales = Floats(f->kernel_scales());
+  ls.bias = Floats(f->bias());
+  ls.weight_layout = static_cast<WeightLayout>(f->weight_layout());
+  return ls;
+}
+
+LayerSpec ParseLayer(const s::Layer* l) {
+  if (const auto* d = l->op_as_Dense()) return ParseDense(d);
+  if (const auto* f = l->op_as_FoldedConvPool()) return ParseFolded(f);
+  LayerSpec ls;
+  if (const auto* c = l->op_as_Conv1D()) {
+    ls.kind = LayerKind::kConv1D;
+    ls.in = c->in_channels();
+    ls.out = c->out_channels();
+    ls.kernel_size = c->kernel_size();
+    ls.activation = static_cast<Activation>(c->activation());
+    ls.weights = Floats(c->weights());
+    ls.bias = Floats(c->bias());
+    ls.weight_layout = static_cast<WeightLayout>(c->weight_layout());
+  } else if (l->op_as_GlobalMaxPool1D()) {
+    ls.kind = LayerKind::kGlobalMaxPool1D;
+  } else {
+    throw std::runtime_error("model file holds a layer type this tool does not know");
+  }
+  return ls;
+}
+
+}  // namespace
+
+ProvenanceSpec ReadProvenance(const uint8_t* bytes, size_t size) { return ProvenanceOf(VerifiedModel(bytes, size)); }
+
+ModelSpec ParseModelFile(const std::vector<uint8_t>& bytes) {
+  const s::Model* m = VerifiedModel(bytes.data(), bytes.size());
   ModelSpec spec;
   spec.schema_major = m->schema_major();
   spec.schema_minor = m->schema_minor();
@@ -197,69 +300,7 @@ ModelSpec ParseModelFile(const std::vector<uint8_t>& bytes) {
       ns.output_steps = n->output_steps();
       if (n->layers()) {
         for (const s::Layer* l : *n->layers()) {
-          LayerSpec ls;
-          if (const auto* c = l->op_as_Conv1D()) {
-            ls.kind = LayerKind::kConv1D;
-            ls.in = c->in_channels();
-            ls.out = c->out_channels();
-            ls.kernel_size = c->kernel_size();
-            ls.activation = static_cast<Activation>(c->activation());
-            ls.weights = Floats(c->weights());
-            ls.bias = Floats(c->bias());
-            ls.weight_layout = static_cast<WeightLayout>(c->weight_layout());
-          } else if (const auto* d = l->op_as_Dense()) {
-            ls.kind = LayerKind::kDense;
-            ls.in = d->in_features();
-            ls.out = d->out_features();
-            ls.activation = static_cast<Activation>(d->activation());
-            ls.weight_type = static_cast<WeightType>(d->weight_type());
-            if (ls.weight_type != WeightType::kFloat32 && ls.weight_type != WeightType::kFloat16)
-              throw std::runtime_error("model file's Dense has a weight_type other than float32 or float16");
-            if ((d->weights() != nullptr) == (d->weights_f16() != nullptr) ||
-                (d->weights_f16() != nullptr) != (ls.weight_type == WeightType::kFloat16))
-              throw std::runtime_error("model file's Dense must hold exactly the weight vector its weight_type names");
-            ls.weights = Floats(d->weights());
-            if (d->weights_f16()) ls.weights_f16.assign(d->weights_f16()->begin(), d->weights_f16()->end());
-            ls.bias = Floats(d->bias());
-          } else if (l->op_as_GlobalMaxPool1D()) {
-            ls.kind = LayerKind::kGlobalMaxPool1D;
-          } else if (const auto* f = l->op_as_FoldedConvPool()) {
-            ls.kind = LayerKind::kFoldedConvPool;
-            ls.steps = f->steps();
-            ls.in = f->in_channels();
-            ls.out = f->out_channels();
-            ls.window = f->window();
-            ls.window_left = f->window_left();
-            if (f->kernel_of_step()) ls.kernel_of_step.assign(f->kernel_of_step()->begin(), f->kernel_of_step()->end());
-            ls.weight_type = static_cast<WeightType>(f->weight_type());
-            // One weight vector, the one weight_type names (what the runtime's check requires too).
-            const int vectors = (f->kernels() != nullptr) + (f->kernels_f16() != nullptr) + (f->kernels_i8() != nullptr);
-            if (vectors != 1) {
-              throw std::runtime_error("model file's FoldedConvPool holds " +
-                                       std::string(vectors == 0 ? "no kernels" : "more than one kernel vector") +
-                                       " (exactly one of kernels, kernels_f16, kernels_i8 is allowed)");
-            }
-            const bool type_matches = ls.weight_type == WeightType::kFloat16 ? f->kernels_f16() != nullptr
-                                      : ls.weight_type == WeightType::kInt8  ? f->kernels_i8() != nullptr
-                                      : ls.weight_type == WeightType::kFloat32 ? f->kernels() != nullptr
-                                                                               : false;
-            if (!type_matches) {
-              throw std::runtime_error("model file's FoldedConvPool weight_type does not match its kernel vector");
-            }
-            if ((f->kernel_scales() != nullptr) != (ls.weight_type == WeightType::kInt8)) {
-              throw std::runtime_error("model file's FoldedConvPool has kernel_scales without int8 kernels, or int8 "
-                                       "kernels without kernel_scales");
-            }
-            ls.weights = Floats(f->kernels());
-            if (f->kernels_f16()) ls.weights_f16.assign(f->kernels_f16()->begin(), f->kernels_f16()->end());
-            if (f->kernels_i8()) ls.weights_i8.assign(f->kernels_i8()->begin(), f->kernels_i8()->end());
-            ls.weight_scales = Floats(f->kernel_scales());
-            ls.bias = Floats(f->bias());
-            ls.weight_layout = static_cast<WeightLayout>(f->weight_layout());
-          } else {
-            throw std::runtime_error("model file holds a layer type this tool does not know");
-          }
-          ns.layers.push_back(std::move(ls));
+          ns.layers.push_back(ParseLayer(l));
         }
       }
       spec.networks.push_back(std::move(ns));
@@ -291,16 +332,7 @@ ModelSpec ParseModelFile(const std::vector<uint8_t>& bytes) {
   const s::Normalization* norm = m->normalization();
   if (norm == nullptr || norm->input_mean() == nullptr) spec.normalization.input_mean.assign(channels, 0.0f);
   if (norm == nullptr || norm->input_std() == nullptr) spec.normalization.input_std.assign(channels, 1.0f);
-  if (const s::Provenance* p = m->provenance()) {
-    spec.provenance.tool_version = Str(p->tool_version());
-    spec.provenance.created_utc = Str(p->created_utc());
-    spec.provenance.training_data_sha256 = Str(p->training_data_sha256());
-    spec.provenance.method = Str(p->method());
-    spec.provenance.settings_json = Str(p->settings_json());
-    if (p->metrics()) {
-      for (const s::Metric* mt : *p->metrics()) spec.provenance.metrics.emplace_back(Str(mt->name()), mt->value());
-    }
-  }
+  spec.provenance = ProvenanceOf(m);
   return spec;
 }
 

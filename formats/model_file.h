@@ -123,6 +123,10 @@ std::vector<uint8_t> BuildModelFile(const ModelSpec& spec,
 // std::runtime_error when the bytes are not a structurally valid model file.
 ModelSpec ParseModelFile(const std::vector<uint8_t>& bytes);
 
+// The provenance alone (the same reader ParseModelFile uses), for tools that learn everything else
+// from the runtime (Forecaster::Verify). Throws like ParseModelFile.
+ProvenanceSpec ReadProvenance(const uint8_t* bytes, size_t size);
+
 // Convenience for tests and the exporter: the layer list of the paper's CNN and friends.
 // conv filters with the given kernel and activation, global max pool, dense hidden sizes, then a
 // linear head of 2 * output_steps. Weights are zero-sized: the caller fills them.
