@@ -1,3 +1,6 @@
+// long: the Replay class is the ECU's frame loop and the state its steps share (slots, pending
+// forecasts, timing); split across files its members would only trade one file for a header and
+// two definitions files. Simulate() below is the entry point.
 #include "firmware_sim/simulator.h"
 
 #include <algorithm>
@@ -9,7 +12,6 @@
 
 #include "firmware_sim/replay_state.h"
 #include "host/alloc_counter.h"
-#include "formats/model_file.h"
 #include "trajcast/extrapolate.h"
 
 namespace trajcast::firmware_sim {
@@ -37,7 +39,7 @@ class Replay {
         free_count_(capacity_), slot_of_(feed.vehicles.size(), -1), pending_(size_t{capacity_} * ring_),
         predictions_(pending_.size() * out_floats_), cv_predictions_(pending_.size() * out_floats_),
         frame_out_(size_t{capacity_} * out_floats_), frame_forecasts_(capacity_), entries_(capacity_),
-        batch_out_(size_t{capacity_} * out_floats_), group_cost_ns_(size_t{capacity_} + 1, 0),
+        batch_out_(size_t{capacity_} * out_floats_), due_(capacity_), due_slot_(capacity_), group_cost_ns_(size_t{capacity_} + 1, 0),
         warmup_ns_(std::max<uint32_t>(options.warmup_forecasts, 1) + 1, 0), network_ns_(feed.frames.size(), 0), network_vehicles_(feed.frames.size(), 0),
         latency_ns_(feed.frames.size(), 0), forecasts_in_frame_(feed.frames.size(), 0),
         degraded_in_frame_(feed.frames.size(), 0), refused_once_(feed.vehicles.size(), 0),
@@ -51,7 +53,7 @@ class Replay {
 
   // The degraded mode's cost estimates and the work every forecast must match. The first call of
   // each kind is cold (page faults on the weights, empty caches) and is not timed. Batch mode
-  // also times ForecastAll with 1 .. batch ready warm-up vehicles (one estimate per group size).
+  // also times ForecastSelected of 1 .. batch warm-up vehicles (one estimate per group size).
   Status WarmUp(Forecaster& fc) {
     batch_ = options_.batch ? std::max<uint32_t>(1, std::min(fc.info().batch_capacity, capacity_)) : 1;
     box_ = fc.info().input_channels == 4;
@@ -70,13 +72,12 @@ class Replay {
         expected_work_ = fc.last_work();
       }
       if (g == 1) estimate_ns_ = MedianOfTimed();
+      due_[g - 1] = id;
       for (uint32_t i = 0; options_.batch && i < n && st == Status::kOk; ++i) {
-        size_t count = 0;
         const auto t0 = Clock::now();
-        st = fc.ForecastAll(entries_.data(), entries_.size(), batch_out_.data(), batch_out_.size(), &count);
+        st = fc.ForecastSelected(due_.data(), g, entries_.data(), entries_.size(), batch_out_.data(), batch_out_.size());
         warmup_ns_[i] = std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - t0).count();
-        for (size_t k = 0; k < count && st == Status::kOk; ++k) st = entries_[k].status;
-        if (st == Status::kOk && count != g) st = Status::kInvalidArgument;  // the warm-up vehicles only
+        for (size_t k = 0; k < g && st == Status::kOk; ++k) st = entries_[k].status;
       }
       if (options_.batch) group_cost_ns_[g] = MedianOfTimed();
       group_cost_ns_[g] = std::max(group_cost_ns_[g], group_cost_ns_[g - 1]);  // never cheaper for more
@@ -193,7 +194,7 @@ class Replay {
   void ObserveArrivals(Forecaster& fc, const FeedObservation* arrivals, uint32_t count, uint32_t frame_index) {
     for (uint32_t i = 0; i < count; ++i) {
       const FeedObservation& o = arrivals[i];
-      // A box-input model (schema 1.3) takes the box size with every observation.
+      // A box-input model takes the box size with every observation.
       const Status s = box_ ? fc.ObserveBox(o.vehicle, o.frame, o.x, o.y, o.w, o.h) : fc.Observe(o.vehicle, o.frame, o.x, o.y);
       statuses_[i] = s;
       if (s == Status::kOk) {
@@ -300,62 +301,55 @@ class Replay {
     }
   }
 
-  // Batch mode: one ForecastAll for every ready vehicle when its estimated cost fits the frame's
-  // budget; the outputs of vehicles seen in this frame are kept, the others discarded (counted).
-  // When it does not fit, single mode with per-vehicle degradation.
+  // Batch mode: one ForecastSelected of the ready vehicles seen in this frame when its estimated
+  // cost fits the frame's budget; when it does not, single mode with per-vehicle degradation.
   void ForecastBatch(Forecaster& fc, uint32_t frame_index, Clock::time_point t0, int64_t budget_ns,
                      uint32_t* n_forecasts, uint32_t* n_degraded) {
     uint32_t wanted = 0;
-    for (const Slot& slot : slots_) {
+    for (uint32_t si = 0; si < capacity_; ++si) {
+      const Slot& slot = slots_[si];
       if (!slot.active) continue;
       const bool ready = fc.IsReady(slot.vehicle);
       if (ready != (slot.run >= alpha_)) ++mirror_mismatches_;
-      if (ready && slot.accepted_in == frame_index) ++wanted;
+      if (ready && slot.accepted_in == frame_index) {
+        due_[wanted] = slot.vehicle;
+        due_slot_[wanted++] = si;
+      }
     }
     if (wanted == 0) return;
-    const uint32_t ready = fc.ready_count();
     if (options_.degraded_mode) {
       const int64_t elapsed = std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - t0).count();
-      const int64_t cost = static_cast<int64_t>(ready / batch_) * group_cost_ns_[batch_] + group_cost_ns_[ready % batch_];
+      const int64_t cost = static_cast<int64_t>(wanted / batch_) * group_cost_ns_[batch_] + group_cost_ns_[wanted % batch_];
       if (elapsed + cost > budget_ns) {
         ++r_.batch_fallback_frames;
         ForecastReady(fc, frame_index, t0, budget_ns, false, n_forecasts, n_degraded);
         return;
       }
     }
-    size_t count = 0;
     const auto n0 = Clock::now();
-    const Status st = fc.ForecastAll(entries_.data(), entries_.size(), batch_out_.data(), batch_out_.size(), &count);
+    const Status st = fc.ForecastSelected(due_.data(), wanted, entries_.data(), entries_.size(), batch_out_.data(),
+                                          batch_out_.size());
     network_ns_now_ += std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - n0).count();
-    network_vehicles_now_ += static_cast<uint32_t>(count);
+    network_vehicles_now_ += wanted;
     ++r_.network_calls;
     if (st != Status::kOk) {  // the buffers hold max_vehicles forecasts: should not happen
       ++r_.forecast_status[StatusIndex(st)];
       return;
     }
     const Work& w = fc.last_work();
-    if (w.multiply_adds != expected_work_.multiply_adds * count || w.kernel_calls != expected_work_.kernel_calls * count ||
-        w.network_calls != expected_work_.network_calls * count) {
+    if (w.multiply_adds != expected_work_.multiply_adds * wanted || w.kernel_calls != expected_work_.kernel_calls * wanted ||
+        w.network_calls != expected_work_.network_calls * wanted) {
       r_.work_constant = false;
     }
-    for (size_t k = 0; k < count; ++k) {
+    for (uint32_t k = 0; k < wanted; ++k) {
       const ForecastEntry& e = entries_[k];
       if (e.status != Status::kOk) {
         ++r_.forecast_status[StatusIndex(e.status)];
         continue;
       }
-      const int32_t si = e.vehicle_id < slot_of_.size() ? slot_of_[e.vehicle_id] : -1;
-      if (si < 0) {  // the runtime forecast a vehicle the simulator does not track
-        ++mirror_mismatches_;
-        continue;
-      }
-      if (slots_[static_cast<size_t>(si)].accepted_in != frame_index) {
-        ++r_.batch_unrequested_forecasts;
-        continue;
-      }
       std::copy_n(batch_out_.data() + e.output_offset, out_floats_,
                   frame_out_.data() + static_cast<size_t>(*n_forecasts) * out_floats_);
-      frame_forecasts_[(*n_forecasts)++] = FrameForecast{static_cast<uint32_t>(si), false};
+      frame_forecasts_[(*n_forecasts)++] = FrameForecast{due_slot_[k], false};
     }
   }
 
@@ -472,15 +466,17 @@ class Replay {
   std::vector<float> predictions_, cv_predictions_;  // [capacity][ring][horizon][2]
   std::vector<float> frame_out_;                     // [capacity][horizon][2], this frame's forecasts
   std::vector<FrameForecast> frame_forecasts_;
-  std::vector<ForecastEntry> entries_;  // [capacity], ForecastAll's answers
-  std::vector<float> batch_out_;        // [capacity][horizon][2], ForecastAll's outputs
-  std::vector<int64_t> group_cost_ns_;  // [g]: estimated cost of a ForecastAll of g ready vehicles
+  std::vector<ForecastEntry> entries_;  // [capacity], ForecastSelected's answers
+  std::vector<float> batch_out_;        // [capacity][horizon][2], ForecastSelected's outputs
+  std::vector<uint32_t> due_;           // [capacity]: the vehicles due in this frame (batch mode)
+  std::vector<uint32_t> due_slot_;      // [capacity]: their simulator slots
+  std::vector<int64_t> group_cost_ns_;  // [g]: estimated cost of a ForecastSelected of g vehicles
   std::vector<int64_t> warmup_ns_;      // one group size's timed warm-up calls
-  std::vector<int64_t> network_ns_;     // per frame: time inside Forecast / ForecastAll
+  std::vector<int64_t> network_ns_;     // per frame: time inside Forecast / ForecastSelected
   std::vector<uint32_t> network_vehicles_;  // per frame: vehicles those calls ran for
   int64_t network_ns_now_ = 0;
   uint32_t network_vehicles_now_ = 0;
-  uint32_t batch_ = 1;  // ForecastAll's group size (the model's batch_capacity, at most capacity)
+  uint32_t batch_ = 1;  // the runtime's group size (the model's batch_capacity, at most capacity)
   bool box_ = false;    // the model takes box sizes: observations go through ObserveBox
   std::vector<Status> statuses_;  // this frame's Observe answers
   std::vector<int64_t> latency_ns_;
@@ -519,17 +515,23 @@ SimResult Simulate(const uint8_t* model, size_t model_size, const Feed& feed, co
   r.allocation_counter_method = AllocationCounterMethod();
   r.allocation_counter_verified = AllocationCounterSelfTest();
 
-  // ---- everything the replay needs, before Init ----
-  size_t required = 0;
-  Status st = Forecaster::RequiredArenaBytes(model, model_size, options.max_vehicles, &required);
+  // ---- everything the replay needs, before Init: the runtime's own description of the model ----
+  ModelInfo described;
+  Status st = Forecaster::Verify(model, model_size, options.max_vehicles, &described);
   if (st != Status::kOk) throw RuntimeError(std::string("the runtime rejects the model: ") + StatusName(st), st);
+  const size_t required = described.arena_bytes;
   r.arena_required_bytes = required;
   r.arena_bytes = options.arena_bytes ? options.arena_bytes : required;
-  // The runtime verified the file; this host-side read only sizes the simulator's buffers.
-  const formats::ModelSpec spec = formats::ParseModelFile(std::vector<uint8_t>(model, model + model_size));
-  const uint32_t alpha = spec.alpha, horizon = spec.beta - spec.alpha;
   Arena arena(static_cast<size_t>(r.arena_bytes));
-  Replay replay(feed, options, alpha, horizon, &r);
+  Replay replay(feed, options, described.alpha, described.horizon, &r);
+  if (described.input_channels == 4) {  // a box-input model on positions alone would forecast from zeros
+    bool boxes = false;
+    for (const FeedObservation& o : feed.observations) boxes = boxes || o.w > 0 || o.h > 0;
+    if (!boxes) {
+      throw RuntimeError("the model takes box sizes as inputs, but the tracks carry none (w = h = 0)",
+                         Status::kBoxRequired);
+    }
+  }
 
   // ---- Init, once; from here on nothing may allocate ----
   Forecaster fc;
@@ -541,26 +543,13 @@ SimResult Simulate(const uint8_t* model, size_t model_size, const Feed& feed, co
                        st);
   }
   if (st != Status::kOk) throw RuntimeError(std::string("the runtime rejects the model: ") + StatusName(st), st);
-  if (fc.info().input_channels == 4) {  // a box-input model on positions alone would forecast from zeros
-    bool boxes = false;
-    for (const FeedObservation& o : feed.observations) boxes = boxes || o.w > 0 || o.h > 0;
-    if (!boxes) {
-      throw RuntimeError("the model takes box sizes as inputs (schema 1.3), but the tracks carry none (w = h = 0)",
-                         Status::kBoxRequired);
-    }
-  }
   const AllocationCounts alloc_before = CurrentAllocations();
   r.model = fc.info();
   r.arena_used_bytes = fc.arena_used_bytes();
   r.kernel_path = fc.kernel_path_name();
-  const bool shapes_agree = r.model.alpha == alpha && r.model.horizon == horizon;
-  const Status warmup_status = shapes_agree ? replay.WarmUp(fc) : Status::kOk;
-  if (shapes_agree && warmup_status == Status::kOk) replay.Run(fc);
+  const Status warmup_status = replay.WarmUp(fc);
+  if (warmup_status == Status::kOk) replay.Run(fc);
   r.heap_allocations_after_init = AllocationsBetween(alloc_before, CurrentAllocations());
-
-  if (!shapes_agree) {
-    throw RuntimeError("the runtime and the model file disagree on alpha/horizon", Status::kModelBadShape);
-  }
   if (warmup_status != Status::kOk) {
     throw RuntimeError(std::string("the warm-up forecast failed: ") + StatusName(warmup_status), warmup_status);
   }

@@ -15,13 +15,11 @@
 //  3. Every `every` frames (f % every == 0): each ready vehicle (IsReady: alpha consecutive
 //     observations) with an observation accepted in this frame gets a forecast (an unseen
 //     vehicle keeps its previous one).
-//     Batch mode (the default): one Forecaster::ForecastAll for the frame, which runs every
-//     ready vehicle in groups of the model's batch_capacity, so the weights are read once per
-//     group, not once per vehicle. ForecastAll also runs ready vehicles not seen in this frame
-//     (they are still ready until their next observation or eviction): their outputs are
-//     discarded and counted (batch_unrequested_forecasts), their time is in the frame's.
+//     Batch mode (the default): one Forecaster::ForecastSelected for the frame, naming those
+//     vehicles, which runs them in groups of the model's batch_capacity, so the weights are read
+//     once per group, not once per vehicle; ready vehicles not seen in this frame cost nothing.
 //     Degraded mode: before the call the simulator checks that the time spent in this frame plus
-//     the estimated cost of a ForecastAll of that many ready vehicles (per group size, the
+//     the estimated cost of a ForecastSelected of that many vehicles (per group size, the
 //     median of `warmup_forecasts` timed warm-up calls after an untimed one; full groups plus
 //     the last partial one) fits the deadline; if it does not, the
 //     frame falls back to single mode (below) and counts a batch_fallback_frame.
@@ -76,7 +74,7 @@ struct SimOptions {
   uint32_t evict_after = 10;       // frames without an accepted observation before removal
   bool degraded_mode = true;       // false: always run the network, however late
   uint32_t warmup_forecasts = 8;   // timed forecasts before the replay (cost estimate)
-  bool batch = true;               // one ForecastAll per frame; false: one Forecast per vehicle
+  bool batch = true;               // one ForecastSelected per frame; false: one Forecast per vehicle
   uint32_t histogram_bins = 40;
 };
 
@@ -143,14 +141,15 @@ struct SimResult {
   uint64_t deadline_misses = 0, late_frames = 0;
   LatencyStats latency;  // per frame: observe + evict + forecast of one replay frame
   // Per network forecast: in each frame that ran the network, the time spent inside Forecast /
-  // ForecastAll divided by the vehicles those calls ran for (discarded batch outputs included).
+  // ForecastSelected divided by the vehicles those calls ran for.
   LatencyStats forecast_latency;
-  uint64_t network_calls = 0;  // Forecast + ForecastAll calls of the replay
+  uint64_t network_calls = 0;  // Forecast + ForecastSelected calls of the replay
   HistogramBins histogram;
   WorstFrame worst;
   double forecast_cost_estimate_us = 0;  // degraded-mode estimate from the warm-up
-  std::vector<double> batch_cost_estimate_us;  // [g-1]: a ForecastAll of g ready vehicles (batch mode)
-  uint64_t batch_unrequested_forecasts = 0;    // ForecastAll outputs for vehicles not seen this frame
+  std::vector<double> batch_cost_estimate_us;  // [g-1]: a ForecastSelected of g vehicles (batch mode)
+  uint64_t batch_unrequested_forecasts = 0;    // forecasts of vehicles not seen this frame: 0 since
+                                               // batch mode names the vehicles (ForecastSelected)
   uint64_t batch_fallback_frames = 0;          // frames whose batch did not fit: single mode
   std::vector<double> frame_latency_us;  // every frame, replay order
   Work work_per_forecast;

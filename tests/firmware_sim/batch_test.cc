@@ -72,7 +72,7 @@ TEST_SUITE("firmware_sim.batch") {
       CHECK(b.ade_count == s.ade_count);
       if (b.ade_count == 0) continue;
       ++scored;
-      CHECK(b.ade == s.ade);  // ForecastAll computes each vehicle exactly as Forecast does
+      CHECK(b.ade == s.ade);  // ForecastSelected computes each vehicle exactly as Forecast does
       CHECK(b.fde_count == s.fde_count);
       if (b.fde_count > 0) CHECK(b.fde == s.fde);
     }
@@ -81,9 +81,9 @@ TEST_SUITE("firmware_sim.batch") {
     // Fewer network calls: one per forecasting frame instead of one per vehicle.
     CHECK(single.network_calls == single.network_forecasts);
     CHECK(batch.network_calls < single.network_calls / 5);
-    // Vehicles that left are still ready until evicted: ForecastAll ran them, their outputs were
-    // discarded; single mode never runs them.
-    CHECK(batch.batch_unrequested_forecasts > 0u);
+    // Vehicles that left are still ready until evicted; batch mode names the vehicles due in the
+    // frame (ForecastSelected), so it runs exactly the forecasts single mode runs, and no more.
+    CHECK(batch.batch_unrequested_forecasts == 0u);
     CHECK(single.batch_unrequested_forecasts == 0u);
   }
 
