@@ -23,6 +23,8 @@ fail() { echo "bad_input: $*" >&2; exit 1; }
 # ---- inputs (all tiny) ----
 "$MAKE_MODEL" small "$IN/model.tcm" < /dev/null || fail "cannot write the test model"
 "$MAKE_MODEL" small-schema9 "$IN/schema9.tcm" || fail "cannot write the schema-9 model"
+# Valid, but every activation subnormal: accepted, and run at normal speed (flush-to-zero).
+"$MAKE_MODEL" default-subnormal "$IN/subnormal.tcm" || fail "cannot write the subnormal model"
 size=$(stat -c %s "$IN/model.tcm")
 for n in 1 4 7; do head -c "$n" "$IN/model.tcm" > "$IN/model_$n.tcm"; done
 head -c $((size / 2)) "$IN/model.tcm" > "$IN/model_half.tcm"

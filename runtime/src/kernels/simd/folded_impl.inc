@@ -4,6 +4,9 @@
 // Each channel's sum runs in the same order in both layouts, whatever the batch, and the maximum
 // over positions folds in one order (FoldOrder) on every path, so neither the layout nor the
 // grouping of positions and vehicles changes a result.
+// long: the four block shapes (one vehicle, edge pairs, two and four vehicles) share their helpers
+// here, inside each set's target region; split across files they would need the target pragmas and
+// the helper set repeated in each.
 
 // Where a position's sum starts and how it ends, for channels at offset off = k * C + c of the
 // bias: fp32 and fp16 weights start from the bias; int8 weights sum q * x from zero, then one FMA
@@ -268,6 +271,7 @@ inline void FoldedBlock(const FoldedParams& p, const FoldOrder& order, const Wt*
 // Two vehicles at once, channels [c0, c0 + NV * kW): both read each weight vector once from the
 // same load (the batch's second use of the weights costs no load at all). Each vehicle's sums
 // run in the same order as alone and fold in FoldOrder, so results do not depend on the pairing.
+// long: one register block; its accumulators and maxima must live in registers across the loops
 template <WeightLayout L, int NV, int CIN, typename Wt>
 inline void FoldedPairBlock(const FoldedParams& p, const FoldOrder& order, const Wt* weights, uint32_t c0,
                             const float* x0, const float* x1, float* y0, float* y1) {
@@ -361,6 +365,7 @@ inline void FoldedPairBlock(const FoldedParams& p, const FoldOrder& order, const
 // in L2). NV = 2 on AVX-512 and NEON (8 accumulators, 8 maxima, 4 broadcasts), 1 on AVX2. Each
 // vehicle's sums run in the same order as alone and fold in FoldOrder, so results do not change.
 constexpr int kQuadVectors = kW == 8 ? 1 : 2;
+// long: one register block (as the pair block); a helper out of line spilled the accumulators
 template <WeightLayout L, int NV, int CIN, typename Wt>
 inline void FoldedQuadBlock(const FoldedParams& p, const FoldOrder& order, const Wt* weights, uint32_t c0,
                             const float* const (&x)[4], float* const (&y)[4]) {
