@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.20)
-project(trajcast VERSION 0.1.0 LANGUAGES C CXX
+project(trajcast VERSION 0.2.0 LANGUAGES C CXX
         DESCRIPTION "Vehicle trajectory forecasting from a dashcam: offline toolchain and ECU runtime")
 
 set(CMAKE_CXX_STANDARD 17)
@@ -69,15 +69,20 @@ if(TRAJCAST_CROSS)
 endif()
 
 # ---- install: the runtime as a CMake package (find_package(trajcast) -> trajcast::runtime) ----
+# Install components: runtime_dev (this block: what an ECU project needs) and tools (trajcast and
+# firmware_sim, in their folders); cmake/TrajcastPackaging.cmake makes a Debian package of each.
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
 install(TARGETS trajcast_runtime EXPORT trajcastTargets
-        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} COMPONENT runtime_dev
         INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-install(DIRECTORY runtime/include/trajcast DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
-install(FILES schemas/trajcast_model.fbs DESTINATION ${CMAKE_INSTALL_DATADIR}/trajcast)
+install(DIRECTORY runtime/include/trajcast DESTINATION ${CMAKE_INSTALL_INCLUDEDIR} COMPONENT runtime_dev
+        FILES_MATCHING PATTERN "*.h")
+install(FILES ${PROJECT_BINARY_DIR}/runtime/include/trajcast/version.h  # generated (runtime/CMakeLists.txt)
+        DESTINATION ${CMAKE_INSTALL_INCLUDEDIR}/trajcast COMPONENT runtime_dev)
+install(FILES schemas/trajcast_model.fbs DESTINATION ${CMAKE_INSTALL_DATADIR}/trajcast COMPONENT runtime_dev)
 install(EXPORT trajcastTargets NAMESPACE trajcast::
-        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/trajcast)
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/trajcast COMPONENT runtime_dev)
 configure_package_config_file(cmake/trajcastConfig.cmake.in
         ${CMAKE_CURRENT_BINARY_DIR}/trajcastConfig.cmake
         INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/trajcast)
@@ -85,4 +90,5 @@ write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/trajcastConfigVersi
         COMPATIBILITY SameMinorVersion)
 install(FILES ${CMAKE_CURRENT_BINARY_DIR}/trajcastConfig.cmake
               ${CMAKE_CURRENT_BINARY_DIR}/trajcastConfigVersion.cmake
-        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/trajcast)
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/trajcast COMPONENT runtime_dev)
+include(TrajcastPackaging)

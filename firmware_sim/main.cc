@@ -6,9 +6,11 @@
 #include <string>
 
 #include "firmware_sim/cli.h"
+#include "host/version.h"
 
 int main(int argc, char** argv) {
   CLI::App app{"firmware_sim: replay tracks through the trajcast runtime under a per-frame deadline"};
+  app.set_version_flag("--version", trajcast::VersionLine("firmware_sim"));
   trajcast::firmware_sim::CommandLine cl;
   trajcast::firmware_sim::AddSimulateOptions(app, cl);
   // A usage error is one line: the problem, and where the flags are listed.

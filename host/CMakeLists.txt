@@ -15,8 +15,3 @@ trajcast_set_warnings(trajcast_host)
 add_library(trajcast_alloc_counter STATIC alloc_counter.cc)
 target_include_directories(trajcast_alloc_counter PUBLIC ${PROJECT_SOURCE_DIR})
 trajcast_set_warnings(trajcast_alloc_counter)
-
-file(STRINGS version.h version_line REGEX "kToolVersion = \"")
-if(NOT version_line MATCHES "\"${PROJECT_VERSION}\"")
-  message(FATAL_ERROR "host/version.h (${version_line}) does not match project(VERSION ${PROJECT_VERSION})")
-endif()

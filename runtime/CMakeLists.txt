@@ -71,3 +71,8 @@ target_compile_options(trajcast_runtime PRIVATE -fno-exceptions -fno-rtti -fno-a
 trajcast_set_warnings(trajcast_runtime)
 # The ECU code also gets implicit-conversion warnings (silent narrowing is a classic field bug).
 target_compile_options(trajcast_runtime PRIVATE -Wconversion -Wno-sign-conversion -Wcast-align -Wdouble-promotion)
+
+# trajcast/version.h: project(VERSION) as macros, generated into the build tree and installed with
+# the other public headers; tc_version() returns the same string from the library.
+configure_file(include/trajcast/version.h.in ${CMAKE_CURRENT_BINARY_DIR}/include/trajcast/version.h @ONLY)
+target_include_directories(trajcast_runtime PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include>)

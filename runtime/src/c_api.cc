@@ -135,4 +135,6 @@ tc_status tc_last_work(const tc_forecaster* fc, tc_work* work) {
   return TC_OK;
 }
 
+const char* tc_version(void) { return TRAJCAST_VERSION_STRING; }
+
 }  // extern "C"

@@ -6,11 +6,11 @@ trajcast_add_test_suite(runtime_tests
 # Kernel tests reach the reference kernels, which are internal.
 target_include_directories(runtime_tests PRIVATE ${PROJECT_SOURCE_DIR}/runtime/src)
 
-# Each public header compiles alone (C++), and trajcast.h also as C99.
+# Each public header compiles alone (C++), and trajcast.h and version.h also as C99.
 add_library(runtime_header_check OBJECT header_trajcast_h.cc header_forecaster_h.cc header_status_h.cc header_extrapolate_h.cc
-            header_trajcast_h.c)
+            header_version_h.cc header_trajcast_h.c header_version_h.c)
 target_link_libraries(runtime_header_check PRIVATE trajcast_runtime)
-set_source_files_properties(header_trajcast_h.c PROPERTIES LANGUAGE C)
+set_source_files_properties(header_trajcast_h.c header_version_h.c PROPERTIES LANGUAGE C)
 trajcast_set_warnings(runtime_header_check)
 add_dependencies(runtime_tests runtime_header_check)
 

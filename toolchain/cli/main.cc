@@ -10,7 +10,7 @@
 
 int main(int argc, char** argv) {
   CLI::App app{"trajcast: vehicle trajectory forecasting from a dashcam (offline toolchain)"};
-  app.set_version_flag("--version", std::string("trajcast ") + trajcast::kToolVersion);
+  app.set_version_flag("--version", trajcast::VersionLine("trajcast"));
   app.require_subcommand(1);
   // A usage error is one line: the problem, and where the flags are listed.
   app.failure_message([](const CLI::App*, const CLI::Error& e) {

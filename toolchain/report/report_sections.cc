@@ -116,7 +116,7 @@ Section Builder::WhatRan() {
     v.rows.push_back({"firmware_sim " + Rel(sim.path, html_dir_), Str(sim.j, {"model", "tool_version"}, ""),
                       Str(sim.j, {"model", "created_utc"}, ""), ""});
   }
-  v.rows.push_back({"this report", std::string("trajcast ") + kToolVersion + ", compiler " + __VERSION__, host::UtcNow(), ""});
+  v.rows.push_back({"this report", VersionLine("trajcast") + ", compiler " + __VERSION__, host::UtcNow(), ""});
   s.Add(std::move(v), "Versions and data hashes:");
   for (const auto& r : in_.train) {
     Table t{{"setting", "value"}, {}};

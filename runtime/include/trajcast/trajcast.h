@@ -28,6 +28,8 @@
 #include <stddef.h>
 #include <stdint.h>
 
+#include "trajcast/version.h"
+
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -179,6 +181,10 @@ tc_status tc_forecast_all(tc_forecaster* fc, tc_forecast_entry* entries, size_t 
                           float* out, size_t out_floats, size_t* count);
 
 tc_status tc_last_work(const tc_forecaster* fc, tc_work* work);
+
+/* The library's release version, "MAJOR.MINOR.PATCH" (static storage, never NULL): the
+ * TRAJCAST_VERSION_STRING it was built with (trajcast/version.h). */
+const char* tc_version(void);
 
 #ifdef __cplusplus
 } /* extern "C" */

@@ -1,0 +1,103 @@
+# cmake -DPROGRAM=path/to/exe -DNAME=trajcast -DVERSION=0.2.0 -DSUMMARY="one line" -DOUT=page.1.gz
+#       -P help_to_man.cmake
+# A section-1 man page made of the program's --help and, when that help lists SUBCOMMANDS, each
+# subcommand's --help in a section of its own: the help text is the documentation, so the page
+# says exactly what the program accepts. Written gzip -9n (Debian's form), atomically.
+foreach(var PROGRAM NAME VERSION SUMMARY OUT)
+  if(NOT DEFINED ${var})
+    message(FATAL_ERROR "help_to_man.cmake: -D${var}=... is required")
+  endif()
+endforeach()
+
+function(help_of out)  # ARGN: the subcommand path, if any
+  execute_process(COMMAND ${PROGRAM} ${ARGN} --help OUTPUT_VARIABLE text ERROR_VARIABLE err RESULT_VARIABLE rc)
+  if(NOT rc EQUAL 0 OR text STREQUAL "")
+    message(FATAL_ERROR "help_to_man.cmake: '${PROGRAM} ${ARGN} --help' failed (${rc}): ${err}")
+  endif()
+  string(REPLACE "${PROGRAM}" "${NAME}" text "${text}")  # the usage line names the program as run
+  set(${out} "${text}" PARENT_SCOPE)
+endfunction()
+
+# The subcommands a help text lists: CLI11 puts them after a "Subcommands:" (or "SUBCOMMANDS:")
+# line, one per line (two spaces, the name, its description), up to a blank line.
+function(subcommands_of out help)
+  set(names "")
+  if(help MATCHES "\n(Subcommands|SUBCOMMANDS):\n(.*)$")
+    string(REPLACE ";" "<semicolon>" listing "${CMAKE_MATCH_2}")  # ';' would split a CMake list item
+    string(REPLACE "\n" ";" lines "${listing}")
+    foreach(line IN LISTS lines)
+      if(line STREQUAL "")
+        break()
+      endif()
+      if(NOT line MATCHES "^  ([a-z][a-z0-9_-]*)( |$)")
+        message(FATAL_ERROR "help_to_man.cmake: a subcommand line of '${PROGRAM} --help' has no name: '${line}'")
+      endif()
+      list(APPEND names ${CMAKE_MATCH_1})
+    endforeach()
+    if(NOT names)
+      message(FATAL_ERROR "help_to_man.cmake: '${PROGRAM} --help' has a Subcommands list but no names in it")
+    endif()
+  endif()
+  set(${out} "${names}" PARENT_SCOPE)
+endfunction()
+
+# Verbatim roff: backslashes and hyphens escaped (an unescaped '-' prints as a hyphen that a
+# copied flag would not match), a leading '.' or "'" guarded so roff reads it as text.
+function(verbatim out text)
+  string(REPLACE "\\" "\\e" text "${text}")
+  string(REPLACE "-" "\\-" text "${text}")
+  string(REGEX REPLACE "(^|\n)([.'])" "\\1\\\\&\\2" text "${text}")
+  set(${out} ".nf\n${text}\n.fi\n" PARENT_SCOPE)
+endfunction()
+
+help_of(main_help)
+subcommands_of(subcommands "${main_help}")
+
+string(TOUPPER "${NAME}" title)
+string(REPLACE "-" "\\-" name_roff "${NAME}")
+string(REPLACE "-" "\\-" summary_roff "${SUMMARY}")
+set(page ".TH ${title} 1 \"\" \"${NAME} ${VERSION}\" \"User Commands\"\n")
+string(APPEND page ".SH NAME\n${name_roff} \\- ${summary_roff}\n")
+if(subcommands)
+  string(APPEND page ".SH SYNOPSIS\n.B ${name_roff}\n\\fISUBCOMMAND\\fR [\\fIOPTIONS\\fR]\n.br\n")
+  string(APPEND page ".B ${name_roff}\n\\-\\-help | \\-\\-version\n")
+else()
+  string(APPEND page ".SH SYNOPSIS\n.B ${name_roff}\n[\\fIOPTIONS\\fR]\n")
+endif()
+verbatim(text "${main_help}")
+string(APPEND page ".SH DESCRIPTION\n${text}")
+# One section per subcommand, and per subcommand of a subcommand (`trajcast import kitti`).
+function(append_sections page_var)  # ARGN: the subcommand path
+  help_of(help ${ARGN})
+  verbatim(text "${help}")
+  string(REPLACE ";" " " title "${NAME};${ARGN}")
+  set(page "${${page_var}}.SH \"${title}\"\n${text}")
+  subcommands_of(subs "${help}")
+  foreach(sub IN LISTS subs)
+    append_sections(page ${ARGN} ${sub})
+  endforeach()
+  set(${page_var} "${page}" PARENT_SCOPE)
+endfunction()
+foreach(sub IN LISTS subcommands)
+  append_sections(page ${sub})
+endforeach()
+string(APPEND page ".SH VERSION\n${name_roff} \\-\\-version prints the release and the newest model schema it reads and writes.\n")
+string(APPEND page ".SH SEE ALSO\n")
+if(NAME STREQUAL "trajcast")
+  string(APPEND page ".BR firmware_sim (1);\n")
+else()
+  string(APPEND page ".BR trajcast (1);\n")
+endif()
+string(APPEND page "the README and CHANGELOG of the trajcast sources.\n")
+
+find_program(GZIP gzip REQUIRED)
+get_filename_component(dir "${OUT}" DIRECTORY)
+file(MAKE_DIRECTORY "${dir}")
+file(WRITE "${OUT}.roff.tmp" "${page}")
+execute_process(COMMAND ${GZIP} -9n -c "${OUT}.roff.tmp" OUTPUT_FILE "${OUT}.tmp" RESULT_VARIABLE rc)
+file(REMOVE "${OUT}.roff.tmp")
+if(NOT rc EQUAL 0)
+  file(REMOVE "${OUT}.tmp")
+  message(FATAL_ERROR "help_to_man.cmake: gzip failed (${rc})")
+endif()
+file(RENAME "${OUT}.tmp" "${OUT}")

@@ -1,0 +1,1 @@
+#include "trajcast/version.h"  // compiled alone: the generated header is self-contained
