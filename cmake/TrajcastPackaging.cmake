@@ -51,6 +51,9 @@ set(CPACK_PACKAGE_VENDOR "trajcast")
 set(CPACK_PACKAGE_CONTACT "trajcast maintainers <maintainers@users.noreply.trajcast.example>")
 set(CPACK_PACKAGE_VERSION ${PROJECT_VERSION})
 set(CPACK_RESOURCE_FILE_LICENSE ${PROJECT_SOURCE_DIR}/LICENSE)
+# Each component's description below begins with its own synopsis line. CPack's DEB generator puts
+# the package-wide summary in front of it unless that summary is CPack's default, so it stays that.
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY "${CMAKE_PROJECT_NAME} built using CMake")
 set(CPACK_GENERATOR DEB)
 set(CPACK_COMPONENTS_ALL ${packaged_components})
 set(CPACK_DEB_COMPONENT_INSTALL ON)
@@ -66,7 +69,7 @@ set(CPACK_DEBIAN_RUNTIME_DEV_PACKAGE_SECTION libdevel)
 # imported target links with the C++ driver (it carries cxx_std_17), hence the recommendations.
 set(CPACK_DEBIAN_RUNTIME_DEV_PACKAGE_RECOMMENDS "cmake (>= 3.20), g++")
 set(CPACK_COMPONENT_RUNTIME_DEV_DESCRIPTION
-    "trajcast ECU runtime: static library, C and C++ headers, model schema, CMake package
+    "trajcast ECU runtime: static library, headers, model schema, CMake package
 The allocation-free, exception-free trajcast forecaster for an ECU project:
 libtrajcast_runtime.a, the trajcast/*.h headers (C99 and C++17), the model
 file's FlatBuffers schema, and the CMake package: find_package(trajcast)
