@@ -1,5 +1,6 @@
 # Debian packages of the two install components (`cpack -G DEB` in a configured and built tree;
-# scripts/release makes them in a Release build, scripts/package-test installs and uses them):
+# scripts/release makes them in the `package` preset's build, scripts/package-test installs and
+# uses them):
 #   runtime_dev -> trajcast-runtime-dev  libtrajcast_runtime.a, its headers, the model schema and
 #                                        the CMake package: what an ECU project links
 #   tools       -> trajcast-tools        trajcast and firmware_sim with their man pages
