@@ -1,6 +1,7 @@
 // Every compiled kernel path (scalar, AVX2, AVX-512, NEON: whichever this build carries and
 // this CPU runs) against a straightforward double-precision implementation; the work each op
 // reports comes from its prepare step (ops/), checked against a count of the valid taps.
+// Conv1D, Dense and the pool here; the folded op in kernels_folded_test.cc.
 #include <doctest/doctest.h>
 
 #include <algorithm>
@@ -16,6 +17,7 @@
 #include "ops/conv1d.h"
 #include "ops/dense.h"
 #include "ops/folded_conv_pool.h"
+#include "tests/runtime/kernel_sets.h"
 #include "tests/support/model_fixtures.h"
 #include "toolchain/export/fold.h"
 
@@ -26,46 +28,7 @@ using trajcast::formats::LayerKind;
 using trajcast::formats::LayerSpec;
 namespace ref = trajcast::internal::reference;
 namespace in = trajcast::internal;
-
-std::vector<float> RandomVector(size_t n, uint32_t seed) {
-  std::mt19937 rng(seed);
-  std::uniform_real_distribution<float> u(-1.0f, 1.0f);
-  std::vector<float> v(n);
-  for (float& x : v) x = u(rng);
-  return v;
-}
-
-// Tolerance: float accumulation of n products of values in [-1, 1] against double.
-constexpr double kTol = 1e-5;
-
-// The kernel sets this build and CPU can run; the scalar one always.
-std::vector<const in::KernelSet*> Sets() {
-  std::vector<const in::KernelSet*> sets;
-  for (auto p : {trajcast::KernelPath::kScalar, trajcast::KernelPath::kAvx2, trajcast::KernelPath::kAvx512,
-                 trajcast::KernelPath::kNeon}) {
-    if (const in::KernelSet* k = in::KernelSetFor(p)) sets.push_back(k);
-  }
-  return sets;
-}
-
-using trajcast::WeightType;
-using WL = in::WeightLayout;
-
-// The set's variant for a key (the test fails when the set lacks it).
-in::KernelFn Variant(const in::KernelSet& set, in::OpKind op, WeightType w, WL layout) {
-  const in::KernelEntry* e = in::FindKernel(set, op, w, layout);
-  REQUIRE_MESSAGE(e != nullptr, set.name << " lacks a variant");
-  return e->fn;
-}
-in::FoldedFn FoldedVariant(const in::KernelSet& set, WeightType w, bool blocked) {
-  return Variant(set, in::OpKind::kFoldedConvPool, w, blocked ? WL::kBlocked16 : WL::kPlain).folded;
-}
-in::DenseFn DenseVariant(const in::KernelSet& set, WeightType w) {
-  return Variant(set, in::OpKind::kDense, w, WL::kPlain).dense;
-}
-in::GlobalMaxPoolFn PoolVariant(const in::KernelSet& set) {
-  return Variant(set, in::OpKind::kGlobalMaxPool1D, WeightType::kFloat32, WL::kPlain).global_max_pool;
-}
+using namespace trajcast::testing::kernels;  // NOLINT: the suite's helpers
 
 // blocked: the weights handed to the Blocked16 Conv1D variant in WeightLayout::kBlocked16 (cout % 16 == 0).
 void CheckConv(const in::KernelSet& set, uint32_t steps, uint32_t cin, uint32_t cout, uint32_t kernel, Activation act,
@@ -291,219 +254,6 @@ TEST_SUITE("runtime.kernels") {
         float e = big[c];
         for (size_t t = 1; t < 25; ++t) e = std::max(e, big[t * 37 + c]);
         CHECK(m[c] == e);
-      }
-    }
-  }
-
-  TEST_CASE("the folded op matches its double formula for fp32, fp16 and int8 weights, plain and blocked, on every path") {
-    // steps 11, window 5 (2 left), 3 distinct kernels, 2 input channels. Plain: 83 output channels
-    // (4-vector blocks, single vectors and a scalar tail); blocked by 16: 80 (4-vector blocks and
-    // single vectors on every set, 16-channel blocks straddling a 64-channel reference block).
-    const uint32_t steps = 11, window = 5, left = 2, cin = 2, nk = 3;
-    std::vector<uint32_t> kos(steps, 1);
-    kos[0] = 0;
-    kos[1] = 2;
-    kos[steps - 1] = 2;
-    const uint32_t batch = 5;  // four vehicles at once, then one alone
-    const size_t stride = steps * cin + 4;
-    const std::vector<float> x = RandomVector(batch * stride, 23);
-    for (const auto layout : {trajcast::formats::WeightLayout::kPlain, trajcast::formats::WeightLayout::kBlocked16}) {
-      const bool blocked = layout == trajcast::formats::WeightLayout::kBlocked16;
-      CAPTURE(blocked);
-      const uint32_t cout = blocked ? 80 : 83;
-      // w, w16f: plain order, what the check reads; stored32, stored16: the kernels' layout.
-      const std::vector<float> w = RandomVector(size_t{nk} * window * cin * cout, 21);
-      const std::vector<float> bias = RandomVector(size_t{nk} * cout, 22);
-      std::vector<uint16_t> w16(w.size());
-      std::vector<float> w16f(w.size());
-      for (size_t i = 0; i < w.size(); ++i) {
-        // binary16 of w[i], truncated toward zero (any half will do: the check uses its exact value)
-        uint32_t bits;
-        std::memcpy(&bits, &w[i], 4);
-        const uint32_t exp = (bits >> 23) & 0xffu;
-        w16[i] = exp < 113 ? uint16_t((bits >> 16) & 0x8000u)
-                           : uint16_t(((bits >> 16) & 0x8000u) | ((exp - 112u) << 10) | ((bits >> 13) & 0x3ffu));
-        w16f[i] = in::HalfToFloat(w16[i]);
-      }
-      // int8: q in [-127, 127] from w, one positive scale per (kernel, channel); the check reads
-      // q * scale exactly as the schema defines it (bias + scale * sum q x).
-      const std::vector<float> scale_noise = RandomVector(size_t{nk} * cout, 24);
-      std::vector<float> scales(scale_noise.size());
-      for (size_t i = 0; i < scales.size(); ++i) scales[i] = 0.01f + 0.005f * std::abs(scale_noise[i]);
-      std::vector<int8_t> q(w.size());
-      for (size_t i = 0; i < w.size(); ++i) q[i] = int8_t(std::clamp(std::lround(w[i] * 60.0f), -127L, 127L));
-      std::vector<float> stored32(w.size());
-      std::vector<uint16_t> stored16(w.size());
-      std::vector<int8_t> stored8(w.size());
-      for (size_t k = 0; k < nk; ++k)
-        for (size_t d = 0; d < window; ++d)
-          for (size_t i = 0; i < cin; ++i)
-            for (size_t c = 0; c < cout; ++c) {
-              const size_t from = ((k * window + d) * cin + i) * cout + c;
-              const size_t to = trajcast::formats::FoldedWeightIndex(layout, nk, window, cin, cout, k, d, i, c);
-              stored32[to] = w[from];
-              stored16[to] = w16[from];
-              stored8[to] = q[from];
-            }
-      if (blocked) CHECK(stored32 != w);  // the layouts differ
-      for (const in::KernelSet* set : Sets()) {
-        CAPTURE(set->name);
-        for (int precision : {32, 16, 8}) {
-          CAPTURE(precision);
-          const bool half = precision == 16, int8 = precision == 8;
-          const std::vector<float>& wf = half ? w16f : w;
-          const in::FoldedParams p{steps,
-                                   cin,
-                                   cout,
-                                   window,
-                                   left,
-                                   kos.data(),
-                                   precision == 32 ? stored32.data() : nullptr,
-                                   half ? stored16.data() : nullptr,
-                                   int8 ? stored8.data() : nullptr,
-                                   int8 ? scales.data() : nullptr,
-                                   bias.data(),
-                                   nk,
-                                   blocked ? in::WeightLayout::kBlocked16 : in::WeightLayout::kPlain};
-          const WeightType wt = int8 ? WeightType::kInt8 : half ? WeightType::kFloat16 : WeightType::kFloat32;
-          const in::FoldedFn fn = FoldedVariant(*set, wt, blocked);
-          std::vector<float> y(batch * size_t{cout}, -999.0f);
-          fn(p, batch, x.data(), stride, y.data(), cout);
-          // One vehicle alone gives the same bits as inside the batch (the determinism rule).
-          std::vector<float> y1(cout, -999.0f);
-          fn(p, 1, x.data() + stride, stride, y1.data(), cout);
-          CHECK(std::memcmp(y1.data(), y.data() + cout, cout * sizeof(float)) == 0);
-          double worst = 0;
-          for (uint32_t b = 0; b < batch; ++b) {
-            for (uint32_t c = 0; c < cout; ++c) {
-              double m = -1e300;
-              for (int64_t t = 0; t < steps; ++t) {
-                const uint32_t k = kos[size_t(t)];
-                double acc = 0;
-                for (int64_t d = 0; d < window; ++d) {
-                  const int64_t u = t - left + d;
-                  if (u < 0 || u >= steps) continue;
-                  for (uint32_t i = 0; i < cin; ++i) {
-                    const size_t at = ((k * window + size_t(d)) * cin + i) * cout + c;
-                    acc += (int8 ? double(q[at]) : double(wf[at])) * x[b * stride + size_t(u) * cin + i];
-                  }
-                }
-                m = std::max(m, bias[k * cout + c] + (int8 ? double(scales[k * cout + c]) * acc : acc));
-              }
-              worst = std::max(worst, std::abs(m - y[b * cout + c]));
-            }
-          }
-          CHECK(worst < 1e-5);
-        }
-      }
-    }
-    CHECK(in::PrepareFolded(steps, cin, 83, window, left).multiply_adds == in::ValidTaps(steps, window, left) * cin * 83);
-    CHECK(in::ValidTaps(11, 5, 2) == 11u * 5 - 6);  // 3 taps missing at each end
-  }
-
-  TEST_CASE("the folded op groups positions (edge pairs, interior runs) without changing a bit, on every path") {
-    // Shapes that take each branch of the SIMD schedule: edges that pair up (window 5, 2 left),
-    // edges that do not (window 4, 1 left: 1 cut at the start, 2 at the end), no whole window at
-    // all (3 steps, window 7), every window whole (window 1), interior runs broken by a change of
-    // kernel, and 3 input channels (the generic inner loop). Each against the double formula, and
-    // a vehicle alone against the same vehicle inside batches of 2 and 3, plain against blocked.
-    struct Shape {
-      uint32_t steps, window, left, cin;
-      std::vector<uint32_t> kos;
-    };
-    const std::vector<Shape> shapes = {
-        {11, 5, 2, 2, {0, 2, 1, 1, 1, 1, 1, 1, 1, 3, 4}},
-        {12, 4, 1, 2, {0, 1, 1, 1, 1, 1, 1, 1, 1, 1, 2, 3}},
-        {3, 7, 3, 2, {0, 1, 2}},
-        {6, 1, 0, 2, {0, 0, 0, 0, 0, 0}},
-        {20, 5, 2, 2, {0, 1, 2, 2, 2, 3, 3, 2, 2, 2, 2, 2, 3, 2, 2, 2, 2, 2, 1, 0}},
-        {11, 5, 2, 3, {0, 1, 2, 2, 2, 2, 2, 2, 2, 1, 0}},
-    };
-    const uint32_t cout = 80, nk = 5;
-    for (const Shape& sh : shapes) {
-      CAPTURE(sh.steps);
-      CAPTURE(sh.window);
-      CAPTURE(sh.cin);
-      const size_t stride = size_t{sh.steps} * sh.cin + 3;
-      const std::vector<float> x = RandomVector(6 * stride, 31 + sh.steps);  // 6 vehicles: a four and a pair
-      const std::vector<float> w = RandomVector(size_t{nk} * sh.window * sh.cin * cout, 32 + sh.window);
-      const std::vector<float> bias = RandomVector(size_t{nk} * cout, 33);
-      // Plain [k][d][i][c] -> Blocked16, for the fp32 weights and the int8 ones.
-      auto to_blocked = [&](const auto& plain) {
-        std::decay_t<decltype(plain)> out(plain.size());
-        for (size_t k = 0; k < nk; ++k)
-          for (size_t d = 0; d < sh.window; ++d)
-            for (size_t i = 0; i < sh.cin; ++i)
-              for (size_t c = 0; c < cout; ++c)
-                out[trajcast::formats::FoldedWeightIndex(trajcast::formats::WeightLayout::kBlocked16, nk, sh.window,
-                                                         sh.cin, cout, k, d, i, c)] =
-                    plain[((k * sh.window + d) * sh.cin + i) * cout + c];
-        return out;
-      };
-      const std::vector<float> blocked = to_blocked(w);
-      // The int8 run: q = w * 50 rounded, scale 0.02 for every (kernel, channel), so q * scale ~ w.
-      std::vector<int8_t> q(w.size());
-      for (size_t j = 0; j < w.size(); ++j) q[j] = int8_t(std::clamp(std::lround(w[j] * 50.0f), -127L, 127L));
-      const std::vector<int8_t> q_blocked = to_blocked(q);
-      const std::vector<float> scales(size_t{nk} * cout, 0.02f);
-      for (const in::KernelSet* set : Sets()) {
-        for (const bool int8 : {false, true}) {
-          CAPTURE(set->name);
-          CAPTURE(int8);
-          in::FoldedParams plain{sh.steps, sh.cin,      cout, sh.window, sh.left, sh.kos.data(),
-                                 w.data(), nullptr,     nullptr, nullptr, bias.data(), nk, in::WeightLayout::kPlain};
-          in::FoldedParams blk = plain;
-          blk.kernels = blocked.data();
-          blk.layout = in::WeightLayout::kBlocked16;
-          if (int8) {
-            plain.kernels = blk.kernels = nullptr;
-            plain.kernels_i8 = q.data();
-            blk.kernels_i8 = q_blocked.data();
-            plain.scales = blk.scales = scales.data();
-          }
-          const WeightType wt = int8 ? WeightType::kInt8 : WeightType::kFloat32;
-          const in::FoldedFn fn = FoldedVariant(*set, wt, false);
-          const in::FoldedFn fn_blocked = FoldedVariant(*set, wt, true);
-          std::vector<float> y3(3 * size_t{cout}), y2(2 * size_t{cout}), y1(cout), yb(3 * size_t{cout});
-          fn(plain, 3, x.data(), stride, y3.data(), cout);
-          fn(plain, 2, x.data() + stride, stride, y2.data(), cout);
-          fn(plain, 1, x.data() + 2 * stride, stride, y1.data(), cout);
-          fn_blocked(blk, 3, x.data(), stride, yb.data(), cout);
-          CHECK(std::memcmp(y3.data(), yb.data(), y3.size() * sizeof(float)) == 0);
-          CHECK(std::memcmp(y3.data() + cout, y2.data(), cout * sizeof(float)) == 0);
-          CHECK(std::memcmp(y3.data() + 2 * cout, y2.data() + cout, cout * sizeof(float)) == 0);
-          CHECK(std::memcmp(y3.data() + 2 * cout, y1.data(), cout * sizeof(float)) == 0);
-          // A batch of 6 (four vehicles at once, then a pair): each vehicle as alone.
-          std::vector<float> y6(6 * size_t{cout}), alone(cout);
-          fn(plain, 6, x.data(), stride, y6.data(), cout);
-          for (uint32_t b = 0; b < 6; ++b) {
-            fn(plain, 1, x.data() + b * stride, stride, alone.data(), cout);
-            CHECK(std::memcmp(y6.data() + b * cout, alone.data(), cout * sizeof(float)) == 0);
-          }
-          fn_blocked(blk, 6, x.data(), stride, y6.data(), cout);
-          CHECK(std::memcmp(y6.data(), y3.data(), 3 * cout * sizeof(float)) == 0);
-          double worst = 0;
-          for (uint32_t b = 0; b < 3; ++b) {
-            for (uint32_t c = 0; c < cout; ++c) {
-              double m = -1e300;
-              for (int64_t t = 0; t < sh.steps; ++t) {
-                const uint32_t k = sh.kos[size_t(t)];
-                double acc = 0;
-                for (int64_t d = 0; d < sh.window; ++d) {
-                  const int64_t u = t - sh.left + d;
-                  if (u < 0 || u >= sh.steps) continue;
-                  for (uint32_t i = 0; i < sh.cin; ++i) {
-                    const size_t at = ((k * sh.window + size_t(d)) * sh.cin + i) * cout + c;
-                    acc += (int8 ? double(q[at]) : double(w[at])) * x[b * stride + size_t(u) * sh.cin + i];
-                  }
-                }
-                m = std::max(m, bias[k * cout + c] + (int8 ? double(scales[k * cout + c]) * acc : acc));
-              }
-              worst = std::max(worst, std::abs(m - y3[b * cout + c]));
-            }
-          }
-          CHECK(worst < kTol);
-        }
       }
     }
   }
