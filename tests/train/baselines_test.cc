@@ -150,7 +150,7 @@ TEST_SUITE("train.baselines") {
     b.Fit(data.leftCols(50), data.rightCols(50), true, val.leftCols(50), val.rightCols(50));
     const tt::Baselines back = tt::Baselines::FromJson(b.ToJson());
     const tt::Matrix q = Quadratic(4, 50, 0.1, 0, 7).leftCols(50);
-    for (const auto& name : tt::Baselines::Names()) {
+    for (const auto& name : tt::BaselineNames()) {
       CAPTURE(name);
       CHECK((b.Predict(name, q) - back.Predict(name, q)).cwiseAbs().maxCoeff() == 0);
     }

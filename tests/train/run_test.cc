@@ -14,6 +14,7 @@
 #include "formats/atomic_file.h"
 #include "formats/tracks_csv.h"
 #include "toolchain/train/cnn_model.h"
+#include "toolchain/train/methods.h"
 #include "toolchain/export/export.h"
 #include "toolchain/train/run.h"
 
@@ -85,6 +86,48 @@ nlohmann::json ReadJson(const fs::path& p) {
   return nlohmann::json::parse(in);
 }
 
+// Every export form of the run's cnn_<s>.ckpt (folded fp32, layers, fp16, int8) round-trips
+// through the runtime and inspects as it should.
+void CheckExports(const fs::path& dir, const std::string& out, const nlohmann::json& report, const char* s) {
+  CAPTURE(s);
+  const std::string model = (dir / (std::string(s) + ".tcm")).string();
+  const ex::ExportResult r = ex::ExportCheckpoint((fs::path(out) / ("cnn_" + std::string(s) + ".ckpt")).string(), model);
+  CHECK(r.round_trip.windows == report.at("counts").at("test").get<size_t>());
+  CHECK(r.round_trip.max_abs_error < 1e-3);
+  MESSAGE(std::string(s) << ": round-trip max abs error " << r.round_trip.max_abs_error << " px");
+  std::ostringstream text;
+  CHECK(ex::InspectModel(tf::ReadFileBytes(model), text));
+  CHECK(text.str().find(std::string("strategy ") + s) != std::string::npos);
+  CHECK(text.str().find("test_mse") != std::string::npos);
+  // A linear model is written folded by default; --no-fold keeps the layers; fp16 folds too.
+  CHECK(text.str().find("form: folded") != std::string::npos);
+  CHECK(text.str().find("kernel path ") != std::string::npos);
+  const std::string ckpt = (fs::path(out) / ("cnn_" + std::string(s) + ".ckpt")).string();
+  ex::ExportForm layers;
+  layers.fold = false;
+  const ex::ExportResult rl = ex::ExportCheckpoint(ckpt, model + ".layers", 1e-3, layers);
+  CHECK(rl.round_trip.max_abs_error < 1e-3);
+  std::ostringstream text_layers;
+  CHECK(ex::InspectModel(tf::ReadFileBytes(model + ".layers"), text_layers));
+  CHECK(text_layers.str().find("form: layers") != std::string::npos);
+  ex::ExportForm half;
+  half.weights = trajcast::formats::WeightType::kFloat16;
+  const ex::ExportResult rh = ex::ExportCheckpoint(ckpt, model + ".fp16", 0.1, half);
+  ex::ExportForm int8;
+  int8.weights = trajcast::formats::WeightType::kInt8;
+  const ex::ExportResult r8 = ex::ExportCheckpoint(ckpt, model + ".int8", 2.0, int8);
+  std::ostringstream text_int8;
+  CHECK(ex::InspectModel(tf::ReadFileBytes(model + ".int8"), text_int8));
+  CHECK(text_int8.str().find("int8 weights") != std::string::npos);
+  CHECK(text_int8.str().find("schema 1.5") != std::string::npos);
+  CHECK(text_int8.str().find(", fp16 weights, linear") != std::string::npos);  // its dense head
+  MESSAGE(std::string(s) << ": layer form " << rl.round_trip.max_abs_error << " px, fp16 fold "
+                         << rh.round_trip.max_abs_error << " px, int8 fold " << r8.round_trip.max_abs_error << " px");
+  CHECK(rh.round_trip.max_abs_error < 0.1);
+  CHECK(r8.round_trip.max_abs_error < 2.0);
+  CHECK(r8.bytes.size() < rh.bytes.size());
+}
+
 }  // namespace
 
 TEST_SUITE("train.run") {
@@ -94,9 +137,10 @@ TEST_SUITE("train.run") {
     const std::string out = (dir / "run").string();
     std::ostringstream log;
     const nlohmann::json report = tt::RunTrain(TinySettings(tracks, out), log);
-    for (const auto& name : tt::MethodOrder()) {
+    for (const auto& method : tt::Methods()) {
+      const std::string name = method.name;
       CAPTURE(name);
-      if (name == "cnn_joint_paper") continue;  // paper_row off
+      if (method.paper_config) continue;  // paper_row off
       REQUIRE(report.at("methods").contains(name));
       const auto& m = report.at("methods").at(name);
       for (const char* key : {"mse", "ade", "fde", "median_displacement", "p90_displacement"}) {
@@ -140,45 +184,7 @@ TEST_SUITE("train.run") {
     CHECK(fs::exists(dir / "eval" / "report.json"));
 
     // Export: runtime forecasts equal the Eigen forward pass, for every strategy.
-    for (const char* s : {"joint", "independent", "iterative"}) {
-      CAPTURE(s);
-      const std::string model = (dir / (std::string(s) + ".tcm")).string();
-      const ex::ExportResult r = ex::ExportCheckpoint((fs::path(out) / ("cnn_" + std::string(s) + ".ckpt")).string(), model);
-      CHECK(r.round_trip.windows == report.at("counts").at("test").get<size_t>());
-      CHECK(r.round_trip.max_abs_error < 1e-3);
-      MESSAGE(std::string(s) << ": round-trip max abs error " << r.round_trip.max_abs_error << " px");
-      std::ostringstream text;
-      CHECK(ex::InspectModel(tf::ReadFileBytes(model), text));
-      CHECK(text.str().find(std::string("strategy ") + s) != std::string::npos);
-      CHECK(text.str().find("test_mse") != std::string::npos);
-      // A linear model is written folded by default; --no-fold keeps the layers; fp16 folds too.
-      CHECK(text.str().find("form: folded") != std::string::npos);
-      CHECK(text.str().find("kernel path ") != std::string::npos);
-      const std::string ckpt = (fs::path(out) / ("cnn_" + std::string(s) + ".ckpt")).string();
-      ex::ExportForm layers;
-      layers.fold = false;
-      const ex::ExportResult rl = ex::ExportCheckpoint(ckpt, model + ".layers", 1e-3, layers);
-      CHECK(rl.round_trip.max_abs_error < 1e-3);
-      std::ostringstream text_layers;
-      CHECK(ex::InspectModel(tf::ReadFileBytes(model + ".layers"), text_layers));
-      CHECK(text_layers.str().find("form: layers") != std::string::npos);
-      ex::ExportForm half;
-      half.weights = trajcast::formats::WeightType::kFloat16;
-      const ex::ExportResult rh = ex::ExportCheckpoint(ckpt, model + ".fp16", 0.1, half);
-      ex::ExportForm int8;
-      int8.weights = trajcast::formats::WeightType::kInt8;
-      const ex::ExportResult r8 = ex::ExportCheckpoint(ckpt, model + ".int8", 2.0, int8);
-      std::ostringstream text_int8;
-      CHECK(ex::InspectModel(tf::ReadFileBytes(model + ".int8"), text_int8));
-      CHECK(text_int8.str().find("int8 weights") != std::string::npos);
-      CHECK(text_int8.str().find("schema 1.5") != std::string::npos);
-      CHECK(text_int8.str().find(", fp16 weights, linear") != std::string::npos);  // its dense head (schema 1.5)
-      MESSAGE(std::string(s) << ": layer form " << rl.round_trip.max_abs_error << " px, fp16 fold "
-                             << rh.round_trip.max_abs_error << " px, int8 fold " << r8.round_trip.max_abs_error << " px");
-      CHECK(rh.round_trip.max_abs_error < 0.1);
-      CHECK(r8.round_trip.max_abs_error < 2.0);
-      CHECK(r8.bytes.size() < rh.bytes.size());
-    }
+    for (const char* strategy : {"joint", "independent", "iterative"}) CheckExports(dir, out, report, strategy);
     fs::remove_all(dir);
   }
 

@@ -5,10 +5,11 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <numeric>
+#include <limits>
 #include <stdexcept>
 #include <vector>
 
+#include "toolchain/train/methods.h"
 #include "trajcast/extrapolate.h"
 
 namespace trajcast::train {
@@ -91,29 +92,6 @@ Matrix PredictConstantAcceleration(const Matrix& past, uint32_t horizon) {
   return out;
 }
 
-// ---------------------------------------------------------------- linear regression
-
-void LinearRegression::Fit(const MatrixD& x, const MatrixD& y) {
-  if (x.rows() != y.rows() || x.rows() == 0) throw std::runtime_error("linear regression: bad shapes");
-  const Eigen::RowVectorXd xm = x.colwise().mean();
-  const Eigen::RowVectorXd ym = y.colwise().mean();
-  const Eigen::MatrixXd xc = x.rowwise() - xm;
-  const Eigen::MatrixXd yc = y.rowwise() - ym;
-  Eigen::CompleteOrthogonalDecomposition<Eigen::MatrixXd> cod(xc);
-  weights = cod.solve(yc);
-  const Eigen::RowVectorXd b = ym - xm * Eigen::MatrixXd(weights);
-  bias.assign(b.data(), b.data() + b.size());
-}
-
-MatrixD LinearRegression::Predict(const MatrixD& x) const {
-  if (x.cols() != weights.rows()) throw std::runtime_error("linear regression: input width differs");
-  MatrixD out = x * weights;
-  for (Index r = 0; r < out.rows(); ++r) {
-    for (Index k = 0; k < out.cols(); ++k) out(r, k) += bias[static_cast<size_t>(k)];
-  }
-  return out;
-}
-
 Matrix PredictPolynomial(const Matrix& past, uint32_t horizon, uint32_t degree, uint32_t span) {
   const Index steps = past.cols() / 2;
   if (degree < 1 || degree > 2 || span <= degree || span > steps) {
@@ -144,158 +122,6 @@ Matrix PredictPolynomial(const Matrix& past, uint32_t horizon, uint32_t degree, 
     }
   }
   return out;
-}
-
-// ---------------------------------------------------------------- ridge
-
-void RidgeRegression::Fit(const MatrixD& x, const MatrixD& y, double penalty) {
-  if (x.rows() != y.rows() || x.rows() == 0) throw std::runtime_error("ridge: bad shapes");
-  lambda = penalty;
-  const Eigen::RowVectorXd xm = x.colwise().mean(), ym = y.colwise().mean();
-  const Eigen::MatrixXd xc = x.rowwise() - xm, yc = y.rowwise() - ym;
-  Eigen::MatrixXd g = xc.transpose() * xc;
-  g.diagonal().array() += penalty;
-  weights = g.ldlt().solve(xc.transpose() * yc);
-  const Eigen::RowVectorXd b = ym - xm * Eigen::MatrixXd(weights);
-  bias.assign(b.data(), b.data() + b.size());
-}
-
-MatrixD RidgeRegression::Predict(const MatrixD& x) const {
-  if (x.cols() != weights.rows()) throw std::runtime_error("ridge: input width differs");
-  MatrixD out = x * weights;
-  for (Index r = 0; r < out.rows(); ++r) {
-    for (Index k = 0; k < out.cols(); ++k) out(r, k) += bias[static_cast<size_t>(k)];
-  }
-  return out;
-}
-
-// ---------------------------------------------------------------- decision tree
-
-void DecisionTree::Fit(const Matrix& x, const MatrixD& y) {
-  if (x.rows() != y.rows() || x.rows() == 0) throw std::runtime_error("decision tree: bad shapes");
-  constexpr double kFeatureThreshold = 1e-7;
-  constexpr double kEpsilon = 2.220446049250313e-16;
-  const Index n = x.rows(), d = x.cols(), m = y.cols();
-  nodes.clear();
-  std::vector<std::vector<double>> leaf_values;
-  std::vector<Index> samples(static_cast<size_t>(n));
-  std::iota(samples.begin(), samples.end(), 0);
-  struct Pending {
-    size_t start, end;
-    int32_t node;
-  };
-  nodes.emplace_back();
-  std::vector<Pending> stack{{0, samples.size(), 0}};
-  std::vector<double> total(static_cast<size_t>(m)), left(static_cast<size_t>(m));
-  std::vector<std::pair<float, Index>> sorted;
-  while (!stack.empty()) {
-    const Pending p = stack.back();
-    stack.pop_back();
-    const size_t count = p.end - p.start;
-    std::fill(total.begin(), total.end(), 0.0);
-    double sq = 0;
-    for (size_t i = p.start; i < p.end; ++i) {
-      for (Index k = 0; k < m; ++k) {
-        const double v = y(samples[i], k);
-        total[static_cast<size_t>(k)] += v;
-        sq += v * v;
-      }
-    }
-    double impurity = sq / static_cast<double>(count);
-    for (Index k = 0; k < m; ++k) {
-      const double mu = total[static_cast<size_t>(k)] / static_cast<double>(count);
-      impurity -= mu * mu;
-    }
-    impurity /= static_cast<double>(m);
-    int32_t best_feature = -1;
-    double best_proxy = -std::numeric_limits<double>::infinity(), best_threshold = 0;
-    if (count >= 2 && impurity > kEpsilon) {
-      for (Index f = 0; f < d; ++f) {
-        sorted.clear();
-        for (size_t i = p.start; i < p.end; ++i) sorted.emplace_back(x(samples[i], f), samples[i]);
-        std::stable_sort(sorted.begin(), sorted.end(),
-                         [](const auto& a, const auto& b) { return a.first < b.first; });
-        if (static_cast<double>(sorted.back().first) <= static_cast<double>(sorted.front().first) + kFeatureThreshold) {
-          continue;
-        }
-        std::fill(left.begin(), left.end(), 0.0);
-        for (size_t pos = 1; pos < count; ++pos) {
-          for (Index k = 0; k < m; ++k) left[static_cast<size_t>(k)] += y(sorted[pos - 1].second, k);
-          const double a = sorted[pos - 1].first, b = sorted[pos].first;
-          if (b <= a + kFeatureThreshold) continue;
-          const double nl = static_cast<double>(pos), nr = static_cast<double>(count - pos);
-          double proxy = 0;
-          for (size_t k = 0; k < left.size(); ++k) {
-            const double r = total[k] - left[k];
-            proxy += left[k] * left[k] / nl + r * r / nr;
-          }
-          if (proxy > best_proxy) {
-            best_proxy = proxy;
-            best_feature = static_cast<int32_t>(f);
-            double t = a / 2.0 + b / 2.0;
-            if (t == b || !std::isfinite(t)) t = a;
-            best_threshold = t;
-          }
-        }
-      }
-    }
-    if (best_feature < 0) {
-      std::vector<double> v(static_cast<size_t>(m));
-      for (size_t k = 0; k < v.size(); ++k) v[k] = total[k] / static_cast<double>(count);
-      nodes[static_cast<size_t>(p.node)].value = static_cast<int32_t>(leaf_values.size());
-      leaf_values.push_back(std::move(v));
-      continue;
-    }
-    const auto mid = std::stable_partition(
-        samples.begin() + static_cast<std::ptrdiff_t>(p.start), samples.begin() + static_cast<std::ptrdiff_t>(p.end),
-        [&](Index s) { return static_cast<double>(x(s, best_feature)) <= best_threshold; });
-    const size_t split = static_cast<size_t>(mid - samples.begin());
-    const int32_t l = static_cast<int32_t>(nodes.size());
-    nodes.emplace_back();
-    nodes.emplace_back();
-    Node& node = nodes[static_cast<size_t>(p.node)];
-    node.feature = best_feature;
-    node.threshold = best_threshold;
-    node.left = l;
-    node.right = l + 1;
-    stack.push_back({split, p.end, l + 1});
-    stack.push_back({p.start, split, l});
-  }
-  values.resize(static_cast<Index>(leaf_values.size()), m);
-  for (size_t i = 0; i < leaf_values.size(); ++i) {
-    for (Index k = 0; k < m; ++k) values(static_cast<Index>(i), k) = leaf_values[i][static_cast<size_t>(k)];
-  }
-}
-
-MatrixD DecisionTree::Predict(const Matrix& x) const {
-  if (nodes.empty()) throw std::runtime_error("decision tree: not fitted");
-  MatrixD out(x.rows(), values.cols());
-  for (Index r = 0; r < x.rows(); ++r) {
-    size_t i = 0;
-    while (nodes[i].feature >= 0) {
-      if (nodes[i].feature >= x.cols()) throw std::runtime_error("decision tree: input width differs");
-      i = static_cast<size_t>(static_cast<double>(x(r, nodes[i].feature)) <= nodes[i].threshold ? nodes[i].left
-                                                                                              : nodes[i].right);
-    }
-    out.row(r) = values.row(nodes[i].value);
-  }
-  return out;
-}
-
-size_t DecisionTree::depth() const {
-  if (nodes.empty()) return 0;
-  size_t best = 0;
-  std::vector<std::pair<size_t, size_t>> stack{{0, 0}};
-  while (!stack.empty()) {
-    const auto [i, dep] = stack.back();
-    stack.pop_back();
-    best = std::max(best, dep);
-    if (nodes[i].feature >= 0) {
-      stack.push_back({static_cast<size_t>(nodes[i].left), dep + 1});
-      stack.push_back({static_cast<size_t>(nodes[i].right), dep + 1});
-    }
-  }
-  return best;
 }
 
 // ---------------------------------------------------------------- Kalman filter
@@ -447,80 +273,84 @@ void Baselines::Fit(const Matrix& past, const Matrix& future, bool relative_fit,
   alpha = static_cast<uint32_t>(past.cols() / 2);
   horizon = static_cast<uint32_t>(future.cols() / 2);
   relative = relative_fit;
-  const Matrix x = RegressorInputs(past, relative);
-  const MatrixD y = ShiftTargets(past, future, relative, -1.0);
-  auto t0 = std::chrono::steady_clock::now();
-  linear.Fit(x.cast<double>(), y);
-  fit_seconds_linear = Seconds(t0);
-  t0 = std::chrono::steady_clock::now();
-  tree.Fit(x, y);
-  fit_seconds_tree = Seconds(t0);
-  t0 = std::chrono::steady_clock::now();
-  Matrix series(past.rows(), past.cols() + future.cols());
-  series << past, future;
-  kalman = FitKalman(series);
-  fit_seconds_kalman = Seconds(t0);
-  t0 = std::chrono::steady_clock::now();
-  {
-    const MatrixD rx = RidgeInputs(past), ry = RidgeTargets(past, future);
-    const Matrix base = PredictConstantVelocity(val_past, horizon);
-    const MatrixD vx = RidgeInputs(val_past);
-    double best = INFINITY, best_lambda = 1;
-    for (int e = -8; e <= 28; ++e) {
-      const double lambda = std::pow(10.0, e / 4.0);
-      ridge.Fit(rx, ry, lambda);
-      const double mse = MseOf(base + ridge.Predict(vx).cast<float>(), val_future);
-      if (mse < best) best = mse, best_lambda = lambda;
-    }
-    ridge.Fit(rx, ry, best_lambda);
+  fit_seconds.clear();
+  const BaselineData d{past, future, val_past, val_future};
+  for (const Method& m : Methods()) {
+    if (m.kind != MethodKind::kBaseline || m.baseline->fit == nullptr) continue;
+    const auto t0 = std::chrono::steady_clock::now();
+    m.baseline->fit(*this, d);
+    fit_seconds[m.name] = Seconds(t0);
   }
-  fit_seconds_ridge = Seconds(t0);
-  auto best_span = [&](uint32_t degree) {
-    uint32_t best_s = degree + 1;
-    double best = INFINITY;
-    for (uint32_t sp : {2u, 3u, 4u, 5u, 6u, 8u, 10u, 12u, 16u, 20u, 25u, 32u, 50u}) {
-      if (sp <= degree || sp > alpha) continue;
-      const double mse = MseOf(PredictPolynomial(past, horizon, degree, sp), future);
-      if (mse < best) best = mse, best_s = sp;
-    }
-    return best_s;
-  };
-  smoothed_cv_span = best_span(1);
-  smoothed_ca_span = best_span(2);
 }
 
-const std::vector<std::string>& Baselines::Names() {
-  static const std::vector<std::string> names{"mean",           "last_value",        "linear_regression",
-                                              "decision_tree",  "constant_velocity", "constant_acceleration",
-                                              "kalman",         "ridge_cv_residual", "smoothed_cv",
-                                              "smoothed_ca"};
+void Baselines::FitLinear(const BaselineData& d) {
+  linear.Fit(RegressorInputs(d.past, relative).cast<double>(), ShiftTargets(d.past, d.future, relative, -1.0));
+}
+
+void Baselines::FitTree(const BaselineData& d) {
+  tree.Fit(RegressorInputs(d.past, relative), ShiftTargets(d.past, d.future, relative, -1.0));
+}
+
+void Baselines::FitKalmanNoise(const BaselineData& d) {
+  Matrix series(d.past.rows(), d.past.cols() + d.future.cols());
+  series << d.past, d.future;
+  kalman = FitKalman(series);
+}
+
+void Baselines::FitRidge(const BaselineData& d) {
+  const MatrixD rx = RidgeInputs(d.past), ry = RidgeTargets(d.past, d.future);
+  const Matrix base = PredictConstantVelocity(d.val_past, horizon);
+  const MatrixD vx = RidgeInputs(d.val_past);
+  double best = INFINITY, best_lambda = 1;
+  for (int e = -8; e <= 28; ++e) {
+    const double lambda = std::pow(10.0, e / 4.0);
+    ridge.Fit(rx, ry, lambda);
+    const double mse = MseOf(base + ridge.Predict(vx).cast<float>(), d.val_future);
+    if (mse < best) best = mse, best_lambda = lambda;
+  }
+  ridge.Fit(rx, ry, best_lambda);
+}
+
+uint32_t Baselines::BestSmoothingSpan(const BaselineData& d, uint32_t degree) const {
+  uint32_t best_s = degree + 1;
+  double best = INFINITY;
+  for (uint32_t sp : {2u, 3u, 4u, 5u, 6u, 8u, 10u, 12u, 16u, 20u, 25u, 32u, 50u}) {
+    if (sp <= degree || sp > alpha) continue;
+    const double mse = MseOf(PredictPolynomial(d.past, horizon, degree, sp), d.future);
+    if (mse < best) best = mse, best_s = sp;
+  }
+  return best_s;
+}
+
+Matrix Baselines::PredictLinear(const Matrix& past) const {
+  const MatrixD y = linear.Predict(RegressorInputs(past, relative).cast<double>());
+  return ShiftTargets(past, y.cast<float>(), relative, +1.0).cast<float>();
+}
+
+Matrix Baselines::PredictTree(const Matrix& past) const {
+  const MatrixD y = tree.Predict(RegressorInputs(past, relative));
+  return ShiftTargets(past, y.cast<float>(), relative, +1.0).cast<float>();
+}
+
+Matrix Baselines::PredictRidge(const Matrix& past) const {
+  return PredictConstantVelocity(past, horizon) + ridge.Predict(RidgeInputs(past)).cast<float>();
+}
+
+std::vector<std::string> BaselineNames() {
+  std::vector<std::string> names;
+  for (const Method& m : Methods()) {
+    if (m.kind == MethodKind::kBaseline) names.push_back(m.name);
+  }
   return names;
 }
 
 Matrix Baselines::Predict(const std::string& name, const Matrix& past) const {
+  const Method* m = FindMethod(name);
+  if (m == nullptr || m->kind != MethodKind::kBaseline) throw std::runtime_error("unknown baseline '" + name + "'");
   if (past.cols() != 2 * static_cast<Index>(alpha)) {
     throw std::runtime_error(name + ": expected " + std::to_string(alpha) + " past steps");
   }
-  if (name == "mean") return PredictMean(past, horizon);
-  if (name == "last_value") return PredictLastValue(past, horizon);
-  if (name == "constant_velocity") return PredictConstantVelocity(past, horizon);
-  if (name == "constant_acceleration") return PredictConstantAcceleration(past, horizon);
-  if (name == "kalman") return PredictKalman(kalman, past, horizon);
-  if (name == "smoothed_cv") return PredictPolynomial(past, horizon, 1, smoothed_cv_span);
-  if (name == "smoothed_ca") return PredictPolynomial(past, horizon, 2, smoothed_ca_span);
-  if (name == "ridge_cv_residual") {
-    return PredictConstantVelocity(past, horizon) + ridge.Predict(RidgeInputs(past)).cast<float>();
-  }
-  const Matrix x = RegressorInputs(past, relative);
-  MatrixD y;
-  if (name == "linear_regression") {
-    y = linear.Predict(x.cast<double>());
-  } else if (name == "decision_tree") {
-    y = tree.Predict(x);
-  } else {
-    throw std::runtime_error("unknown baseline '" + name + "'");
-  }
-  return ShiftTargets(past, y.cast<float>(), relative, +1.0).cast<float>();
+  return m->baseline->predict(*this, past);
 }
 
 nlohmann::json Baselines::ToJson() const {
@@ -544,8 +374,7 @@ nlohmann::json Baselines::ToJson() const {
                             {"outputs", ridge.weights.cols()}, {"weights", rw}, {"bias", ridge.bias}};
   j["smoothed_cv"] = {{"span", smoothed_cv_span}};
   j["smoothed_ca"] = {{"span", smoothed_ca_span}};
-  j["fit_seconds"] = {{"linear_regression", fit_seconds_linear}, {"decision_tree", fit_seconds_tree},
-                      {"kalman", fit_seconds_kalman}, {"ridge_cv_residual", fit_seconds_ridge}};
+  j["fit_seconds"] = fit_seconds;
   return j;
 }
 

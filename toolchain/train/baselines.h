@@ -13,6 +13,7 @@
 
 #include <array>
 #include <cstdint>
+#include <map>
 #include <string>
 #include <vector>
 
@@ -94,6 +95,15 @@ double KalmanLogLikelihood(const Matrix& series, int axis, double q, double r);
 Matrix PredictKalman(const KalmanParams& p, const Matrix& past, uint32_t horizon);
 
 // ---- all baselines of a run, fitted and saved together (DIR/baselines.json) ----
+// The training windows' past [n][2*alpha] and future [n][2*horizon] pixels, and the validation
+// windows' (the ridge penalty is chosen on them).
+struct BaselineData {
+  const Matrix& past;
+  const Matrix& future;
+  const Matrix& val_past;
+  const Matrix& val_future;
+};
+
 struct Baselines {
   uint32_t alpha = 0, horizon = 0;
   bool relative = true;  // how linear regression and the tree were fitted
@@ -106,20 +116,40 @@ struct Baselines {
   // constant acceleration / velocity, their spans chosen on the training windows.
   RidgeRegression ridge;
   uint32_t smoothed_ca_span = 3, smoothed_cv_span = 2;
-  double fit_seconds_linear = 0, fit_seconds_tree = 0, fit_seconds_kalman = 0, fit_seconds_ridge = 0;
+  std::map<std::string, double> fit_seconds;  // method name -> its fit's wall time (fitted ones only)
 
-  // past [n][2*alpha], future [n][2*horizon] pixels of the training windows; val_* of the
-  // validation windows (used to pick the ridge penalty only).
+  // Fits every baseline of the method table (methods.h) that has parameters.
   void Fit(const Matrix& past, const Matrix& future, bool relative_fit, const Matrix& val_past,
            const Matrix& val_future);
-  // Method names in report order: mean, last_value, linear_regression, decision_tree,
-  // constant_velocity, constant_acceleration, kalman, ridge_cv_residual, smoothed_cv, smoothed_ca.
-  static const std::vector<std::string>& Names();
+  // The forecast of the baseline `name` (a kBaseline entry of the method table) from past
+  // [n][2*alpha]; throws on another name or width.
   Matrix Predict(const std::string& name, const Matrix& past) const;
+
+  // One baseline's fit and forecast (the method table's entries call these).
+  void FitLinear(const BaselineData& d);
+  void FitTree(const BaselineData& d);
+  void FitKalmanNoise(const BaselineData& d);
+  void FitRidge(const BaselineData& d);
+  // The span of the smoothed extrapolation of `degree` with the lowest training MSE.
+  uint32_t BestSmoothingSpan(const BaselineData& d, uint32_t degree) const;
+  Matrix PredictLinear(const Matrix& past) const;
+  Matrix PredictTree(const Matrix& past) const;
+  Matrix PredictRidge(const Matrix& past) const;
 
   nlohmann::json ToJson() const;
   static Baselines FromJson(const nlohmann::json& j);  // throws on missing or malformed fields
 };
+
+// How the method table (methods.h) fits and runs one baseline.
+struct BaselineOps {
+  void (*fit)(Baselines&, const BaselineData&);  // nullptr: parameter-free
+  Matrix (*predict)(const Baselines&, const Matrix& past);
+  // What report.json shows of the fitted baseline beside its metrics (nullptr: nothing).
+  nlohmann::json (*fitted)(const Baselines&);
+};
+
+// The kBaseline entries of the method table, in its order.
+std::vector<std::string> BaselineNames();
 
 }  // namespace trajcast::train
 

@@ -121,7 +121,7 @@ CnnTrainResult TrainCnn(CnnStrategy strategy, const CnnTrainOptions& options, co
                         const std::string& checkpoint_path, const nlohmann::json& run_info, bool resume,
                         const ProgressFn& progress);
 
-// ---- the checkpoint container ----
+// ---- the checkpoint container (checkpoint.cc) ----
 // "TCCK", version, JSON header, then per network what resuming needs and no more: the best
 // network's parameters (none when they equal the current network's; no Adam state, it is only
 // evaluated and exported) and the current network in nn::Cnn's own format (parameters, Adam
@@ -135,12 +135,18 @@ struct CnnCheckpoint {
   std::vector<nn::Cnn> current;
 };
 void SaveCheckpoint(const std::string& path, const CnnCheckpoint& ckpt);
+// The same from borrowed networks (the trainer's); a null current network is stored as absent.
+void SaveCheckpoint(const std::string& path, const nlohmann::json& header, const std::vector<const nn::Cnn*>& best,
+                    const std::vector<const nn::Cnn*>& current);
 CnnCheckpoint LoadCheckpoint(const std::string& path, bool with_current = false);
 // Rewrites the header of an existing checkpoint (e.g. to add the test metrics), atomically.
 void UpdateCheckpointHeader(const std::string& path, const nlohmann::json& header);
 
+// The header's JSON of a normalisation and of a network configuration ("nets"[i]."config").
 nlohmann::json NormalizationToJson(const formats::NormalizationSpec& n);
 formats::NormalizationSpec NormalizationFromJson(const nlohmann::json& j);
+nlohmann::json CnnConfigToJson(const nn::CnnConfig& c);
+nn::CnnConfig CnnConfigFromJson(const nlohmann::json& j);
 
 }  // namespace trajcast::train
 

@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "formats/atomic_file.h"
+#include "toolchain/train/methods.h"
 #include "toolchain/train/run.h"
 #include "toolchain/train/run_internal.h"
 #include "toolchain/train/stats.h"
@@ -74,14 +75,7 @@ void PrintIntervalTable(const Json& table, std::ostream& out, const std::string&
     return std::string(b);
   };
   const Json& methods = table.at("methods");
-  std::vector<std::string> order;
-  for (const auto& n : MethodOrder()) {
-    if (methods.contains(n)) order.push_back(n);
-  }
-  for (const auto& [n, m] : methods.items()) {
-    if (std::find(order.begin(), order.end(), n) == order.end()) order.push_back(n);
-  }
-  for (const auto& name : order) {
+  for (const auto& name : ReportOrder(MethodNames(table))) {
     const Json& m = methods.at(name);
     std::string vs = "--", mark;
     if (m.contains("minus_kalman")) {
@@ -99,6 +93,63 @@ void PrintIntervalTable(const Json& table, std::ostream& out, const std::string&
 
 }  // namespace internal
 
+namespace {
+
+using internal::Evaluated;
+using internal::FoldOutcome;
+
+// One fold's part of report.json's "folds": its sequences, counts and every method's metrics.
+Json FoldJson(uint32_t k, const Split& split, const internal::PartData& d, const FoldOutcome& f) {
+  Json fj = {{"fold", k + 1}, {"test_sequences", split.test_sequences}, {"val_sequences", split.val_sequences},
+             {"train_sequences", split.train_sequences}, {"val_motion_ratio", split.val_motion_ratio},
+             {"counts", {{"train", d.data.train_past.rows()}, {"val", d.data.val_past.rows()},
+                         {"test", d.test_past.rows()}}},
+             {"methods", Json::object()}};
+  for (const auto& [name, e] : f.results) {
+    fj["methods"][name] = internal::MethodJson(e);
+    if (f.training.count(name)) fj["methods"][name]["training"] = f.training.at(name);
+  }
+  fj["baselines"] = {{"kalman_q", f.baselines.kalman.q}, {"kalman_r", f.baselines.kalman.r},
+                     {"ridge_lambda", f.baselines.ridge.lambda}, {"smoothed_cv_span", f.baselines.smoothed_cv_span},
+                     {"smoothed_ca_span", f.baselines.smoothed_ca_span}};
+  return fj;
+}
+
+// The folds' test windows stacked: every window of the data set is a test window once.
+struct Pooled {
+  Matrix truth;
+  std::map<std::string, Matrix> preds;       // the methods every fold has
+  std::map<std::string, Evaluated> results;  // their metrics on the pooled windows
+};
+
+Pooled Pool(const std::map<std::string, std::vector<Matrix>>& preds, const std::vector<Matrix>& truths, uint32_t folds,
+            uint32_t block) {
+  Eigen::Index rows = 0;
+  for (const auto& t : truths) rows += t.rows();
+  auto stack = [&](const std::vector<Matrix>& parts) {
+    Matrix m(rows, truths.front().cols());
+    Eigen::Index r = 0;
+    for (const auto& part : parts) {
+      m.middleRows(r, part.rows()) = part;
+      r += part.rows();
+    }
+    return m;
+  };
+  Pooled p;
+  p.truth = stack(truths);
+  for (const auto& [name, parts] : preds) {
+    if (parts.size() != folds) continue;
+    p.preds[name] = stack(parts);
+    Evaluated e;
+    e.pred = p.preds[name];
+    e.metrics = ComputeMetrics(e.pred, p.truth, block);
+    p.results[name] = std::move(e);
+  }
+  return p;
+}
+
+}  // namespace
+
 Json RunCrossVal(const TrainSettings& s_flags, std::ostream& out) {
   using namespace internal;  // NOLINT: the run's shared pieces
   ValidateSettings(s_flags);
@@ -114,11 +165,9 @@ Json RunCrossVal(const TrainSettings& s_flags, std::ostream& out) {
     throw std::runtime_error(s.out + ": already holds a training run (run.json); pass --overwrite to replace it "
                              "(--resume is not supported with --folds)");
   }
-  const uint32_t horizon = s.beta - s.alpha;
   SplitOptions so = s.split;
   so.alpha = s.alpha;
-  Json settings = SettingsToJson(s);
-  Json fold_json = Json::array();
+  const Json settings = SettingsToJson(s);
   std::map<std::string, std::vector<Matrix>> preds;  // per method, per fold
   std::vector<Matrix> truths;
   std::vector<std::string> cluster;
@@ -132,75 +181,34 @@ Json RunCrossVal(const TrainSettings& s_flags, std::ostream& out) {
         << "), validation motion ratio " << split.val_motion_ratio << "\n";
     const std::string dir = (fs::path(s.out) / ("fold" + std::to_string(k + 1))).string();
     formats::EnsureDirectory(dir);
-    Json run_info = {{"settings", settings}, {"fingerprint", Fingerprint(settings, p.sha)}, {"fold", k + 1},
-                     {"tracks_sha256", p.sha}, {"tool_version", kToolVersion}};
+    const Json run_info = {{"settings", settings}, {"fingerprint", Fingerprint(settings, p.sha)}, {"fold", k + 1},
+                           {"tracks_sha256", p.sha}, {"tool_version", kToolVersion}};
     const FoldOutcome f = FitAndScore(s, d, dir, run_info, out);
     for (const auto& [name, e] : f.results) preds[name].push_back(e.pred);
     truths.push_back(d.test_future);
     for (size_t i : split.test) cluster.push_back(p.test_windows[i].sequence);
-    Json fj = {{"fold", k + 1}, {"test_sequences", split.test_sequences}, {"val_sequences", split.val_sequences},
-               {"train_sequences", split.train_sequences}, {"val_motion_ratio", split.val_motion_ratio},
-               {"counts", {{"train", d.data.train_past.rows()}, {"val", d.data.val_past.rows()},
-                           {"test", d.test_past.rows()}}},
-               {"methods", Json::object()}};
-    for (const auto& [name, e] : f.results) {
-      fj["methods"][name] = MethodJson(e);
-      if (f.training.count(name)) fj["methods"][name]["training"] = f.training.at(name);
-    }
-    fj["baselines"] = {{"kalman_q", f.baselines.kalman.q}, {"kalman_r", f.baselines.kalman.r},
-                       {"ridge_lambda", f.baselines.ridge.lambda}, {"smoothed_cv_span", f.baselines.smoothed_cv_span},
-                       {"smoothed_ca_span", f.baselines.smoothed_ca_span}};
-    per_fold.push_back(fj);
+    per_fold.push_back(FoldJson(k, split, d, f));
   }
-  // Pool the out-of-fold forecasts: every window of the data set is a test window once.
-  Eigen::Index rows = 0;
-  for (const auto& t : truths) rows += t.rows();
-  auto stack = [&](const std::vector<Matrix>& parts) {
-    Matrix m(rows, 2 * static_cast<Eigen::Index>(horizon));
-    Eigen::Index r = 0;
-    for (const auto& part : parts) {
-      m.middleRows(r, part.rows()) = part;
-      r += part.rows();
-    }
-    return m;
-  };
-  const Matrix truth = stack(truths);
-  std::map<std::string, Matrix> pooled;
-  std::map<std::string, Evaluated> pooled_eval;
-  for (const auto& [name, parts] : preds) {
-    if (parts.size() != s.folds) continue;
-    pooled[name] = stack(parts);
-    Evaluated e;
-    e.pred = pooled[name];
-    e.metrics = ComputeMetrics(e.pred, truth, s.cnn.report_block);
-    pooled_eval[name] = std::move(e);
-  }
-  const Json table = IntervalTable(pooled, truth, cluster, s.bootstrap, s.split.seed);
-  Json report = {{"format", "trajcast-report"}, {"version", 1}, {"tool_version", kToolVersion},
-                 {"created_utc", UtcNow()}, {"tracks", {{"path", fs::absolute(s.tracks).string()}, {"sha256", p.sha}}},
-                 {"seed", s.split.seed}, {"settings", settings},
-                 {"split", {{"mode", "folds"}, {"folds", s.folds}, {"val_fraction", s.split.val_fraction}}},
-                 {"counts", {{"tracks", p.counts.tracks}, {"runs", p.counts.runs}, {"windows", p.counts.windows},
-                             {"test", truth.rows()}, {"skipped_failed_tracks", p.counts.skipped_failed_tracks}}},
-                 {"horizon_block", s.cnn.report_block},
-                 {"blocks", BlockLabels(s.alpha, horizon, s.cnn.report_block)}, {"alpha", s.alpha}, {"beta", s.beta}};
-  report["methods"] = Json::object();
-  for (const auto& [name, e] : pooled_eval) report["methods"][name] = MethodJson(e);
-  FinishReport(&report, pooled_eval);
+  const Pooled pooled = Pool(preds, truths, s.folds, s.cnn.report_block);
+  const Json table = IntervalTable(pooled.preds, pooled.truth, cluster, s.bootstrap, s.split.seed);
+  const Json tracks = {{"path", fs::absolute(s.tracks).string()}, {"sha256", p.sha}};
+  const Json split = {{"mode", "folds"}, {"folds", s.folds}, {"val_fraction", s.split.val_fraction}};
+  const Json counts = {{"tracks", p.counts.tracks}, {"runs", p.counts.runs}, {"windows", p.counts.windows},
+                       {"test", pooled.truth.rows()}, {"skipped_failed_tracks", p.counts.skipped_failed_tracks}};
+  Json report = ReportHead(tracks, s.split.seed, settings, split, counts, s.alpha, s.beta, s.cnn.report_block);
+  for (const auto& [name, e] : pooled.results) report["methods"][name] = MethodJson(e);
+  FinishReport(&report, pooled.results);
   report["crossval"] = table;
   report["folds"] = per_fold;
   report["wall_seconds"] = Now() - t0;
   Json run = {{"format", "trajcast-run"}, {"version", 1}, {"tool_version", kToolVersion}, {"created_utc", UtcNow()},
-              {"tracks", report.at("tracks")}, {"settings", settings}, {"fingerprint", Fingerprint(settings, p.sha)},
+              {"tracks", tracks}, {"settings", settings}, {"fingerprint", Fingerprint(settings, p.sha)},
               {"folds", per_fold}};
   for (auto& f : run["folds"]) f.erase("methods");
   formats::WriteFileAtomically(run_path, run.dump(1));
   std::vector<std::string> written;
   if (s.plots) PlotErrorVsHorizon(s.out, report, &written);
-  report["plots"] = written;
-  for (auto& w : report["plots"]) w = fs::path(w.get<std::string>()).filename().string();
-  formats::WriteFileAtomically((fs::path(s.out) / "report.json").string(), report.dump(1));
-  PrintTables(report, out);
+  SaveReport(s.out, written, &report, out);
   PrintIntervalTable(table, out, "Cross-validation (" + std::to_string(s.folds) + " folds by sequence, pooled out-of-fold test windows)");
   out << "wall time " << FormatDuration(Now() - t0) << "\n";
   return report;

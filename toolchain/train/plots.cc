@@ -3,6 +3,7 @@
 #include <filesystem>
 
 #include "host/plot/plot.h"
+#include "toolchain/train/methods.h"
 #include "toolchain/train/run.h"
 #include "toolchain/train/run_internal.h"
 
@@ -128,32 +129,35 @@ void PlotStrategies(const std::string& dir, const std::map<std::string, Json>& h
   written->push_back(path);
 }
 
-void PlotErrorVsHorizon(const std::string& dir, const Json& report, std::vector<std::string>* written) {
+plot::Chart ErrorVsHorizonChart(const Json& report) {
   plot::Chart c;
   c.title = "Test RMSE per future step, every method";
   c.x_label = "steps ahead";
   c.y_label = "RMSE (px, per coordinate)";
   c.log_y = true;
-  for (const auto& name : MethodOrder()) {
-    if (!report.at("methods").contains(name)) continue;
+  for (const auto& name : ReportOrder(MethodNames(report))) {
     std::vector<double> x, y;
     const auto& r = report.at("methods").at(name).at("per_step_rmse");
     for (size_t s = 0; s < r.size(); ++s) {
       x.push_back(static_cast<double>(s + 1));
       y.push_back(r[s].get<double>());
     }
-    // 10 methods, 8 palette colours: the ones that wrap around are dashed.
+    // More methods than palette colours: the ones that wrap around are dashed.
     const bool wrapped = c.series.size() >= plot::kPaletteSize;
     c.series.push_back(Line(name, x, y, wrapped ? plot::Style::kDashed : plot::Style::kLinePoints));
   }
+  return c;
+}
+
+void PlotErrorVsHorizon(const std::string& dir, const Json& report, std::vector<std::string>* written) {
   const std::string path = (fs::path(dir) / "error_vs_horizon.png").string();
-  plot::WriteChartPng(c, path);
+  plot::WriteChartPng(ErrorVsHorizonChart(report), path);
   written->push_back(path);
 }
 
 // Fig. 3 analogue: one test window, x and y against time, past / truth / every forecast.
-void PlotTrajectory(const std::string& dir, const Window& w, const std::string& title_suffix, uint32_t alpha,
-                    const std::map<std::string, Matrix>& forecasts, std::vector<std::string>* written) {
+std::vector<plot::Chart> TrajectoryPanels(const Window& w, const std::string& title_suffix, uint32_t alpha,
+                                          const std::map<std::string, Matrix>& forecasts) {
   const uint32_t beta = static_cast<uint32_t>(w.xy.size() / 2);
   std::vector<plot::Chart> panels(2);
   for (int a = 0; a < 2; ++a) {
@@ -180,9 +184,10 @@ void PlotTrajectory(const std::string& dir, const Window& w, const std::string& 
     c.series.push_back(past);
     c.series.push_back(truth);
     size_t colour = 0;
-    for (const auto& name : MethodOrder()) {
-      auto it = forecasts.find(name);
-      if (it == forecasts.end()) continue;
+    std::vector<std::string> names;
+    for (const auto& [name, f] : forecasts) names.push_back(name);
+    for (const auto& name : ReportOrder(names)) {
+      const auto it = forecasts.find(name);
       std::vector<double> x{tp.back()}, y{vp.back()};
       for (Eigen::Index s = 0; s < it->second.cols() / 2; ++s) {
         x.push_back(static_cast<double>(w.first_frame + alpha + s));
@@ -203,8 +208,13 @@ void PlotTrajectory(const std::string& dir, const Window& w, const std::string& 
     c.y_min = lo - pad;
     c.y_max = hi + pad;
   }
+  return panels;
+}
+
+void PlotTrajectory(const std::string& dir, const Window& w, const std::string& title_suffix, uint32_t alpha,
+                    const std::map<std::string, Matrix>& forecasts, std::vector<std::string>* written) {
   const std::string path = (fs::path(dir) / "fig3_trajectory.png").string();
-  plot::WritePanelsPng(panels, 2, path, 720, 480);
+  plot::WritePanelsPng(TrajectoryPanels(w, title_suffix, alpha, forecasts), 2, path, 720, 480);
   written->push_back(path);
 }
 

@@ -40,6 +40,7 @@
 #include <iosfwd>
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "host/clock.h"
@@ -73,6 +74,15 @@ inline CnnTrainOptions DefaultCnnOptions() {
 // (some w or h > 0), else (x, y); the iterative strategy always takes (x, y) (its rollout cannot
 // produce boxes). kXywh on tracks without box sizes, or with the iterative strategy, is refused.
 enum class InputsMode { kAuto, kXy, kXywh };
+inline constexpr std::pair<const char*, InputsMode> kInputsModeNames[] = {
+    {"xy", InputsMode::kXy}, {"xywh", InputsMode::kXywh}, {"auto", InputsMode::kAuto}};
+
+// The names of the CNN options that are switches (--normalize, --residual, --loss), by their
+// value in CnnTrainOptions (relative, residual.constant_velocity, isotropic_loss). run.json
+// records --normalize and --residual by these names, and --loss as "isotropic" or "per_axis".
+inline constexpr std::pair<const char*, bool> kNormalizeNames[] = {{"relative", true}, {"none", false}};
+inline constexpr std::pair<const char*, bool> kResidualNames[] = {{"cv", true}, {"none", false}};
+inline constexpr std::pair<const char*, bool> kLossNames[] = {{"isotropic", true}, {"per-axis", false}};
 
 struct TrainSettings {
   std::string tracks, out;
@@ -107,7 +117,7 @@ CnnTrainOptions PaperCnnOptions(const CnnTrainOptions& base);
 // s with cnn.box_inputs set from s.inputs and the windows (throws when --inputs xywh meets tracks
 // without box sizes); `out` gets one line saying what was chosen under kAuto.
 TrainSettings ResolveInputs(const TrainSettings& s, const std::vector<Window>& windows, std::ostream& out);
-const char* InputsName(InputsMode m);  // "auto", "xy", "xywh"
+const char* InputsName(InputsMode m);  // its name in kInputsModeNames
 
 // Throws std::runtime_error naming the flag when settings are invalid.
 void ValidateSettings(const TrainSettings& s);
@@ -134,9 +144,6 @@ nlohmann::json RunEval(const std::string& tracks, const std::string& run_dir, co
 // The paper's Table 1 (MSE per horizon block) and Table 2 (test MSE) layouts, with our extra rows
 // and columns, from a report.
 void PrintTables(const nlohmann::json& report, std::ostream& out);
-
-// Method names in report order.
-const std::vector<std::string>& MethodOrder();
 
 nlohmann::json MetricsToJson(const Metrics& m);
 

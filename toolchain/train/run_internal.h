@@ -1,5 +1,5 @@
-// Pieces of `train` / `eval` shared by run.cc, settings.cc, tables.cc and plots.cc (internal to
-// trajcast_train; the API is run.h).
+// Pieces of `train` / `eval` shared by run.cc, fit.cc, eval.cc, crossval.cc, settings.cc,
+// tables.cc and plots.cc (internal to trajcast_train; the API is run.h).
 #ifndef TRAJCAST_TOOLCHAIN_TRAIN_RUN_INTERNAL_H_
 #define TRAJCAST_TOOLCHAIN_TRAIN_RUN_INTERNAL_H_
 
@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "host/plot/plot.h"
 #include "toolchain/train/baselines.h"
 #include "toolchain/train/cnn_model.h"
 #include "toolchain/train/metrics.h"
@@ -24,6 +25,8 @@ using Json = nlohmann::json;
 // ---- run.cc
 double Now();                        // steady clock, seconds
 std::string FormatDuration(double s);  // "1h02m", "3m05s", "42s"
+std::string ReadText(const std::string& path);
+Json ReadJson(const std::string& path);  // throws naming the path when it is not JSON
 
 // The fixed protocol: test windows at stride beta (the split is made on them, so sequences stay
 // in their part whatever --stride is); training and validation windows at --stride from the
@@ -46,8 +49,15 @@ struct PartData {
 };
 PartData MakePartData(const TrainSettings& s, const Protocol& p, const Split& split);
 
+// The fields every report.json starts with (run.h), "methods" empty.
+Json ReportHead(const Json& tracks, const Json& seed, const Json& settings, const Json& split, const Json& counts,
+                uint32_t alpha, uint32_t beta, uint32_t block);
+// The report's "plots" (the files `written`), DIR/report.json, and Tables 1 and 2 on `out`.
+void SaveReport(const std::string& dir, const std::vector<std::string>& written, Json* report, std::ostream& out);
+
 struct Evaluated;
 struct FoldOutcome;
+// ---- fit.cc
 // Fits every baseline, trains every CNN (and the paper's row when s.paper_row), scores all on
 // the test windows; checkpoints and baselines.json go to dir.
 FoldOutcome FitAndScore(const TrainSettings& s, const PartData& d, const std::string& dir, const Json& run_info,
@@ -76,6 +86,8 @@ struct Evaluated {  // one method on the test windows
 Json MethodJson(const Evaluated& e);
 // best_method, and the independent CNN's block_mse_sum.
 void FinishReport(Json* report, const std::map<std::string, Evaluated>& results);
+// The keys of report["methods"] (or of an interval table's "methods").
+std::vector<std::string> MethodNames(const Json& report);
 
 struct FoldOutcome {
   std::map<std::string, Evaluated> results;  // every method on the test windows
@@ -91,11 +103,15 @@ void PlotLearning(const std::string& dir, const std::string& strategy, const Jso
 // learning_curves.png: validation MSE in pixels of every strategy (Fig. 4a analogue).
 void PlotStrategies(const std::string& dir, const std::map<std::string, Json>& headers,
                     std::vector<std::string>* written);
-// error_vs_horizon.png from a report.
+// error_vs_horizon.png from a report: every method's per-step RMSE.
 void PlotErrorVsHorizon(const std::string& dir, const Json& report, std::vector<std::string>* written);
-// fig3_trajectory.png: one test window, past / truth / every forecast (rows of 2*horizon).
+plot::Chart ErrorVsHorizonChart(const Json& report);
+// fig3_trajectory.png: one test window, past / truth / every forecast (rows of 2*horizon); the
+// panels are x and y.
 void PlotTrajectory(const std::string& dir, const Window& w, const std::string& title_suffix, uint32_t alpha,
                     const std::map<std::string, Matrix>& forecasts, std::vector<std::string>* written);
+std::vector<plot::Chart> TrajectoryPanels(const Window& w, const std::string& title_suffix, uint32_t alpha,
+                                          const std::map<std::string, Matrix>& forecasts);
 
 }  // namespace trajcast::train::internal
 

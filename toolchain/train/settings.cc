@@ -74,14 +74,7 @@ void ValidateSettings(const TrainSettings& s) {
   }
 }
 
-const char* InputsName(InputsMode m) {
-  switch (m) {
-    case InputsMode::kAuto: return "auto";
-    case InputsMode::kXy: return "xy";
-    case InputsMode::kXywh: return "xywh";
-  }
-  return "?";
-}
+const char* InputsName(InputsMode m) { return ChoiceName(kInputsModeNames, m); }
 
 TrainSettings ResolveInputs(const TrainSettings& s, const std::vector<Window>& windows, std::ostream& out) {
   TrainSettings r = s;
@@ -105,11 +98,11 @@ Json SettingsToJson(const TrainSettings& s) {
           {"alpha", s.alpha},
           {"beta", s.beta},
           {"stride", s.stride},
-          {"split", s.split.mode == SplitMode::kSequence ? "sequence" : "random"},
+          {"split", ChoiceName(kSplitModeNames, s.split.mode)},
           {"test_fraction", s.split.test_fraction},
           {"val_fraction", s.split.val_fraction},
           {"seed", s.split.seed},
-          {"normalize", s.cnn.relative ? "relative" : "none"},
+          {"normalize", ChoiceName(kNormalizeNames, s.cnn.relative)},
           {"strategies", strategies},
           {"epochs", s.cnn.epochs},
           {"batch", s.cnn.batch},
@@ -123,7 +116,7 @@ Json SettingsToJson(const TrainSettings& s) {
           {"activation", formats::ActivationName(s.cnn.cnn.activation)},
           {"iterative_offsets", s.cnn.iterative_offsets},
           {"threads", s.cnn.threads},
-          {"residual", s.cnn.residual.constant_velocity ? "cv" : "none"},
+          {"residual", ChoiceName(kResidualNames, s.cnn.residual.constant_velocity)},
           {"velocity_span", s.cnn.residual.velocity_span},
           {"loss", s.cnn.isotropic_loss ? "isotropic" : "per_axis"},
           {"weight_decay", s.cnn.weight_decay},

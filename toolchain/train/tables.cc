@@ -2,13 +2,15 @@
 #include <cstdio>
 #include <ostream>
 
+#include "toolchain/train/methods.h"
 #include "toolchain/train/run.h"
 #include "toolchain/train/run_internal.h"
 
-// Method order, metrics as JSON, the report's summary fields and the printed tables.
+// Metrics as JSON, the report's summary fields and the printed tables.
 namespace trajcast::train {
 
 using internal::Json;
+using internal::MethodNames;
 
 namespace internal {
 
@@ -38,22 +40,21 @@ void FinishReport(Json* report, const std::map<std::string, Evaluated>& results)
     }
   }
   (*report)["best_method"] = best;
-  if (report->at("methods").contains("cnn_independent")) {
+  const std::string independent = CnnMethod(Strategy::kIndependent).name;
+  if (report->at("methods").contains(independent)) {
     double sum = 0;
-    for (const auto& b : report->at("methods").at("cnn_independent").at("block_mse")) sum += b.get<double>();
-    (*report)["methods"]["cnn_independent"]["block_mse_sum"] = sum;
+    for (const auto& b : report->at("methods").at(independent).at("block_mse")) sum += b.get<double>();
+    (*report)["methods"][independent]["block_mse_sum"] = sum;
   }
 }
 
-}  // namespace internal
-
-const std::vector<std::string>& MethodOrder() {
-  static const std::vector<std::string> order{"mean", "last_value", "linear_regression", "decision_tree",
-                                              "constant_velocity", "constant_acceleration", "kalman",
-                                              "ridge_cv_residual", "smoothed_cv", "smoothed_ca",
-                                              "cnn_joint", "cnn_independent", "cnn_iterative", "cnn_joint_paper"};
-  return order;
+std::vector<std::string> MethodNames(const Json& report) {
+  std::vector<std::string> names;
+  for (const auto& [name, m] : report.at("methods").items()) names.push_back(name);
+  return names;
 }
+
+}  // namespace internal
 
 Json MetricsToJson(const Metrics& m) {
   return {{"mse", m.mse}, {"ade", m.ade}, {"fde", m.fde}, {"per_step_rmse", m.per_step_rmse},
@@ -73,9 +74,11 @@ void PrintTables(const Json& report, std::ostream& out) {
     out << buf;
   }
   out << "\n";
-  std::vector<std::string> t1{"cnn_independent"};
-  for (const auto& n : MethodOrder()) {
-    if (n != "cnn_independent") t1.push_back(n);
+  // The paper printed the independent CNN's row.
+  const std::string independent = CnnMethod(Strategy::kIndependent).name;
+  std::vector<std::string> t1{independent};
+  for (const auto& n : ReportOrder(MethodNames(report))) {
+    if (n != independent) t1.push_back(n);
   }
   for (const auto& name : t1) {
     if (!methods.contains(name)) continue;
@@ -91,23 +94,17 @@ void PrintTables(const Json& report, std::ostream& out) {
       << " future steps) on " << report.at("counts").at("test") << " windows; ADE/FDE/median/p90 in px\n";
   std::snprintf(buf, sizeof buf, "%-40s %12s %9s %9s %9s %9s\n", "method", "MSE", "ADE", "FDE", "median", "p90");
   out << buf;
-  // The paper's rows first, in its order, then ours.
-  const std::vector<std::pair<std::string, std::string>> rows{
-      {"decision_tree", "Decision tree"},       {"last_value", "Last value"},
-      {"linear_regression", "Linear regression"}, {"mean", "Mean"},
-      {"cnn_independent", "Independent CNN (mean of blocks)"}, {"cnn_joint", "Joint CNN"},
-      {"constant_velocity", "+ Constant velocity"}, {"constant_acceleration", "+ Constant acceleration"},
-      {"kalman", "+ Kalman filter (CV)"},         {"cnn_iterative", "+ Iterative CNN"},
-      {"ridge_cv_residual", "+ Ridge on the CV residual"}, {"smoothed_cv", "+ Smoothed constant velocity"},
-      {"smoothed_ca", "+ Smoothed constant acceleration"}, {"cnn_joint_paper", "Joint CNN, paper's configuration"}};
-  for (const auto& [key, label] : rows) {
-    if (!methods.contains(key)) continue;
+  // The paper's rows first, in its order, then ours (marked +).
+  for (const auto& key : PaperOrder(MethodNames(report))) {
+    const Method* method = FindMethod(key);
+    const std::string label = method == nullptr ? "+ " + key
+                              : method->paper_mse ? method->label : std::string("+ ") + method->label;
     const Json& m = methods.at(key);
     std::snprintf(buf, sizeof buf, "%-40s %12.1f %9.2f %9.2f %9.2f %9.2f\n", label.c_str(), m.at("mse").get<double>(),
                   m.at("ade").get<double>(), m.at("fde").get<double>(), m.at("median_displacement").get<double>(),
                   m.at("p90_displacement").get<double>());
     out << buf;
-    if (key == "cnn_independent" && m.contains("block_mse_sum")) {
+    if (key == independent && m.contains("block_mse_sum")) {
       std::snprintf(buf, sizeof buf, "%-40s %12.1f\n", "  (sum of its blocks, as the paper printed)",
                     m.at("block_mse_sum").get<double>());
       out << buf;

@@ -10,9 +10,11 @@
 #include <cmath>
 #include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "formats/tracks_csv.h"
+#include "toolchain/train/choices.h"
 
 namespace trajcast::train {
 
@@ -39,6 +41,9 @@ std::vector<Window> CutWindows(const formats::TracksFile& file, uint32_t alpha, 
                                uint32_t stride, WindowCounts* counts = nullptr);
 
 enum class SplitMode { kSequence, kRandom };
+// --split and run.json's "split".
+inline constexpr std::pair<const char*, SplitMode> kSplitModeNames[] = {{"sequence", SplitMode::kSequence},
+                                                                       {"random", SplitMode::kRandom}};
 
 struct SplitOptions {
   SplitMode mode = SplitMode::kSequence;
