@@ -15,9 +15,11 @@
 #include <string>
 
 #include "toolchain/report/report.h"
+#include "toolchain/report/report_internal.h"
 #include "toolchain/report/review_page.h"
 #include "toolchain/report/util.h"
 #include "host/plot/plot.h"
+#include "toolchain/train/methods.h"
 
 namespace fs = std::filesystem;
 using namespace trajcast::report;
@@ -198,6 +200,55 @@ TEST_CASE("a report of a training run and a replay shows the paper's numbers bes
     CHECK_MESSAGE(fs::exists(d / (*it)[1].str()), (*it)[1].str());
   }
   CHECK(links == s.figures);
+  fs::remove_all(d);
+}
+
+// A run with every method of the method table and an ensemble's best member (a method the table
+// does not name): each must appear in Table 2, the per-block chart and the horizon chart and table.
+TEST_CASE("the report shows every method of a run in Table 2 and in its figures") {
+  const fs::path d = FreshDir("every_method");
+  nlohmann::json report = nlohmann::json::parse(kReport);
+  nlohmann::json methods = nlohmann::json::object();
+  std::vector<std::string> names;
+  for (const auto& m : trajcast::train::Methods()) names.push_back(m.name);
+  names.push_back("cnn_joint_best_member");
+  double mse = 100;
+  for (const auto& n : names) {
+    nlohmann::json m = report["methods"]["kalman"];
+    m["mse"] = mse += 1.5;
+    methods[n] = m;
+  }
+  report["methods"] = methods;
+  report["best_method"] = "mean";
+  Write(d / "run" / "report.json", report.dump());
+  ReportOptions o;
+  o.inputs = {d.string()};
+  o.out_html = (d / "report.html").string();
+  WriteReport(o);
+  const std::string md = ReadFileText((d / "report.md").string());
+  const size_t table2 = md.find("Table 2"), cv = md.find("Cross-validation", table2);
+  REQUIRE(table2 != std::string::npos);
+  const std::string t2 = md.substr(table2, cv - table2);
+  const size_t horizon = md.find("Error against horizon");
+  REQUIRE(horizon != std::string::npos);
+  const std::string steps = md.substr(horizon);
+  namespace ri = trajcast::report::internal;
+  std::vector<std::string> blocks, rmse;
+  for (const auto& s : ri::BlocksChart(report).series) blocks.push_back(s.label);
+  ri::Table step_table;
+  for (const auto& s : ri::HorizonChart(report, &step_table).series) rmse.push_back(s.label);
+  for (const auto& n : names) {
+    CAPTURE(n);
+    CHECK(t2.find("| " + ri::MethodLabel(n) + " |") != std::string::npos);
+    CHECK(steps.find("| " + n + " |") != std::string::npos);
+    CHECK(std::count(blocks.begin(), blocks.end(), n) == 1);
+    CHECK(std::count(rmse.begin(), rmse.end(), n) == 1);
+  }
+  CHECK(step_table.rows.size() == names.size());
+  // The paper's rows first, in its order: decision tree, last value, linear regression, mean.
+  CHECK(t2.find("| Decision tree |") < t2.find("| Last value |"));
+  CHECK(t2.find("| Mean |") < t2.find("| Joint CNN |"));
+  CHECK(t2.find("| Joint CNN |") < t2.find("| Constant velocity (not in the paper) |"));
   fs::remove_all(d);
 }
 

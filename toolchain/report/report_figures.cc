@@ -124,6 +124,58 @@ Section Builder::Fig3() {
   return s;
 }
 
+plot::Chart BlocksChart(const Json& report) {
+  const Json& m = report.value("methods", Json::object());
+  plot::Chart c;
+  c.title = "Test MSE per horizon block";
+  c.x_label = "horizon block (index)";
+  c.y_label = "MSE (px^2, log)";
+  c.log_y = true;
+  for (const auto& key : MethodsInPaperOrder(m)) {
+    const Json* bm = At(m, {key.c_str(), "block_mse"});
+    if (!bm || !bm->is_array()) continue;
+    plot::Series se{key, {}, {}, plot::Style::kLinePoints};
+    for (size_t i = 0; i < bm->size(); ++i) {
+      se.x.push_back(double(i + 1));
+      se.y.push_back((*bm)[i].is_number() ? (*bm)[i].get<double>() : NAN);
+    }
+    c.series.push_back(std::move(se));
+  }
+  if (At(report, {"blocks"}) && report["blocks"].size() == 5) {
+    plot::Series se{"paper: independent", {}, {}, plot::Style::kDashed, plot::Color{0, 0, 0}};
+    for (int i = 0; i < 5; ++i) {
+      se.x.push_back(i + 1);
+      se.y.push_back(kPaperBlocks[i]);
+    }
+    c.series.push_back(std::move(se));
+  }
+  return c;
+}
+
+plot::Chart HorizonChart(const Json& report, Table* steps) {
+  const Json& m = report.value("methods", Json::object());
+  plot::Chart c;
+  c.title = "Test RMSE per future step";
+  c.x_label = "future step (frames after the last observation)";
+  c.y_label = "RMSE (px)";
+  for (const auto& key : MethodsInPaperOrder(m)) {
+    const Json* ps = At(m, {key.c_str(), "per_step_rmse"});
+    if (!ps || !ps->is_array() || ps->empty()) continue;
+    plot::Series se{key, {}, {}, plot::Style::kLine};
+    for (size_t i = 0; i < ps->size(); ++i) {
+      se.x.push_back(double(i + 1));
+      se.y.push_back((*ps)[i].is_number() ? (*ps)[i].get<double>() : NAN);
+    }
+    c.series.push_back(std::move(se));
+    std::vector<std::string> row{key};
+    for (size_t k : {size_t(1), size_t(5), size_t(10), size_t(15), size_t(20), ps->size()}) {
+      row.push_back(k <= ps->size() && (*ps)[k - 1].is_number() ? Fmt((*ps)[k - 1].get<double>(), 1) : "—");
+    }
+    steps->rows.push_back(row);
+  }
+  return c;
+}
+
 Section Builder::Fig45() {
   Section s{"fig45", "Fig. 4 and 5: learning curves and per-block errors", {}};
   bool any = false;
@@ -142,30 +194,7 @@ Section Builder::Fig45() {
       }
     }
     // Per-block test MSE of every method, from report.json.
-    const Json& m = r.report.value("methods", Json::object());
-    plot::Chart c;
-    c.title = "Test MSE per horizon block";
-    c.x_label = "horizon block (index)";
-    c.y_label = "MSE (px^2, log)";
-    c.log_y = true;
-    for (const auto& pr : MethodRows()) {
-      const Json* bm = At(m, {pr.key, "block_mse"});
-      if (!bm || !bm->is_array()) continue;
-      plot::Series se{pr.key, {}, {}, plot::Style::kLinePoints};
-      for (size_t i = 0; i < bm->size(); ++i) {
-        se.x.push_back(double(i + 1));
-        se.y.push_back((*bm)[i].is_number() ? (*bm)[i].get<double>() : NAN);
-      }
-      c.series.push_back(std::move(se));
-    }
-    if (At(r.report, {"blocks"}) && r.report["blocks"].size() == 5) {
-      plot::Series se{"paper: independent", {}, {}, plot::Style::kDashed, plot::Color{0, 0, 0}};
-      for (int i = 0; i < 5; ++i) {
-        se.x.push_back(i + 1);
-        se.y.push_back(kPaperBlocks[i]);
-      }
-      c.series.push_back(std::move(se));
-    }
+    const plot::Chart c = BlocksChart(r.report);
     if (!c.series.empty()) {
       GenFigure(&s, "blocks_" + SafeName(r) + ".png", Png(plot::RenderChart(c, 900, 520)),
                 "Run " + r.label + ": test MSE per horizon block (" + Str(r.report, {"blocks"}) + ") of every method; dashed black: the paper's independent CNN");
@@ -188,29 +217,8 @@ Section Builder::Horizon() {
   Section s{"horizon", "Error against horizon", {}};
   bool any = false;
   for (const auto& r : in_.train) {
-    const Json& m = r.report.value("methods", Json::object());
-    const double alpha = r.report.value("alpha", 25.0);
-    plot::Chart c;
-    c.title = "Test RMSE per future step";
-    c.x_label = "future step (frames after the last observation)";
-    c.y_label = "RMSE (px)";
     Table t{{"method", "step 1", "step 5", "step 10", "step 15", "step 20", "step 25 (last)"}, {}};
-    for (const auto& pr : MethodRows()) {
-      const Json* ps = At(m, {pr.key, "per_step_rmse"});
-      if (!ps || !ps->is_array() || ps->empty()) continue;
-      plot::Series se{pr.key, {}, {}, plot::Style::kLine};
-      for (size_t i = 0; i < ps->size(); ++i) {
-        se.x.push_back(double(i + 1));
-        se.y.push_back((*ps)[i].is_number() ? (*ps)[i].get<double>() : NAN);
-      }
-      c.series.push_back(std::move(se));
-      std::vector<std::string> row{pr.key};
-      for (size_t k : {size_t(1), size_t(5), size_t(10), size_t(15), size_t(20), ps->size()}) {
-        row.push_back(k <= ps->size() && (*ps)[k - 1].is_number() ? Fmt((*ps)[k - 1].get<double>(), 1) : "—");
-      }
-      t.rows.push_back(row);
-    }
-    (void)alpha;
+    const plot::Chart c = HorizonChart(r.report, &t);
     if (c.series.empty()) continue;
     GenFigure(&s, "horizon_" + SafeName(r) + ".png", Png(plot::RenderChart(c, 900, 520)),
               "Run " + r.label + ": root mean squared error (over x and y) at each future step, every method");
@@ -231,63 +239,79 @@ Section Builder::FailureTest() {
            "(toolchain/bootstrap/scoring.h). The paper reported 580 flagged against 553 found by a human, without "
            "precision or recall. The KL test is scored on the tracks it judged: a track MIL itself lost is flagged "
            "without any check and counted apart (MIL lost).");
-    // Per scene: the flags the bootstrap applied (its selected checks combined: "combined") and,
-    // beside them, the paper's KL test alone ("failure_test").
-    Table t{{"scores", "sequence", "tracks", "matched", "mean centre error px", "median track px", "MIL lost", "checks",
-             "flags tp", "fp", "fn", "tn", "precision", "recall", "KL alone precision / recall", "fps"}, {}};
-    Confusion all{}, kl{};
-    for (const auto& sc : in_.scores) {
-      const Json& f = sc.j.contains("combined") ? sc.j["combined"] : sc.j["failure_test"];
-      const Json& k = sc.j["failure_test"];
-      const Confusion fc = FlagCounts(sc.j, false), kc = FlagCounts(sc.j, true);
-      for (int i = 0; i < 4; ++i) all[i] += fc[i], kl[i] += kc[i];
-      t.rows.push_back({Rel(sc.path, html_dir_), Str(sc.j, {"sequence"}), Num(sc.j, {"tracks"}, 0), Num(sc.j, {"matched"}, 0),
-                        Num(sc.j, {"mean_centre_error_px"}, 2), Num(sc.j, {"median_track_error_px"}, 2),
-                        Num(sc.j, {"mil_lost", "tracks"}, 0, "not counted"), Str(sc.j, {"failure_checks"}, "kl"),
-                        Num(f, {"tp"}, 0), Num(f, {"fp"}, 0), Num(f, {"fn"}, 0), Num(f, {"tn"}, 0),
-                        Num(f, {"precision"}, 2, "undefined"), Num(f, {"recall"}, 2, "undefined"),
-                        Num(k, {"precision"}, 2, "undefined") + " / " + Num(k, {"recall"}, 2, "undefined"),
-                        Num(sc.j, {"fps"}, 1)});
+    FailureScores(&s);
+    FailureCombinations(&s);
+  }
+  FailureReview(&s);
+  return s;
+}
+
+void Builder::FailureScores(Section* sec) {
+  Section& s = *sec;
+  // Per scene: the flags the bootstrap applied (its selected checks combined: "combined") and,
+  // beside them, the paper's KL test alone ("failure_test").
+  Table t{{"scores", "sequence", "tracks", "matched", "mean centre error px", "median track px", "MIL lost", "checks",
+           "flags tp", "fp", "fn", "tn", "precision", "recall", "KL alone precision / recall", "fps"}, {}};
+  Confusion all{}, kl{};
+  for (const auto& sc : in_.scores) {
+    const Json& f = sc.j.contains("combined") ? sc.j["combined"] : sc.j["failure_test"];
+    const Json& k = sc.j["failure_test"];
+    const Confusion fc = FlagCounts(sc.j, false), kc = FlagCounts(sc.j, true);
+    for (int i = 0; i < 4; ++i) all[i] += fc[i], kl[i] += kc[i];
+    t.rows.push_back({Rel(sc.path, html_dir_), Str(sc.j, {"sequence"}), Num(sc.j, {"tracks"}, 0), Num(sc.j, {"matched"}, 0),
+                      Num(sc.j, {"mean_centre_error_px"}, 2), Num(sc.j, {"median_track_error_px"}, 2),
+                      Num(sc.j, {"mil_lost", "tracks"}, 0, "not counted"), Str(sc.j, {"failure_checks"}, "kl"),
+                      Num(f, {"tp"}, 0), Num(f, {"fp"}, 0), Num(f, {"fn"}, 0), Num(f, {"tn"}, 0),
+                      Num(f, {"precision"}, 2, "undefined"), Num(f, {"recall"}, 2, "undefined"),
+                      Num(k, {"precision"}, 2, "undefined") + " / " + Num(k, {"recall"}, 2, "undefined"),
+                      Num(sc.j, {"fps"}, 1)});
+  }
+  t.rows.push_back({"all", "", "", "", "", "", "", "", Int(all[0]), Int(all[1]), Int(all[2]), Int(all[3]),
+                    Precision(all), Recall(all), Precision(kl) + " / " + Recall(kl), ""});
+  s.Add(std::move(t));
+}
+
+void Builder::FailureCombinations(Section* sec) {
+  Section& s = *sec;
+  // Each check and every combination, summed over the score files that ran it (scoring.h).
+  std::vector<std::string> names;
+  std::map<std::string, std::array<long long, 5>> sum;  // tp fp fn tn files
+  std::set<std::string> selected;
+  for (const auto& sc : in_.scores) {
+    if (!sc.j.contains("combinations") || !sc.j["combinations"].is_object()) continue;
+    if (sc.j.contains("failure_checks") && sc.j["failure_checks"].is_string()) {
+      std::string sel = sc.j["failure_checks"].get<std::string>();
+      for (char& ch : sel) ch = ch == ',' ? '+' : ch;
+      selected.insert(sel);
     }
-    t.rows.push_back({"all", "", "", "", "", "", "", "", Int(all[0]), Int(all[1]), Int(all[2]), Int(all[3]),
-                      Precision(all), Recall(all), Precision(kl) + " / " + Recall(kl), ""});
-    s.Add(std::move(t));
-    // Each check and every combination, summed over the score files that ran it (scoring.h).
-    std::vector<std::string> names;
-    std::map<std::string, std::array<long long, 5>> sum;  // tp fp fn tn files
-    std::set<std::string> selected;
-    for (const auto& sc : in_.scores) {
-      if (!sc.j.contains("combinations") || !sc.j["combinations"].is_object()) continue;
-      if (sc.j.contains("failure_checks") && sc.j["failure_checks"].is_string()) {
-        std::string sel = sc.j["failure_checks"].get<std::string>();
-        for (char& ch : sel) ch = ch == ',' ? '+' : ch;
-        selected.insert(sel);
-      }
-      for (const auto& [name, c] : sc.j["combinations"].items()) {
-        if (!sum.count(name)) names.push_back(name);
-        auto& a = sum[name];
-        a[0] += c.value("tp", 0LL), a[1] += c.value("fp", 0LL), a[2] += c.value("fn", 0LL), a[3] += c.value("tn", 0LL);
-        a[4] += 1;
-      }
-    }
-    if (!names.empty()) {
-      std::stable_sort(names.begin(), names.end(), [](const std::string& a, const std::string& b) {
-        return std::count(a.begin(), a.end(), '+') < std::count(b.begin(), b.end(), '+');
-      });
-      Table c{{"checks", "score files", "tp", "fp", "fn", "tn", "precision", "recall", "F1", "selected"}, {}};
-      for (const std::string& n : names) {
-        const auto& a = sum[n];
-        const double p = a[0] + a[1] ? double(a[0]) / double(a[0] + a[1]) : -1;
-        const double r = a[0] + a[2] ? double(a[0]) / double(a[0] + a[2]) : -1;
-        c.rows.push_back({n, Int(a[4]), Int(a[0]), Int(a[1]), Int(a[2]), Int(a[3]), p < 0 ? "undefined" : Fmt(p, 2),
-                          r < 0 ? "undefined" : Fmt(r, 2), p + r > 0 ? Fmt(2 * p * r / (p + r), 2) : "undefined",
-                          selected.count(n) ? "yes" : ""});
-      }
-      s.Add(std::move(c), "Each failure check alone and every combination (a track flagged if any check of the "
-                          "combination flags it), on the tracks MIL did not lose, summed over the scenes "
-                          "(toolchain/bootstrap/failure_checks.h; selected = the run's --failure-checks):");
+    for (const auto& [name, c] : sc.j["combinations"].items()) {
+      if (!sum.count(name)) names.push_back(name);
+      auto& a = sum[name];
+      a[0] += c.value("tp", 0LL), a[1] += c.value("fp", 0LL), a[2] += c.value("fn", 0LL), a[3] += c.value("tn", 0LL);
+      a[4] += 1;
     }
   }
+  if (!names.empty()) {
+    std::stable_sort(names.begin(), names.end(), [](const std::string& a, const std::string& b) {
+      return std::count(a.begin(), a.end(), '+') < std::count(b.begin(), b.end(), '+');
+    });
+    Table c{{"checks", "score files", "tp", "fp", "fn", "tn", "precision", "recall", "F1", "selected"}, {}};
+    for (const std::string& n : names) {
+      const auto& a = sum[n];
+      const double p = a[0] + a[1] ? double(a[0]) / double(a[0] + a[1]) : -1;
+      const double r = a[0] + a[2] ? double(a[0]) / double(a[0] + a[2]) : -1;
+      c.rows.push_back({n, Int(a[4]), Int(a[0]), Int(a[1]), Int(a[2]), Int(a[3]), p < 0 ? "undefined" : Fmt(p, 2),
+                        r < 0 ? "undefined" : Fmt(r, 2), p + r > 0 ? Fmt(2 * p * r / (p + r), 2) : "undefined",
+                        selected.count(n) ? "yes" : ""});
+    }
+    s.Add(std::move(c), "Each failure check alone and every combination (a track flagged if any check of the "
+                        "combination flags it), on the tracks MIL did not lose, summed over the scenes "
+                        "(toolchain/bootstrap/failure_checks.h; selected = the run's --failure-checks):");
+  }
+}
+
+void Builder::FailureReview(Section* sec) {
+  Section& s = *sec;
   if (!in_.review_stats.empty()) {
     Table t{{"review", "tracks", "kept", "dropped", "labelled", "tracker lost", "tp", "fp", "fn", "tn", "precision", "recall",
              "kappa"}, {}};
@@ -303,7 +327,6 @@ Section Builder::FailureTest() {
   } else {
     s.Text("Against a person's labels: not run (no trajcast review --json statistics among the inputs).");
   }
-  return s;
 }
 
 Section Builder::Runtime() {

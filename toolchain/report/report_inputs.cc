@@ -2,20 +2,19 @@
 
 namespace trajcast::report::internal {
 
-const std::vector<PaperRow>& MethodRows() {
-  static const std::vector<PaperRow> rows = {
-      {"decision_tree", "Decision tree", "39516.815"},
-      {"last_value", "Last value", "23511.61"},
-      {"linear_regression", "Linear regression", "19600.36"},
-      {"mean", "Mean", "7259.255"},
-      {"cnn_independent", "Independent CNN (mean of its blocks)", "3036.31 (its 5 blocks' mean)"},
-      {"cnn_independent_sum", "Independent CNN, sum of its 5 blocks (what the paper printed)", "15181.55"},
-      {"cnn_joint", "Joint CNN", "3393.64"},
-      {"cnn_iterative", "Iterative CNN (paper: not trained)", nullptr},
-      {"constant_velocity", "Constant velocity (not in the paper)", nullptr},
-      {"constant_acceleration", "Constant acceleration (not in the paper)", nullptr},
-      {"kalman", "Kalman filter, CV (not in the paper)", nullptr}};
-  return rows;
+std::vector<std::string> MethodsInPaperOrder(const Json& methods) {
+  std::vector<std::string> names;
+  if (methods.is_object()) {
+    for (auto it = methods.begin(); it != methods.end(); ++it) names.push_back(it.key());
+  }
+  return train::PaperOrder(names);
+}
+
+std::string MethodLabel(const std::string& name) {
+  const train::Method* m = train::FindMethod(name);
+  if (m == nullptr) return name;
+  if (m->paper_mse) return m->label;
+  return std::string(m->label) + " (" + (m->paper_note ? m->paper_note : "not in the paper") + ")";
 }
 
 Json ReadJsonFile(const fs::path& p) {
@@ -28,90 +27,112 @@ Json ReadJsonFile(const fs::path& p) {
 
 bool Has(const Json& j, const char* k) { return j.is_object() && j.contains(k); }
 
+namespace {
+
+// A JSON input: a training run's report.json, a replay, bootstrap scores, review stats or a scene.
+void ClassifyJson(const fs::path& p, Inputs* in) {
+  std::error_code ec;
+  if (fs::file_size(p, ec) > (64u << 20)) return;
+  Json j;
+  try {
+    j = Json::parse(ReadFileText(p.string()));
+  } catch (const Json::exception&) {
+    return;  // not ours
+  }
+  if (!j.is_object()) return;
+  const std::string name = p.filename().string();
+  if (name == "report.json" && j.value("format", std::string()) == "trajcast-report") {
+    TrainRun r;
+    r.dir = p.parent_path();
+    r.report = std::move(j);
+    const fs::path run = r.dir / "run.json";
+    r.run = fs::exists(run) ? ReadJsonFile(run) : Json::object();
+    in->train.push_back(std::move(r));
+  } else if (Has(j, "latency_us") && Has(j, "heap_allocations_after_init")) {
+    in->sims.push_back({p, std::move(j)});
+  } else if (Has(j, "failure_test") && Has(j, "mean_centre_error_px")) {
+    in->scores.push_back({p, std::move(j)});
+  } else if (Has(j, "kept") && Has(j, "dropped") && Has(j, "undecided_rule")) {
+    in->review_stats.push_back({p, std::move(j)});
+  } else if (name == "scene.json") {
+    in->scenes.push_back({p, std::move(j)});
+  } else {
+    return;
+  }
+  in->used.push_back(p.string());
+}
+
+// An image: a review strip (SEQ_wK_tID) or a window sheet (SEQ_wK).
+void ClassifyImage(const fs::path& p, Inputs* in) {
+  static const std::regex strip_re(R"(^(.*)_w(\d+)_t(\d+)\.(jpg|png)$)"), sheet_re(R"(^(.*)_w(\d+)\.(jpg|png)$)");
+  const std::string name = p.filename().string();
+  std::smatch m;
+  if (std::regex_match(name, m, strip_re)) {
+    auto& d = in->reviews[p.parent_path()];
+    d.dir = p.parent_path();
+    d.strips.push_back(p);
+  } else if (std::regex_match(name, m, sheet_re)) {
+    auto& d = in->reviews[p.parent_path()];
+    d.dir = p.parent_path();
+    d.sheets.push_back(p);
+  }
+}
+
+// A tracks CSV (bootstrap output, KITTI import, or merged), with its counts.
+void ClassifyCsv(const fs::path& p, Inputs* in) {
+  const std::string name = p.filename().string();
+  if ((name == "truth.csv" || name == "boxes.csv") && fs::exists(p.parent_path() / "scene.json")) return;
+  std::string head;
+  {
+    FILE* f = std::fopen(p.c_str(), "rb");
+    if (!f) return;
+    char buf[256];
+    const size_t n = std::fread(buf, 1, sizeof buf, f);
+    std::fclose(f);
+    head.assign(buf, n);
+  }
+  if (head.rfind("sequence,track_id,frame", 0) != 0) return;
+  TracksInfo t;
+  t.path = p;
+  const std::string text = ReadFileText(p.string());
+  t.sha256 = Sha256Hex(text);
+  t.file = formats::ParseTracksCsv(text, p.string());
+  std::map<std::string, std::pair<int64_t, int64_t>> span;
+  for (const auto& tr : t.file.tracks) {
+    ++t.tracks;
+    t.observations += tr.observations.size();
+    t.flagged += tr.failed ? 1 : 0;
+    if (tr.observations.size() >= 50) ++t.full;
+    if (tr.observations.empty()) continue;
+    auto it = span.find(tr.sequence);
+    const int64_t a = tr.observations.front().frame, b = tr.observations.back().frame;
+    if (it == span.end()) {
+      span[tr.sequence] = {a, b};
+    } else {
+      it->second.first = std::min(it->second.first, a);
+      it->second.second = std::max(it->second.second, b);
+    }
+  }
+  t.sequences = span.size();
+  for (const auto& [s, ab] : span) t.frames_spanned += ab.second - ab.first + 1;
+  in->tracks.push_back(std::move(t));
+  in->used.push_back(p.string());
+}
+
+}  // namespace
+
 void Classify(const fs::path& p, Inputs* in, std::set<fs::path>* seen) {
   std::error_code ec;
   const fs::path canon = fs::weakly_canonical(p, ec);
   if (!seen->insert(ec ? p : canon).second) return;
   const std::string name = p.filename().string();
   const std::string ext = p.extension().string();
-  static const std::regex strip_re(R"(^(.*)_w(\d+)_t(\d+)\.(jpg|png)$)"),
-      sheet_re(R"(^(.*)_w(\d+)\.(jpg|png)$)");
   if (ext == ".json") {
-    if (fs::file_size(p, ec) > (64u << 20)) return;
-    Json j;
-    try {
-      j = Json::parse(ReadFileText(p.string()));
-    } catch (const Json::exception&) {
-      return;  // not ours
-    }
-    if (!j.is_object()) return;
-    if (name == "report.json" && j.value("format", std::string()) == "trajcast-report") {
-      TrainRun r;
-      r.dir = p.parent_path();
-      r.report = std::move(j);
-      const fs::path run = r.dir / "run.json";
-      r.run = fs::exists(run) ? ReadJsonFile(run) : Json::object();
-      in->train.push_back(std::move(r));
-    } else if (Has(j, "latency_us") && Has(j, "heap_allocations_after_init")) {
-      in->sims.push_back({p, std::move(j)});
-    } else if (Has(j, "failure_test") && Has(j, "mean_centre_error_px")) {
-      in->scores.push_back({p, std::move(j)});
-    } else if (Has(j, "kept") && Has(j, "dropped") && Has(j, "undecided_rule")) {
-      in->review_stats.push_back({p, std::move(j)});
-    } else if (name == "scene.json") {
-      in->scenes.push_back({p, std::move(j)});
-    } else {
-      return;
-    }
-    in->used.push_back(p.string());
+    ClassifyJson(p, in);
   } else if (ext == ".png" || ext == ".jpg") {
-    std::smatch m;
-    if (std::regex_match(name, m, strip_re)) {
-      auto& d = in->reviews[p.parent_path()];
-      d.dir = p.parent_path();
-      d.strips.push_back(p);
-    } else if (std::regex_match(name, m, sheet_re)) {
-      auto& d = in->reviews[p.parent_path()];
-      d.dir = p.parent_path();
-      d.sheets.push_back(p);
-    }
+    ClassifyImage(p, in);
   } else if (ext == ".csv") {
-    if ((name == "truth.csv" || name == "boxes.csv") && fs::exists(p.parent_path() / "scene.json")) return;
-    std::string head;
-    {
-      FILE* f = std::fopen(p.c_str(), "rb");
-      if (!f) return;
-      char buf[256];
-      const size_t n = std::fread(buf, 1, sizeof buf, f);
-      std::fclose(f);
-      head.assign(buf, n);
-    }
-    if (head.rfind("sequence,track_id,frame", 0) != 0) return;
-    TracksInfo t;
-    t.path = p;
-    const std::string text = ReadFileText(p.string());
-    t.sha256 = Sha256Hex(text);
-    t.file = formats::ParseTracksCsv(text, p.string());
-    std::map<std::string, std::pair<int64_t, int64_t>> span;
-    for (const auto& tr : t.file.tracks) {
-      ++t.tracks;
-      t.observations += tr.observations.size();
-      t.flagged += tr.failed ? 1 : 0;
-      if (tr.observations.size() >= 50) ++t.full;
-      if (tr.observations.empty()) continue;
-      auto it = span.find(tr.sequence);
-      const int64_t a = tr.observations.front().frame, b = tr.observations.back().frame;
-      if (it == span.end()) {
-        span[tr.sequence] = {a, b};
-      } else {
-        it->second.first = std::min(it->second.first, a);
-        it->second.second = std::max(it->second.second, b);
-      }
-    }
-    t.sequences = span.size();
-    for (const auto& [s, ab] : span) t.frames_spanned += ab.second - ab.first + 1;
-    in->tracks.push_back(std::move(t));
-    in->used.push_back(p.string());
+    ClassifyCsv(p, in);
   } else if (ext == ".tcm") {
     in->models.push_back(p);
   } else if (ext == ".txt" && name.find("inspect") != std::string::npos) {

@@ -24,6 +24,7 @@
 #include "formats/atomic_file.h"
 #include "formats/tracks_csv.h"
 #include "toolchain/report/util.h"
+#include "toolchain/train/methods.h"
 #include "host/clock.h"
 #include "host/version.h"
 #include "host/plot/plot.h"
@@ -34,15 +35,12 @@ using Json = nlohmann::json;
 
 
 // ---------------------------------------------------------------- the paper's printed numbers
-// PAPER.md / paper.tex, Tables 1 and 2 (test MSE, px^2). Its "independent CNN" is the SUM of its five
-// block MSEs; their mean is 3,036.3.
-struct PaperRow {
-  const char* key;
-  const char* label;
-  const char* mse;  // as printed in the paper; nullptr: not in the paper
-};
+// PAPER.md / paper.tex, Table 1: the independent CNN's test MSE per horizon block (px^2); their
+// sum is what its Table 2 printed for that CNN. Every method's Table 2 value is in the method
+// table (toolchain/train/methods.h).
 inline constexpr double kPaperBlocks[5] = {558.28, 1574.35, 2684.40, 4172.05, 6192.45};
 inline constexpr const char* kPaperBlockText[5] = {"558.28", "1574.35", "2684.40", "4172.05", "6192.45"};
+inline constexpr const char* kPaperIndependentSum = "15181.55";
 
 // ---------------------------------------------------------------- document model
 struct Table {
@@ -103,7 +101,11 @@ struct Inputs {
 };
 
 // ---------------------------------------------------------------- helpers (report_inputs.cc)
-const std::vector<PaperRow>& MethodRows();
+// The methods of `methods` (a report.json "methods" object, or an interval table's), in the
+// paper's order (its methods first, then ours; names the method table lacks last).
+std::vector<std::string> MethodsInPaperOrder(const Json& methods);
+// A method's row label: the method table's, with why the paper has no number for it.
+std::string MethodLabel(const std::string& name);
 Json ReadJsonFile(const fs::path& p);
 bool Has(const Json& j, const char* k);
 void Classify(const fs::path& p, Inputs* in, std::set<fs::path>* seen);
@@ -124,6 +126,13 @@ using Confusion = std::array<long long, 4>;
 Confusion FlagCounts(const Json& score, bool kl_alone);
 std::string Precision(const Confusion& c);  // "0.75", or "undefined" without a positive call
 std::string Recall(const Confusion& c);
+
+// ---------------------------------------------------------------- charts (report_figures.cc)
+// A training run's (report.json) test MSE per horizon block of every method, with the paper's
+// independent CNN when the blocks are the paper's five.
+plot::Chart BlocksChart(const Json& report);
+// Its RMSE per future step of every method; `steps` gets a row per method at selected steps.
+plot::Chart HorizonChart(const Json& report, Table* steps);
 
 // ---------------------------------------------------------------- rendering (report_render.cc)
 std::string RenderHtml(const std::string& title, const std::vector<Section>& sections);
@@ -184,6 +193,8 @@ class Builder {
   Section Table1();
 
   Section Table2();
+  void Table2Row(const std::string& key, Table* t) const;  // one method, every run
+  void Table2IndependentSum(Table* t) const;
 
   // Cross-validation: optional fields, read defensively, shown as found.
   Section CrossValidation();
@@ -202,6 +213,9 @@ class Builder {
   Section Horizon();
 
   Section FailureTest();
+  void FailureScores(Section* s);        // per scene: the flags applied, the KL test alone beside
+  void FailureCombinations(Section* s);  // each check and every combination, summed over the scenes
+  void FailureReview(Section* s);        // against a person's labels
 
   Section Runtime();
 

@@ -224,10 +224,9 @@ Section Builder::Table1() {
       for (const char* v : kPaperBlockText) row.push_back(v);
       t.rows.push_back(row);
     }
-    for (const auto& pr : MethodRows()) {
-      if (!m.contains(pr.key)) continue;
-      std::vector<std::string> row{pr.key};
-      if (const Json* bm = At(m, {pr.key, "block_mse"}); bm && bm->is_array()) {
+    for (const auto& key : MethodsInPaperOrder(m)) {
+      std::vector<std::string> row{key};
+      if (const Json* bm = At(m, {key.c_str(), "block_mse"}); bm && bm->is_array()) {
         for (const auto& x : *bm) row.push_back(x.is_number() ? Fmt(x.get<double>(), 1) : "—");
       }
       row.resize(t.head.size(), "—");
@@ -237,6 +236,52 @@ Section Builder::Table1() {
                             (paper_blocks ? "; first row: the paper's independent CNN (its Table 1)." : "; block layout differs from the paper's 5 blocks."));
   }
   return s;
+}
+
+namespace {
+
+// Every method of any run, and every row of the paper's Table 2, in the paper's order.
+std::vector<std::string> Table2Methods(const std::vector<TrainRun>& runs) {
+  Json all = Json::object();
+  for (const train::Method& m : train::Methods()) {
+    if (m.paper_mse) all[m.name] = true;
+  }
+  for (const auto& r : runs) {
+    for (const auto& key : MethodsInPaperOrder(r.report.value("methods", Json::object()))) all[key] = true;
+  }
+  return MethodsInPaperOrder(all);
+}
+
+}  // namespace
+
+void Builder::Table2Row(const std::string& key, Table* t) const {
+  const train::Method* method = train::FindMethod(key);
+  std::vector<std::string> row{MethodLabel(key), method && method->paper_mse ? method->paper_mse : "—"};
+  for (const auto& r : in_.train) {
+    const Json& m = r.report.value("methods", Json::object());
+    if (!m.contains(key)) {
+      row.push_back("not run");
+      row.push_back("");
+      continue;
+    }
+    std::string mse = Num(m, {key.c_str(), "mse"}, 1);
+    if (r.report.value("best_method", std::string()) == key) mse += " (best)";
+    row.push_back(mse);
+    row.push_back(Num(m, {key.c_str(), "ade"}, 1) + " / " + Num(m, {key.c_str(), "fde"}, 1));
+  }
+  t->rows.push_back(row);
+}
+
+// The row of what the paper printed for its independent CNN: the sum of its block MSEs.
+void Builder::Table2IndependentSum(Table* t) const {
+  const std::string key = train::CnnMethod(Strategy::kIndependent).name;
+  std::vector<std::string> row{"Independent CNN, sum of its 5 blocks (what the paper printed)", kPaperIndependentSum};
+  for (const auto& r : in_.train) {
+    const Json& m = r.report.value("methods", Json::object());
+    row.push_back(m.contains(key) ? Num(m, {key.c_str(), "block_mse_sum"}, 1) : "not run");
+    row.push_back("");
+  }
+  t->rows.push_back(row);
 }
 
 Section Builder::Table2() {
@@ -255,36 +300,16 @@ Section Builder::Table2() {
     t.head.push_back(r.label + ": MSE");
     t.head.push_back("ADE / FDE");
   }
-  for (const auto& pr : MethodRows()) {
-    const std::string key = pr.key == std::string("cnn_independent_sum") ? "cnn_independent" : pr.key;
-    bool any = false;
-    for (const auto& r : in_.train) any = any || (r.report.contains("methods") && r.report["methods"].contains(key));
-    if (!any && !pr.mse) continue;
-    std::vector<std::string> row{pr.label, pr.mse ? pr.mse : "—"};
-    for (const auto& r : in_.train) {
-      const Json& m = r.report.value("methods", Json::object());
-      if (!m.contains(key)) {
-        row.push_back("not run");
-        row.push_back("");
-        continue;
-      }
-      if (pr.key == std::string("cnn_independent_sum")) {
-        row.push_back(Num(m, {"cnn_independent", "block_mse_sum"}, 1));
-        row.push_back("");
-      } else {
-        std::string mse = Num(m, {key.c_str(), "mse"}, 1);
-        if (r.report.value("best_method", std::string()) == key) mse += " (best)";
-        row.push_back(mse);
-        row.push_back(Num(m, {key.c_str(), "ade"}, 1) + " / " + Num(m, {key.c_str(), "fde"}, 1));
-      }
-    }
-    t.rows.push_back(row);
+  for (const auto& key : Table2Methods(in_.train)) {
+    Table2Row(key, &t);
+    if (key == train::CnnMethod(Strategy::kIndependent).name) Table2IndependentSum(&t);
   }
   s.Add(std::move(t));
   // Training cost of the CNNs.
   Table c{{"run", "method", "epochs", "training seconds", "parameters per network"}, {}};
   for (const auto& r : in_.train) {
-    for (const char* k : {"cnn_joint", "cnn_independent", "cnn_iterative"}) {
+    for (const auto& name : MethodsInPaperOrder(r.report.value("methods", Json::object()))) {
+      const char* k = name.c_str();
       if (!At(r.report, {"methods", k, "training"})) continue;
       c.rows.push_back({r.label, k, Num(r.report, {"methods", k, "training", "epochs_done"}, 0),
                         Num(r.report, {"methods", k, "training", "seconds_total"}, 1),
@@ -315,14 +340,7 @@ Section Builder::CrossValidation() {
       any = true;
       const Json& methods = table->at("methods");
       Table t{{"method", "MSE px^2", "ADE px", "FDE px", "ADE - Kalman px", "ADE / constant velocity", "against Kalman"}, {}};
-      std::vector<std::string> order;
-      for (const auto& pr : MethodRows()) {
-        if (methods.contains(pr.key)) order.push_back(pr.key);
-      }
-      for (auto it = methods.begin(); it != methods.end(); ++it) {
-        if (std::find(order.begin(), order.end(), it.key()) == order.end()) order.push_back(it.key());
-      }
-      for (const auto& name : order) {
+      for (const auto& name : MethodsInPaperOrder(methods)) {
         const Json& m = methods.at(name);
         const Json* d = At(m, {"minus_kalman", "ade"});
         std::string verdict = name == "kalman" ? "(reference)" : "interval includes 0";
