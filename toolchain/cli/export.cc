@@ -4,28 +4,31 @@
 #include <cstdio>
 #include <iostream>
 #include <memory>
+#include <utility>
 
+#include "toolchain/cli/choice_option.h"
 #include "toolchain/cli/commands.h"
 #include "toolchain/export/export.h"
 
 namespace trajcast::cli {
 namespace {
 
+// --weights and --weights-layout.
+constexpr std::pair<const char*, formats::WeightType> kWeightNames[] = {
+    {"fp32", formats::WeightType::kFloat32}, {"fp16", formats::WeightType::kFloat16}, {"int8", formats::WeightType::kInt8}};
+constexpr std::pair<const char*, formats::WeightLayout> kLayoutNames[] = {
+    {"blocked16", formats::WeightLayout::kBlocked16}, {"plain", formats::WeightLayout::kPlain}};
+
 struct ExportOptions {
   std::string checkpoint, out;
   double tolerance = 1e-3;
+  exporter::ExportForm form;  // fold, weights, layout
   bool no_fold = false;
-  std::string weights = "fp32";
-  std::string layout = "blocked16";
 };
 
-void RunExport(const ExportOptions& o) {
-  exporter::ExportForm form;
+void RunExport(ExportOptions o) {
+  exporter::ExportForm& form = o.form;
   form.fold = !o.no_fold;
-  form.weights = o.weights == "fp16"   ? formats::WeightType::kFloat16
-                 : o.weights == "int8" ? formats::WeightType::kInt8
-                                       : formats::WeightType::kFloat32;
-  form.layout = o.layout == "plain" ? formats::WeightLayout::kPlain : formats::WeightLayout::kBlocked16;
   const exporter::ExportResult r = exporter::ExportCheckpoint(o.checkpoint, o.out, o.tolerance, form);
   std::printf("wrote %s (%zu bytes)\nround trip: runtime vs Eigen forward on %zu test windows: max abs error "
               "%.3g px (limit %.3g px), arena %zu bytes for 1 vehicle: OK\n",
@@ -47,18 +50,18 @@ void SetupExportCommand(CLI::App& app) {
       ->capture_default_str()->check(CLI::PositiveNumber);
   cmd->add_flag("--no-fold", opt->no_fold,
                 "keep the layers; by default a linear model is written in the exact folded form (schema 1.1)");
-  cmd->add_option("--weights", opt->weights,
+  AddChoiceOption(cmd, "--weights", &opt->form.weights, kWeightNames, "weights",
                   "folded weights precision: fp32, fp16 (half the bytes), or int8 (a quarter, one scale per kernel "
-                  "and channel; schema 1.4); with fp16 and int8 the dense layers are stored in fp16 (schema 1.5)")
-      ->capture_default_str()->check(CLI::IsMember({"fp32", "fp16", "int8"}));
-  cmd->add_option("--weights-layout", opt->layout,
+                  "and channel; schema 1.4); with fp16 and int8 the dense layers are stored in fp16 (schema 1.5)",
+                  true);
+  AddChoiceOption(cmd, "--weights-layout", &opt->form.layout, kLayoutNames, "weights layout",
                   "folded and Conv1D weights order: blocked16 (16-channel blocks, what the SIMD kernels stream; plain when the "
-                  "width is not a multiple of 16), or plain (what a schema 1.1 runtime reads)")
-      ->capture_default_str()->check(CLI::IsMember({"blocked16", "plain"}));
+                  "width is not a multiple of 16), or plain (what a schema 1.1 runtime reads)",
+                  true);
   cmd->callback([opt, cmd] {
     if (cmd->count("--tolerance") == 0) {
-      if (opt->weights == "fp16") opt->tolerance = 0.25;  // 0.14 px on a KITTI model, ADE unchanged
-      if (opt->weights == "int8") opt->tolerance = 2.0;
+      if (opt->form.weights == formats::WeightType::kFloat16) opt->tolerance = 0.25;  // 0.14 px on a KITTI model, ADE unchanged
+      if (opt->form.weights == formats::WeightType::kInt8) opt->tolerance = 2.0;
     }
     RunExport(*opt);
   });

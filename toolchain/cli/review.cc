@@ -10,6 +10,7 @@
 #include "formats/atomic_file.h"
 #include "formats/decisions_csv.h"
 #include "formats/tracks_csv.h"
+#include "toolchain/cli/choice_option.h"
 #include "toolchain/cli/commands.h"
 #include "toolchain/report/review_page.h"
 #include "toolchain/review/agreement.h"
@@ -20,7 +21,7 @@ namespace {
 
 struct ReviewOptions {
   std::string tracks, decisions, out, json;
-  std::string undecided = "keep";
+  review::UndecidedRule undecided = review::UndecidedRule::kKeep;
   std::string page, strips;  // --page review.html [--strips DIR]
 };
 
@@ -43,7 +44,7 @@ void RunReview(const ReviewOptions& o) {
   if (o.out.empty()) throw CLI::RequiredError("--out");
   const formats::TracksFile tracks = formats::ReadTracksCsv(o.tracks);
   const review::DecisionsFile decisions = formats::ReadDecisionsCsv(o.decisions);
-  const review::UndecidedRule rule = o.undecided == "drop" ? review::UndecidedRule::kDrop : review::UndecidedRule::kKeep;
+  const review::UndecidedRule rule = o.undecided;
   const review::ApplyResult applied = review::ApplyDecisions(tracks, decisions, rule, o.decisions, o.tracks);
   std::optional<review::Agreement> agreement;
   const review::Confusion confusion = review::CompareWithLabels(tracks, decisions, o.tracks);
@@ -60,7 +61,8 @@ void RunReview(const ReviewOptions& o) {
     if (applied.undecided.size() > 5) some += ", ...";
     std::fprintf(stderr, "review: warning: %zu track(s) of %s have no decision in %s and are %s (--undecided %s): %s\n",
                  applied.undecided.size(), o.tracks.c_str(), o.decisions.c_str(),
-                 rule == review::UndecidedRule::kKeep ? "kept" : "dropped", o.undecided.c_str(), some.c_str());
+                 rule == review::UndecidedRule::kKeep ? "kept" : "dropped",
+                 review::UndecidedRuleName(rule), some.c_str());
   }
   std::printf("review: %zu tracks: %zu kept, %zu dropped; wrote %s\n", applied.kept + applied.dropped, applied.kept,
               applied.dropped, o.out.c_str());
@@ -98,9 +100,8 @@ void SetupReviewCommand(CLI::App& app) {
   cmd->add_option("--page", o->page, "Also (or only) write a self-contained review page: every track's strip, keep/drop "
                                      "and failed/ok buttons with keys, a button that saves decisions.csv");
   cmd->add_option("--strips", o->strips, "Folder of the bootstrap review strips for --page (default: the page's folder)");
-  cmd->add_option("--undecided", o->undecided, "What happens to tracks without a decision (a warning counts them)")
-      ->check(CLI::IsMember({"keep", "drop"}))
-      ->capture_default_str();
+  AddChoiceOption(cmd, "--undecided", &o->undecided, review::kUndecidedRuleNames, "rule",
+                  "What happens to tracks without a decision (a warning counts them)", true);
   cmd->add_option("--json", o->json, "Also write the counts and agreement statistics as JSON");
   cmd->callback([o]() { RunReview(*o); });
 }

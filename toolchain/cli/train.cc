@@ -14,6 +14,7 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "toolchain/cli/choice_option.h"
 #include "toolchain/cli/commands.h"
 #include "toolchain/train/run.h"
 
@@ -22,12 +23,12 @@ namespace {
 
 struct TrainOptions {
   train::TrainSettings s;
-  std::string strategy = "joint", split = "sequence", normalize = "relative", activation = "relu";
-  std::string config = "default", residual = "cv", loss = "isotropic", inputs = "xy";
+  std::string strategy = "joint", activation = "relu", config = "default";
   std::vector<uint32_t> filters = train::DefaultCnnOptions().cnn.filters;
   std::vector<uint32_t> dense = train::DefaultCnnOptions().cnn.dense;
   uint32_t stride = 0;  // 0: the default (train::kDefaultTrainStride; beta under --config paper)
   bool no_plots = false, no_progress = false, no_paper_row = false;
+  std::vector<CLI::Option*> fixed_by_paper;  // the flags --config paper sets itself
 };
 
 std::vector<train::CnnStrategy> ParseStrategies(const std::string& text) {
@@ -46,137 +47,120 @@ std::vector<train::CnnStrategy> ParseStrategies(const std::string& text) {
   return out;
 }
 
-}  // namespace
-
-void SetupTrainCommand(CLI::App& app) {
-  auto o = std::make_shared<TrainOptions>();
+// The data, the windows and the split (the help lists the flags in the order they are added).
+void AddDataFlags(CLI::App* cmd, TrainOptions* o) {
   train::TrainSettings& ts = o->s;
-  CLI::App* cmd = app.add_subcommand("train", "Cut windows, split, fit every baseline and train the CNN "
-                                               "strategies; writes checkpoints, report.json and plots to DIR");
   cmd->add_option("--tracks", ts.tracks, "tracks CSV (DESIGN.md)")->required();
   cmd->add_option("--out", ts.out, "run directory")->required();
   cmd->add_option("--strategy", o->strategy, "joint, independent, iterative, all, or a comma list")->capture_default_str();
-  CLI::Option* alpha = cmd->add_option("--alpha", ts.alpha, "observed steps")->capture_default_str();
-  CLI::Option* beta = cmd->add_option("--beta", ts.beta, "observed + predicted steps")->capture_default_str();
-  CLI::Option* stride = cmd->add_option("--stride", o->stride, "training window spacing (default 5; test windows are always at stride beta)");
-  CLI::Option* split = cmd->add_option("--split", o->split, "sequence (no sequence in two parts) or random (the paper)")
-                           ->capture_default_str();
+  o->fixed_by_paper.push_back(cmd->add_option("--alpha", ts.alpha, "observed steps")->capture_default_str());
+  o->fixed_by_paper.push_back(cmd->add_option("--beta", ts.beta, "observed + predicted steps")->capture_default_str());
+  o->fixed_by_paper.push_back(
+      cmd->add_option("--stride", o->stride, "training window spacing (default 5; test windows are always at stride beta)"));
+  o->fixed_by_paper.push_back(AddChoiceOption(cmd, "--split", &ts.split.mode, train::kSplitModeNames, "split",
+                                              "sequence (no sequence in two parts) or random (the paper)"));
   cmd->add_option("--test-fraction", ts.split.test_fraction, "fraction of windows for the test set")->capture_default_str();
   cmd->add_option("--val-fraction", ts.split.val_fraction, "fraction of the rest for validation")->capture_default_str();
   cmd->add_option("--seed", ts.split.seed, "split, initialisation and shuffling seed")->capture_default_str();
-  CLI::Option* norm = cmd->add_option("--normalize", o->normalize, "relative (to the last position, standardised) or none (raw pixels)")
-                          ->capture_default_str();
+}
+
+// The network and its training.
+void AddNetworkFlags(CLI::App* cmd, TrainOptions* o) {
+  train::TrainSettings& ts = o->s;
+  std::vector<CLI::Option*>& fixed = o->fixed_by_paper;
+  fixed.push_back(AddChoiceOption(cmd, "--normalize", &ts.cnn.relative, train::kNormalizeNames, "normalisation",
+                                  "relative (to the last position, standardised) or none (raw pixels)"));
   cmd->add_option("--epochs", ts.cnn.epochs, "maximum epochs per network")->capture_default_str();
-  CLI::Option* batch = cmd->add_option("--batch", ts.cnn.batch, "batch size")->capture_default_str();
-  CLI::Option* lr = cmd->add_option("--lr", ts.cnn.lr, "Adam learning rate")->capture_default_str();
+  fixed.push_back(cmd->add_option("--batch", ts.cnn.batch, "batch size")->capture_default_str());
+  fixed.push_back(cmd->add_option("--lr", ts.cnn.lr, "Adam learning rate")->capture_default_str());
   cmd->add_option("--patience", ts.cnn.patience, "early stopping: epochs without validation improvement")->capture_default_str();
-  CLI::Option* kernel = cmd->add_option("--kernel", ts.cnn.cnn.kernel, "Conv1D kernel size")->capture_default_str();
-  CLI::Option* filters = cmd->add_option("--filters", o->filters, "Conv1D filters per layer")->delimiter(',')->capture_default_str();
-  CLI::Option* dense = cmd->add_option("--dense", o->dense, "hidden dense sizes")->delimiter(',')->capture_default_str();
-  CLI::Option* act = cmd->add_option("--activation", o->activation, "linear (the paper) or relu")->capture_default_str();
-  CLI::Option* blocks = cmd->add_option("--blocks", ts.cnn.blocks, "independent strategy: number of horizon blocks")->capture_default_str();
+  fixed.push_back(cmd->add_option("--kernel", ts.cnn.cnn.kernel, "Conv1D kernel size")->capture_default_str());
+  fixed.push_back(
+      cmd->add_option("--filters", o->filters, "Conv1D filters per layer")->delimiter(',')->capture_default_str());
+  fixed.push_back(cmd->add_option("--dense", o->dense, "hidden dense sizes")->delimiter(',')->capture_default_str());
+  fixed.push_back(cmd->add_option("--activation", o->activation, "linear (the paper) or relu")->capture_default_str());
+  fixed.push_back(
+      cmd->add_option("--blocks", ts.cnn.blocks, "independent strategy: number of horizon blocks")->capture_default_str());
   cmd->add_option("--iter-offsets", ts.cnn.iterative_offsets,
                   "iterative strategy: one-step samples per window and epoch (0: all)")->capture_default_str();
   cmd->add_option("--threads", ts.cnn.threads, "training threads (0: all cores)")->capture_default_str();
   cmd->add_option("--folds", ts.folds, "K-fold cross-validation by sequence (0: one split)")->capture_default_str();
   cmd->add_option("--bootstrap", ts.bootstrap, "bootstrap resamples for the 95 % intervals")->capture_default_str();
+}
+
+// The paper's row, the better forecaster's options, the configuration and the run directory.
+void AddRunFlags(CLI::App* cmd, TrainOptions* o) {
+  train::TrainSettings& ts = o->s;
+  std::vector<CLI::Option*>& fixed = o->fixed_by_paper;
   cmd->add_flag("--no-paper-row", o->no_paper_row, "do not train the paper's configuration beside the chosen one");
   cmd->add_option("--paper-epochs", ts.paper_epochs, "epoch cap of the paper's row beside the chosen configuration")
       ->capture_default_str();
-  CLI::Option* ensemble = cmd->add_option("--ensemble", ts.ensemble,
-                                          "seeds per CNN strategy; cnn_<s> averages their forecasts, export writes "
-                                          "the best-validation member (cnn_<s>_best_member)")
-                              ->capture_default_str();
-  CLI::Option* residual = cmd->add_option("--residual", o->residual, "cv (forecast the residual on constant velocity) or none")
-                              ->capture_default_str();
-  CLI::Option* span = cmd->add_option("--velocity-span", ts.cnn.residual.velocity_span,
-                                      "steps over which the residual base's velocity is taken")->capture_default_str();
-  CLI::Option* loss = cmd->add_option("--loss", o->loss, "isotropic (one scale for x and y, as the pixel metric) or per-axis")
-                          ->capture_default_str();
-  CLI::Option* wd = cmd->add_option("--weight-decay", ts.cnn.weight_decay, "AdamW decoupled weight decay")->capture_default_str();
-  CLI::Option* flip = cmd->add_flag("--flip,!--no-flip", ts.cnn.flip, "add left-right mirrored training windows (default on)");
-  CLI::Option* inputs = cmd->add_option("--inputs", o->inputs,
-                                        "xy (positions), xywh (positions and box width, height) or auto (xywh when "
-                                        "the tracks carry box sizes; iterative always xy)")
-                            ->capture_default_str();
+  fixed.push_back(cmd->add_option("--ensemble", ts.ensemble,
+                                  "seeds per CNN strategy; cnn_<s> averages their forecasts, export writes "
+                                  "the best-validation member (cnn_<s>_best_member)")
+                      ->capture_default_str());
+  fixed.push_back(AddChoiceOption(cmd, "--residual", &ts.cnn.residual.constant_velocity, train::kResidualNames,
+                                  "residual base", "cv (forecast the residual on constant velocity) or none"));
+  fixed.push_back(cmd->add_option("--velocity-span", ts.cnn.residual.velocity_span,
+                                  "steps over which the residual base's velocity is taken")->capture_default_str());
+  fixed.push_back(AddChoiceOption(cmd, "--loss", &ts.cnn.isotropic_loss, train::kLossNames, "loss",
+                                  "isotropic (one scale for x and y, as the pixel metric) or per-axis"));
+  fixed.push_back(
+      cmd->add_option("--weight-decay", ts.cnn.weight_decay, "AdamW decoupled weight decay")->capture_default_str());
+  fixed.push_back(cmd->add_flag("--flip,!--no-flip", ts.cnn.flip, "add left-right mirrored training windows (default on)"));
+  fixed.push_back(AddChoiceOption(cmd, "--inputs", &ts.inputs, train::kInputsModeNames, "inputs",
+                                  "xy (positions), xywh (positions and box width, height) or auto (xywh when "
+                                  "the tracks carry box sizes; iterative always xy)"));
   cmd->add_option("--config", o->config, "default, or paper (raw pixels, random split, batch 3, lr 1e-4)")->capture_default_str();
   cmd->add_flag("--resume", ts.resume, "continue the run in DIR from its checkpoints");
   cmd->add_flag("--overwrite", ts.overwrite, "replace a run already in DIR");
   cmd->add_flag("--no-plots", o->no_plots, "skip the PNG plots");
   cmd->add_flag("--no-progress", o->no_progress, "no progress bar on stderr");
+}
 
-  cmd->callback([o, alpha, beta, stride, split, norm, batch, lr, kernel, filters, dense, act, blocks, residual, span,
-                 loss, wd, flip, ensemble, inputs] {
-    train::TrainSettings& s = o->s;
-    if (o->config == "paper") {
-      for (CLI::Option* fixed : {alpha, beta, stride, split, norm, batch, lr, kernel, filters, dense, act, blocks,
-                                 residual, span, loss, wd, flip, ensemble, inputs}) {
-        if (fixed->count() > 0) {
-          throw CLI::ValidationError(fixed->get_name(), "is fixed by --config paper; drop one of them");
-        }
-      }
-    } else if (o->config != "default") {
-      throw CLI::ValidationError("--config", "unknown config '" + o->config + "' (default, paper)");
+// The settings from the parsed flags; throws CLI::ValidationError naming the flag.
+train::TrainSettings Settings(const TrainOptions& o) {
+  train::TrainSettings s = o.s;
+  if (o.config == "paper") {
+    for (CLI::Option* fixed : o.fixed_by_paper) {
+      if (fixed->count() > 0) throw CLI::ValidationError(fixed->get_name(), "is fixed by --config paper; drop one of them");
     }
-    s.config = o->config;
-    s.strategies = ParseStrategies(o->strategy);
-    if (o->split == "sequence") {
-      s.split.mode = train::SplitMode::kSequence;
-    } else if (o->split == "random") {
-      s.split.mode = train::SplitMode::kRandom;
-    } else {
-      throw CLI::ValidationError("--split", "unknown split '" + o->split + "' (sequence, random)");
-    }
-    if (o->normalize == "relative") {
-      s.cnn.relative = true;
-    } else if (o->normalize == "none") {
-      s.cnn.relative = false;
-    } else {
-      throw CLI::ValidationError("--normalize", "unknown normalisation '" + o->normalize + "' (relative, none)");
-    }
-    try {
-      s.cnn.cnn.activation = formats::ParseActivation(o->activation);
-    } catch (const std::runtime_error& e) {
-      throw CLI::ValidationError("--activation", e.what());
-    }
-    if (o->residual == "cv") {
-      s.cnn.residual.constant_velocity = true;
-    } else if (o->residual == "none") {
-      s.cnn.residual.constant_velocity = false;
-    } else {
-      throw CLI::ValidationError("--residual", "unknown residual base '" + o->residual + "' (cv, none)");
-    }
-    if (o->loss == "isotropic") {
-      s.cnn.isotropic_loss = true;
-    } else if (o->loss == "per-axis") {
-      s.cnn.isotropic_loss = false;
-    } else {
-      throw CLI::ValidationError("--loss", "unknown loss '" + o->loss + "' (isotropic, per-axis)");
-    }
-    if (o->inputs == "xy") {
-      s.inputs = train::InputsMode::kXy;
-    } else if (o->inputs == "xywh") {
-      s.inputs = train::InputsMode::kXywh;
-    } else if (o->inputs == "auto") {
-      s.inputs = train::InputsMode::kAuto;
-    } else {
-      throw CLI::ValidationError("--inputs", "unknown inputs '" + o->inputs + "' (xy, xywh, auto)");
-    }
-    if (o->stride != 0) s.stride = o->stride;
-    s.cnn.cnn.filters = o->filters;
-    s.cnn.cnn.dense = o->dense;
-    s.cnn.seed = s.split.seed;
-    s.paper_row = !o->no_paper_row;
-    if (o->config == "paper") s = train::PaperSettings(s);
-    s.plots = !o->no_plots;
-    s.progress = !o->no_progress;
-    try {
-      train::ValidateSettings(s);
-    } catch (const std::runtime_error& e) {
-      throw CLI::ValidationError(e.what());
-    }
-    train::RunTrain(s, std::cout);
-  });
+  } else if (o.config != "default") {
+    throw CLI::ValidationError("--config", "unknown config '" + o.config + "' (default, paper)");
+  }
+  s.config = o.config;
+  s.strategies = ParseStrategies(o.strategy);
+  try {
+    s.cnn.cnn.activation = formats::ParseActivation(o.activation);
+  } catch (const std::runtime_error& e) {
+    throw CLI::ValidationError("--activation", e.what());
+  }
+  if (o.stride != 0) s.stride = o.stride;
+  s.cnn.cnn.filters = o.filters;
+  s.cnn.cnn.dense = o.dense;
+  s.cnn.seed = s.split.seed;
+  s.paper_row = !o.no_paper_row;
+  if (o.config == "paper") s = train::PaperSettings(s);
+  s.plots = !o.no_plots;
+  s.progress = !o.no_progress;
+  try {
+    train::ValidateSettings(s);
+  } catch (const std::runtime_error& e) {
+    throw CLI::ValidationError(e.what());
+  }
+  return s;
+}
+
+}  // namespace
+
+void SetupTrainCommand(CLI::App& app) {
+  auto o = std::make_shared<TrainOptions>();
+  CLI::App* cmd = app.add_subcommand("train", "Cut windows, split, fit every baseline and train the CNN "
+                                               "strategies; writes checkpoints, report.json and plots to DIR");
+  AddDataFlags(cmd, o.get());
+  AddNetworkFlags(cmd, o.get());
+  AddRunFlags(cmd, o.get());
+  cmd->callback([o] { train::RunTrain(Settings(*o), std::cout); });
 }
 
 }  // namespace trajcast::cli

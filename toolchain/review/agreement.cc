@@ -68,7 +68,7 @@ std::string SummaryJson(const ApplyResult& applied, UndecidedRule rule, const st
   j["kept"] = applied.kept;
   j["dropped"] = applied.dropped;
   j["undecided"] = applied.undecided.size();
-  j["undecided_rule"] = rule == UndecidedRule::kKeep ? "keep" : "drop";
+  j["undecided_rule"] = UndecidedRuleName(rule);
   j["labelled"] = agreement ? agreement->confusion.total() : 0;
   if (agreement) {
     const Confusion& c = agreement->confusion;

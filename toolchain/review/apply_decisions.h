@@ -22,6 +22,15 @@ using formats::DecisionsFile;
 std::string TrackName(const std::string& sequence, int64_t id);
 
 enum class UndecidedRule { kKeep, kDrop };
+// --undecided and the summary's "undecided_rule".
+inline constexpr std::pair<const char*, UndecidedRule> kUndecidedRuleNames[] = {{"keep", UndecidedRule::kKeep},
+                                                                               {"drop", UndecidedRule::kDrop}};
+inline const char* UndecidedRuleName(UndecidedRule rule) {
+  for (const auto& [name, value] : kUndecidedRuleNames) {
+    if (value == rule) return name;
+  }
+  return "?";
+}
 
 struct ApplyResult {
   formats::TracksFile clean;  // the input minus the dropped tracks (same columns)
