@@ -74,83 +74,141 @@ std::set<int64_t> ReadOppositeTrackIds(const std::string& path) {
   return ids;
 }
 
+namespace {
+
+// The truth boxes by id and source frame, and the output -> source frame map of the result.
+class Truth {
+ public:
+  Truth(const BootstrapResult& result, const formats::TracksFile& truth) : result_(result) {
+    for (const formats::Track& t : truth.tracks) {
+      for (const formats::Observation& o : t.observations) by_id_[t.track_id][o.frame] = o;
+    }
+  }
+  int64_t Source(int64_t out_frame) const {
+    return out_frame >= 0 && out_frame < static_cast<int64_t>(result_.source_index.size())
+               ? result_.source_index[static_cast<size_t>(out_frame)]
+               : out_frame;
+  }
+  const std::map<int64_t, std::map<int64_t, formats::Observation>>& by_id() const { return by_id_; }
+
+ private:
+  const BootstrapResult& result_;
+  std::map<int64_t, std::map<int64_t, formats::Observation>> by_id_;  // truth id -> frame -> observation
+};
+
+// Sum and count of the centre errors of a matched track's observations.
+struct Errors {
+  double sum = 0;
+  int n = 0;
+};
+
+// One track: the truth vehicle it matches (largest IoU at its detection frame), its centre errors,
+// and whether it truly failed (scoring.h).
+TrackScore ScoreTrack(const BootTrack& t, const Truth& truth, const std::set<int64_t>& opposite, const ScoreParams& p,
+                      Errors* errors) {
+  TrackScore ts;
+  ts.track_id = t.track_id;
+  ts.flagged = t.flagged;
+  ts.lost = t.lost;
+  for (int c = 0; c < kNumChecks; ++c) {
+    const CheckResult& cr = t.checks[static_cast<size_t>(c)];
+    ts.check[static_cast<size_t>(c)] = cr.judged ? (cr.failed ? 1 : 0) : -1;
+  }
+  const int64_t f0 = truth.Source(t.start_frame);
+  for (const auto& [id, frames] : truth.by_id()) {
+    auto it = frames.find(f0);
+    if (it == frames.end()) continue;
+    const float iou = Iou(BoxOf(it->second), t.boxes.front());
+    if (iou > ts.match_iou) ts.match_iou = iou, ts.truth_id = id;
+  }
+  if (ts.match_iou < p.match_iou) ts.truth_id = -1;
+  if (ts.truth_id < 0) {
+    ts.truly_failed = true;
+    ts.why = "unmatched";
+    return ts;
+  }
+  const auto& frames = truth.by_id().at(ts.truth_id);
+  for (size_t i = 0; i < t.boxes.size(); ++i) {
+    auto it = frames.find(truth.Source(t.start_frame + static_cast<int64_t>(i)));
+    if (it == frames.end()) continue;
+    const cv::Rect2f& b = t.boxes[i];
+    const double e = std::hypot(b.x + b.width / 2 - it->second.cx, b.y + b.height / 2 - it->second.cy);
+    errors->sum += e, ++errors->n;
+    if (i + 1 == t.boxes.size()) ts.end_error_px = e;
+  }
+  ts.mean_error_px = errors->n > 0 ? errors->sum / errors->n : 0;
+  const int64_t end_frame = truth.Source(t.start_frame + static_cast<int64_t>(t.boxes.size()) - 1);
+  auto end = frames.find(end_frame);
+  if (opposite.count(ts.truth_id) != 0) {
+    ts.truly_failed = true, ts.why = "opposite carriageway";
+  } else if (t.lost) {
+    ts.truly_failed = true, ts.why = "tracker lost";
+  } else if (end == frames.end()) {
+    ts.truly_failed = true, ts.why = "vehicle gone at the end";
+  } else if (ts.end_error_px > p.fail_frac * end->second.w) {
+    ts.truly_failed = true, ts.why = "end error above fail_frac x width";
+  }
+  return ts;
+}
+
+// The track's flags against its truth: the CSV's flag, each check, and the selected checks combined.
+void CountFlags(const TrackScore& ts, const FailureChecksParams& selected, Scores* s) {
+  s->flag.Add(ts.flagged, ts.truly_failed);
+  if (ts.lost) {
+    ++s->lost;  // MIL's own loss: no check judged it
+    return;
+  }
+  bool any = false;
+  for (size_t c = 0; c < kNumChecks; ++c) {
+    if (ts.check[c] < 0) continue;
+    s->ran[c] = true;
+    s->checks[c].Add(ts.check[c] == 1, ts.truly_failed);
+    any = any || (CheckSelected(selected, static_cast<int>(c)) && ts.check[c] == 1);
+  }
+  s->combined.Add(any, ts.truly_failed);
+}
+
+// Every non-empty subset of the checks that ran, on the tracks not lost.
+void AddCombinations(Scores* s) {
+  for (unsigned mask = 1; mask < (1u << kNumChecks); ++mask) {
+    bool ok = true;
+    std::string name;
+    for (int c = 0; c < kNumChecks; ++c) {
+      if (!(mask & (1u << c))) continue;
+      ok = ok && s->ran[static_cast<size_t>(c)];
+      name += (name.empty() ? "" : "+") + std::string(CheckName(c));
+    }
+    if (!ok) continue;
+    CheckScore cs;
+    for (const TrackScore& ts : s->tracks) {
+      if (ts.lost) continue;
+      bool any = false;
+      for (int c = 0; c < kNumChecks; ++c) any = any || ((mask & (1u << c)) && ts.check[static_cast<size_t>(c)] == 1);
+      cs.Add(any, ts.truly_failed);
+    }
+    cs.Finish();
+    s->combinations.emplace_back(name, cs);
+  }
+}
+
+}  // namespace
+
 Scores ScoreAgainstTruth(const BootstrapResult& result, const formats::TracksFile& truth,
                          const std::set<int64_t>& opposite, const ScoreParams& p) {
-  // truth id -> frame -> observation
-  std::map<int64_t, std::map<int64_t, formats::Observation>> by_id;
-  for (const formats::Track& t : truth.tracks) {
-    for (const formats::Observation& o : t.observations) by_id[t.track_id][o.frame] = o;
-  }
-  auto src = [&](int64_t out_frame) {
-    return out_frame >= 0 && out_frame < static_cast<int64_t>(result.source_index.size())
-               ? result.source_index[static_cast<size_t>(out_frame)]
-               : out_frame;
-  };
+  const Truth index(result, truth);
   Scores s;
   double err_sum = 0;
   std::vector<double> track_means;
   for (const BootTrack& t : result.tracks) {
-    TrackScore ts;
-    ts.track_id = t.track_id;
-    ts.flagged = t.flagged;
-    ts.lost = t.lost;
-    for (int c = 0; c < kNumChecks; ++c) {
-      const CheckResult& cr = t.checks[static_cast<size_t>(c)];
-      ts.check[static_cast<size_t>(c)] = cr.judged ? (cr.failed ? 1 : 0) : -1;
-    }
-    const int64_t f0 = src(t.start_frame);
-    for (const auto& [id, frames] : by_id) {
-      auto it = frames.find(f0);
-      if (it == frames.end()) continue;
-      const float iou = Iou(BoxOf(it->second), t.boxes.front());
-      if (iou > ts.match_iou) ts.match_iou = iou, ts.truth_id = id;
-    }
-    if (ts.match_iou < p.match_iou) ts.truth_id = -1;
-    if (ts.truth_id < 0) {
-      ts.truly_failed = true;
-      ts.why = "unmatched";
-    } else {
+    Errors errors;
+    const TrackScore ts = ScoreTrack(t, index, opposite, p, &errors);
+    if (ts.truth_id >= 0) {
       ++s.matched;
-      const auto& frames = by_id[ts.truth_id];
-      double sum = 0;
-      int n = 0;
-      for (size_t i = 0; i < t.boxes.size(); ++i) {
-        auto it = frames.find(src(t.start_frame + static_cast<int64_t>(i)));
-        if (it == frames.end()) continue;
-        const cv::Rect2f& b = t.boxes[i];
-        const double e = std::hypot(b.x + b.width / 2 - it->second.cx, b.y + b.height / 2 - it->second.cy);
-        sum += e, ++n;
-        if (i + 1 == t.boxes.size()) ts.end_error_px = e;
-      }
-      ts.mean_error_px = n > 0 ? sum / n : 0;
-      err_sum += sum;
-      s.observations += n;
-      if (n > 0) track_means.push_back(ts.mean_error_px);
-      const int64_t end_frame = src(t.start_frame + static_cast<int64_t>(t.boxes.size()) - 1);
-      auto end = frames.find(end_frame);
-      if (opposite.count(ts.truth_id) != 0) {
-        ts.truly_failed = true, ts.why = "opposite carriageway";
-      } else if (t.lost) {
-        ts.truly_failed = true, ts.why = "tracker lost";
-      } else if (end == frames.end()) {
-        ts.truly_failed = true, ts.why = "vehicle gone at the end";
-      } else if (ts.end_error_px > p.fail_frac * end->second.w) {
-        ts.truly_failed = true, ts.why = "end error above fail_frac x width";
-      }
+      err_sum += errors.sum;
+      s.observations += errors.n;
+      if (errors.n > 0) track_means.push_back(ts.mean_error_px);
     }
-    s.flag.Add(ts.flagged, ts.truly_failed);
-    if (t.lost) {
-      ++s.lost;  // MIL's own loss: no check judged it
-    } else {
-      bool any = false;
-      for (size_t c = 0; c < kNumChecks; ++c) {
-        if (ts.check[c] < 0) continue;
-        s.ran[c] = true;
-        s.checks[c].Add(ts.check[c] == 1, ts.truly_failed);
-        any = any || (CheckSelected(result.checks, static_cast<int>(c)) && ts.check[c] == 1);
-      }
-      s.combined.Add(any, ts.truly_failed);
-    }
+    CountFlags(ts, result.checks, &s);
     s.tracks.push_back(ts);
   }
   s.mean_centre_error_px = s.observations > 0 ? err_sum / static_cast<double>(s.observations) : 0;
@@ -167,26 +225,7 @@ Scores ScoreAgainstTruth(const BootstrapResult& result, const formats::TracksFil
   s.tp = kl.tp, s.fp = kl.fp, s.fn = kl.fn, s.tn = kl.tn;
   s.precision = kl.precision, s.recall = kl.recall, s.f1 = kl.f1;
   s.precision_defined = kl.precision_defined, s.recall_defined = kl.recall_defined;
-  // Every non-empty subset of the checks that ran, on the tracks not lost.
-  for (unsigned mask = 1; mask < (1u << kNumChecks); ++mask) {
-    bool ok = true;
-    std::string name;
-    for (int c = 0; c < kNumChecks; ++c) {
-      if (!(mask & (1u << c))) continue;
-      ok = ok && s.ran[static_cast<size_t>(c)];
-      name += (name.empty() ? "" : "+") + std::string(CheckName(c));
-    }
-    if (!ok) continue;
-    CheckScore cs;
-    for (const TrackScore& ts : s.tracks) {
-      if (ts.lost) continue;
-      bool any = false;
-      for (int c = 0; c < kNumChecks; ++c) any = any || ((mask & (1u << c)) && ts.check[static_cast<size_t>(c)] == 1);
-      cs.Add(any, ts.truly_failed);
-    }
-    cs.Finish();
-    s.combinations.emplace_back(name, cs);
-  }
+  AddCombinations(&s);
   return s;
 }
 

@@ -78,14 +78,8 @@ void Run(BootstrapCliOptions& o) {
   }
 }
 
-}  // namespace
-
-void SetupBootstrapCommand(CLI::App& app) {
-  auto opt = std::make_shared<BootstrapCliOptions>();
-  CLI::App* sub = app.add_subcommand(
-      "bootstrap",
-      "Trajectories from dashcam video: detect at each window's first frame (t = k(beta+1)), MIL-track to its "
-      "end, flag tracking failures by the KL histogram test");
+// The video, the detector, the outputs and the windows (the help lists the flags in this order).
+void AddInputFlags(CLI::App* sub, BootstrapCliOptions* opt) {
   auto& r = opt->command.run;
   sub->add_option("--video", r.video, "Video file, or a directory of frames (.png/.jpg, name order)")->required();
   sub->add_option("--detector", opt->command.detector,
@@ -109,6 +103,11 @@ void SetupBootstrapCommand(CLI::App& app) {
                   "Resample the source to this rate (nearest frame time); output frame indices are in this rate")
       ->check(CLI::PositiveNumber);
   sub->add_option("--dir-fps", r.dir_fps, "Frame rate of a directory of frames")->capture_default_str();
+}
+
+// MIL tracking and its threads.
+void AddTrackingFlags(CLI::App* sub, BootstrapCliOptions* opt) {
+  auto& r = opt->command.run;
   sub->add_option("--track-scale", r.mil.track_scale,
                   "MIL runs on the frame scaled by this; 0: automatic, at most --track-width pixels wide")
       ->capture_default_str();
@@ -125,6 +124,11 @@ void SetupBootstrapCommand(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--threads", r.threads, "OpenCV threads (MIL feature extraction, detector); trackers run serially, see bootstrap.h")->capture_default_str();
   sub->add_flag("--no-prefetch", opt->no_prefetch, "Decode in the pipeline's thread (no read-ahead)");
+}
+
+// The failure checks.
+void AddFailureFlags(CLI::App* sub, BootstrapCliOptions* opt) {
+  auto& r = opt->command.run;
   sub->add_option("--kl-frames", r.failure.frames, "Failure test: first/last F frames")->capture_default_str();
   sub->add_option("--hist-space", r.failure.space, "Failure test histogram: hsv (H x S) or bgr (B x G x R)")
       ->capture_default_str();
@@ -151,6 +155,11 @@ void SetupBootstrapCommand(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--edge-px", r.checks.edge_px, "static: a stopped box this close to the left/right edge fails")
       ->capture_default_str();
+}
+
+// Review sheets and scoring against a synthetic scene's truth.
+void AddReviewFlags(CLI::App* sub, BootstrapCliOptions* opt) {
+  auto& r = opt->command.run;
   sub->add_option("--review", r.review_dir, "Write contact sheets and window strips (JPEG) and review.html to this directory");
   sub->add_option("--truth", opt->command.truth, "Score against a synthetic scene's truth.csv");
   sub->add_option("--scene", opt->command.scene, "scene.json of the synthetic scene (default: beside --truth)");
@@ -162,6 +171,20 @@ void SetupBootstrapCommand(CLI::App& app) {
       ->capture_default_str();
   sub->add_option("--sequence", r.sequence, "The tracks CSV sequence name (default: the video's file stem)");
   sub->add_flag("--quiet", opt->quiet, "No progress bar (warnings are still printed)");
+}
+
+}  // namespace
+
+void SetupBootstrapCommand(CLI::App& app) {
+  auto opt = std::make_shared<BootstrapCliOptions>();
+  CLI::App* sub = app.add_subcommand(
+      "bootstrap",
+      "Trajectories from dashcam video: detect at each window's first frame (t = k(beta+1)), MIL-track to its "
+      "end, flag tracking failures by the KL histogram test");
+  AddInputFlags(sub, opt.get());
+  AddTrackingFlags(sub, opt.get());
+  AddFailureFlags(sub, opt.get());
+  AddReviewFlags(sub, opt.get());
   sub->callback([opt] { Run(*opt); });
 }
 
