@@ -157,9 +157,11 @@ ExportResult ExportCheckpoint(const std::string& checkpoint, const std::string& 
   return r;
 }
 
-bool InspectModel(const std::vector<uint8_t>& bytes, std::ostream& out) {
-  const formats::ModelSpec spec = formats::ParseModelFile(bytes);
-  out << "schema " << spec.schema_major << "." << spec.schema_minor << ", " << bytes.size() << " bytes\n";
+namespace {
+
+// Schema version, strategy, inputs, normalisation, form and residual base.
+void InspectHeader(const formats::ModelSpec& spec, size_t bytes, std::ostream& out) {
+  out << "schema " << spec.schema_major << "." << spec.schema_minor << ", " << bytes << " bytes\n";
   out << "strategy " << formats::StrategyName(spec.strategy) << ", alpha " << spec.alpha << ", beta " << spec.beta
       << " (horizon " << (spec.beta - spec.alpha) << ")\n";
   const auto& n = spec.normalization;
@@ -194,52 +196,40 @@ bool InspectModel(const std::vector<uint8_t>& bytes, std::ostream& out) {
   if (n.residual_base == formats::ResidualBase::kConstantVelocity) {
     out << "residual base: constant velocity over the last " << n.velocity_span << " step(s)\n";
   }
-  size_t total = 0;
-  for (size_t i = 0; i < spec.networks.size(); ++i) {
-    const auto& net = spec.networks[i];
-    size_t params = 0;
-    for (const auto& l : net.layers) {
-      params += l.weights.size() + l.weights_f16.size() + l.weights_i8.size() + l.weight_scales.size() + l.bias.size();
-    }
-    total += params;
-    out << "network " << i << ": steps [" << net.first_step << ", " << net.first_step + net.output_steps << "), "
-        << net.layers.size() << " layers, " << params << " parameters\n";
-    for (const auto& l : net.layers) {
-      out << "  ";
-      switch (l.kind) {
-        case formats::LayerKind::kConv1D:
-          out << "Conv1D " << l.in << " -> " << l.out << ", kernel " << l.kernel_size
-              << (l.weight_layout == formats::WeightLayout::kBlocked16 ? ", blocked by 16 channels" : "");
-          break;
-        case formats::LayerKind::kDense:
-          out << "Dense " << l.in << " -> " << l.out
-              << (l.weight_type == formats::WeightType::kFloat16 ? ", fp16 weights" : "");  // schema 1.5
-          break;
-        case formats::LayerKind::kGlobalMaxPool1D:
-          out << "GlobalMaxPool1D";
-          break;
-        case formats::LayerKind::kFoldedConvPool:
-          out << "FoldedConvPool " << l.in << " -> " << l.out << ", " << l.steps << " positions, window " << l.window
-              << " (" << l.window_left << " left), " << (l.out ? l.bias.size() / l.out : 0) << " distinct kernels, "
-              << (l.weight_type == formats::WeightType::kFloat16 ? "fp16 weights, "
-                  : l.weight_type == formats::WeightType::kInt8  ? "int8 weights (one scale per kernel and channel), "
-                                                                 : "fp32 weights, ")
-              << (l.weight_layout == formats::WeightLayout::kBlocked16 ? "blocked by 16 channels" : "plain layout");
-          break;
-      }
-      if (l.kind != formats::LayerKind::kGlobalMaxPool1D && l.kind != formats::LayerKind::kFoldedConvPool) {
-        out << ", " << formats::ActivationName(l.activation);
-      }
-      out << "\n";
-    }
-  }
-  out << "parameters: " << total << "; scratch arena (stored): " << spec.scratch_arena_bytes << " bytes\n";
-  const auto& p = spec.provenance;
-  out << "provenance: tool " << p.tool_version << ", created " << p.created_utc << ", method " << p.method
-      << "\n  training data sha256 " << p.training_data_sha256 << "\n";
-  for (const auto& [k, v] : p.metrics) out << "  " << k << " = " << v << "\n";
-  if (!p.settings_json.empty()) out << "  settings " << p.settings_json << "\n";
+}
 
+// One line per layer.
+void InspectLayer(const formats::LayerSpec& l, std::ostream& out) {
+  out << "  ";
+  switch (l.kind) {
+    case formats::LayerKind::kConv1D:
+      out << "Conv1D " << l.in << " -> " << l.out << ", kernel " << l.kernel_size
+          << (l.weight_layout == formats::WeightLayout::kBlocked16 ? ", blocked by 16 channels" : "");
+      break;
+    case formats::LayerKind::kDense:
+      out << "Dense " << l.in << " -> " << l.out
+          << (l.weight_type == formats::WeightType::kFloat16 ? ", fp16 weights" : "");
+      break;
+    case formats::LayerKind::kGlobalMaxPool1D:
+      out << "GlobalMaxPool1D";
+      break;
+    case formats::LayerKind::kFoldedConvPool:
+      out << "FoldedConvPool " << l.in << " -> " << l.out << ", " << l.steps << " positions, window " << l.window
+          << " (" << l.window_left << " left), " << (l.out ? l.bias.size() / l.out : 0) << " distinct kernels, "
+          << (l.weight_type == formats::WeightType::kFloat16 ? "fp16 weights, "
+              : l.weight_type == formats::WeightType::kInt8  ? "int8 weights (one scale per kernel and channel), "
+                                                             : "fp32 weights, ")
+          << (l.weight_layout == formats::WeightLayout::kBlocked16 ? "blocked by 16 channels" : "plain layout");
+      break;
+  }
+  if (l.kind != formats::LayerKind::kGlobalMaxPool1D && l.kind != formats::LayerKind::kFoldedConvPool) {
+    out << ", " << formats::ActivationName(l.activation);
+  }
+  out << "\n";
+}
+
+// The runtime's verdict on the file: Init with one vehicle.
+bool VerifyWithRuntime(const std::vector<uint8_t>& bytes, std::ostream& out) {
   AlignedBuffer m(bytes.size());
   std::memcpy(m.data(), bytes.data(), bytes.size());
   size_t arena = 0;
@@ -261,6 +251,32 @@ bool InspectModel(const std::vector<uint8_t>& bytes, std::ostream& out) {
       << " network, " << Forecaster::WeightTypeName(fc.info().weights) << " weights, up to "
       << fc.info().batch_capacity << " vehicle(s) per network call\n";
   return true;
+}
+
+}  // namespace
+
+bool InspectModel(const std::vector<uint8_t>& bytes, std::ostream& out) {
+  const formats::ModelSpec spec = formats::ParseModelFile(bytes);
+  InspectHeader(spec, bytes.size(), out);
+  size_t total = 0;
+  for (size_t i = 0; i < spec.networks.size(); ++i) {
+    const auto& net = spec.networks[i];
+    size_t params = 0;
+    for (const auto& l : net.layers) {
+      params += l.weights.size() + l.weights_f16.size() + l.weights_i8.size() + l.weight_scales.size() + l.bias.size();
+    }
+    total += params;
+    out << "network " << i << ": steps [" << net.first_step << ", " << net.first_step + net.output_steps << "), "
+        << net.layers.size() << " layers, " << params << " parameters\n";
+    for (const auto& l : net.layers) InspectLayer(l, out);
+  }
+  out << "parameters: " << total << "; scratch arena (stored): " << spec.scratch_arena_bytes << " bytes\n";
+  const auto& p = spec.provenance;
+  out << "provenance: tool " << p.tool_version << ", created " << p.created_utc << ", method " << p.method
+      << "\n  training data sha256 " << p.training_data_sha256 << "\n";
+  for (const auto& [k, v] : p.metrics) out << "  " << k << " = " << v << "\n";
+  if (!p.settings_json.empty()) out << "  settings " << p.settings_json << "\n";
+  return VerifyWithRuntime(bytes, out);
 }
 
 }  // namespace trajcast::exporter

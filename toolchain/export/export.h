@@ -36,14 +36,14 @@ struct ExportResult {
 // `tolerance` px (else throws, and nothing is written).
 ExportResult ExportCheckpoint(const std::string& checkpoint, const std::string& out, double tolerance = 1e-3);
 
-// The network form written (schema 1.1): by default the exact fold (toolchain/export/fold.h)
+// The network form written: by default the exact fold (toolchain/export/fold.h)
 // when every network allows it (all-linear conv stacks); fold = false keeps the layers. weights
 // = kFloat16 stores the folded kernels in binary16 (needs a foldable model).
 struct ExportForm {
   bool fold = true;
   formats::WeightType weights = formats::WeightType::kFloat32;
-  // Weight order of the folded kernels and of the Conv1D layers kept (schema 1.2): Blocked16 when
-  // the width allows (what the SIMD kernels stream), or Plain (what a 1.1 runtime reads).
+  // Weight order of the folded kernels and of the Conv1D layers kept: Blocked16 when the width
+  // allows (what the SIMD kernels stream), or Plain (what a runtime of schema 1.1 reads).
   formats::WeightLayout layout = formats::WeightLayout::kBlocked16;
 };
 ExportResult ExportCheckpoint(const std::string& checkpoint, const std::string& out, double tolerance,

@@ -44,26 +44,38 @@ struct Folded {
   size_t first_dense = 0;
 };
 
-Folded FoldConvs(const NetworkSpec& net, uint32_t steps, const FoldOptions& o) {
-  size_t n_conv = 0;
+// The conv layers at the head of the network and their joint receptive field: an output at t
+// reads the inputs t - left .. t + right.
+struct ConvStack {
+  size_t layers = 0;
   int64_t left = 0, right = 0;
+};
+
+ConvStack ConvWindow(const NetworkSpec& net) {
+  ConvStack c;
   for (const LayerSpec& l : net.layers) {
     if (l.kind != LayerKind::kConv1D) break;
-    ++n_conv;
-    left += (int64_t{l.kernel_size} - 1) / 2;
-    right += int64_t{l.kernel_size} - 1 - (int64_t{l.kernel_size} - 1) / 2;
+    ++c.layers;
+    c.left += (int64_t{l.kernel_size} - 1) / 2;
+    c.right += int64_t{l.kernel_size} - 1 - (int64_t{l.kernel_size} - 1) / 2;
   }
-  const int64_t T = steps, R = left + right + 1;
+  return c;
+}
+
+// The affine maps of the last conv layer's outputs at every one of T positions, composed layer by
+// layer from the identity on the inputs (window R = left + right + 1).
+AffineSeq ComposeConvs(const NetworkSpec& net, const ConvStack& stack, int64_t T) {
+  const int64_t R = stack.left + stack.right + 1;
   const size_t J = net.layers.at(0).in;
   AffineSeq cur;
   cur.channels = uint32_t(J);
   cur.a.assign(size_t(T) * J * size_t(R) * J, 0.0);
   cur.b.assign(size_t(T) * J, 0.0);
   for (int64_t t = 0; t < T; ++t)
-    for (size_t j = 0; j < J; ++j) cur.a[((size_t(t) * J + j) * size_t(R) + size_t(left)) * J + j] = 1.0;
+    for (size_t j = 0; j < J; ++j) cur.a[((size_t(t) * J + j) * size_t(R) + size_t(stack.left)) * J + j] = 1.0;
   // Nonzero window of the current layer's maps, in final-window coordinates: [lo, hi].
-  int64_t lo = left, hi = left;
-  for (size_t li = 0; li < n_conv; ++li) {
+  int64_t lo = stack.left, hi = stack.left;
+  for (size_t li = 0; li < stack.layers; ++li) {
     const LayerSpec& l = net.layers[li];
     const int64_t K = l.kernel_size, pad = (K - 1) / 2;
     const size_t cin = l.in, cout = l.out;
@@ -95,19 +107,15 @@ Folded FoldConvs(const NetworkSpec& net, uint32_t steps, const FoldOptions& o) {
     hi += K - 1 - pad;
     cur = std::move(next);
   }
-  // One kernel per distinct map; interior positions are computed by identical arithmetic, so
-  // they compare equal bit for bit and share one kernel.
-  const size_t C = cur.channels, per_a = C * size_t(R) * J;
-  std::vector<int64_t> rep;  // representative position of each kernel
-  Folded f;
-  LayerSpec& fc = f.conv;
-  fc.kind = LayerKind::kFoldedConvPool;
-  fc.steps = steps;
-  fc.in = uint32_t(J);
-  fc.out = cur.channels;
-  fc.window = uint32_t(R);
-  fc.window_left = uint32_t(left);
-  fc.weight_type = o.weights;
+  return cur;
+}
+
+// One kernel per distinct map; interior positions are computed by identical arithmetic, so they
+// compare equal bit for bit and share one kernel. Sets fc->kernel_of_step; returns the
+// representative position of each kernel.
+std::vector<int64_t> ShareKernels(const AffineSeq& cur, int64_t T, size_t per_a, LayerSpec* fc) {
+  const size_t C = cur.channels;
+  std::vector<int64_t> rep;
   for (int64_t t = 0; t < T; ++t) {
     uint32_t k = 0;
     for (; k < rep.size(); ++k) {
@@ -118,8 +126,53 @@ Folded FoldConvs(const NetworkSpec& net, uint32_t steps, const FoldOptions& o) {
       }
     }
     if (k == rep.size()) rep.push_back(t);
-    fc.kernel_of_step.push_back(k);
+    fc->kernel_of_step.push_back(k);
   }
+  return rep;
+}
+
+// Symmetric per-channel quantisation: one scale per kernel and output channel, max |w| / 127 over
+// its window, rounded to float first so q is chosen against the scale the runtime multiplies by.
+// (Scales below the maximum, clipping the largest weight, measured no better on a KITTI-trained
+// model: a window holds only 30 weights.) All-zero channels get scale 0.
+void QuantiseInt8(const std::vector<double>& w, size_t K, size_t R, size_t J, size_t C, LayerSpec* fc) {
+  fc->weight_scales.assign(K * C, 0.0f);
+  for (size_t k = 0; k < K; ++k)
+    for (size_t c = 0; c < C; ++c) {
+      double m = 0.0;
+      for (size_t d = 0; d < R; ++d)
+        for (size_t j = 0; j < J; ++j)
+          m = std::max(m, std::abs(w[formats::FoldedWeightIndex(fc->weight_layout, K, R, J, C, k, d, j, c)]));
+      fc->weight_scales[k * C + c] = float(m / 127.0);
+    }
+  fc->weights_i8.resize(w.size());
+  for (size_t k = 0; k < K; ++k)
+    for (size_t d = 0; d < R; ++d)
+      for (size_t j = 0; j < J; ++j)
+        for (size_t c = 0; c < C; ++c) {
+          const size_t at = formats::FoldedWeightIndex(fc->weight_layout, K, R, J, C, k, d, j, c);
+          const double s = fc->weight_scales[k * C + c];
+          const double q = s > 0.0 ? std::nearbyint(w[at] / s) : 0.0;
+          fc->weights_i8[at] = int8_t(std::clamp(q, -127.0, 127.0));
+        }
+}
+
+Folded FoldConvs(const NetworkSpec& net, uint32_t steps, const FoldOptions& o) {
+  const ConvStack stack = ConvWindow(net);
+  const int64_t T = steps, R = stack.left + stack.right + 1;
+  const size_t J = net.layers.at(0).in;
+  const AffineSeq cur = ComposeConvs(net, stack, T);
+  const size_t C = cur.channels, per_a = C * size_t(R) * J;
+  Folded f;
+  LayerSpec& fc = f.conv;
+  fc.kind = LayerKind::kFoldedConvPool;
+  fc.steps = steps;
+  fc.in = uint32_t(J);
+  fc.out = cur.channels;
+  fc.window = uint32_t(R);
+  fc.window_left = uint32_t(stack.left);
+  fc.weight_type = o.weights;
+  const std::vector<int64_t> rep = ShareKernels(cur, T, per_a, &fc);
   // Plain [num_kernels][R][J][C] or Blocked16 [C/16][num_kernels][R][J][16]: the order the kernels read.
   fc.weight_layout = o.layout == formats::WeightLayout::kBlocked16 && C % 16 == 0 ? formats::WeightLayout::kBlocked16
                                                                                  : formats::WeightLayout::kPlain;
@@ -135,34 +188,11 @@ Folded FoldConvs(const NetworkSpec& net, uint32_t steps, const FoldOptions& o) {
   if (o.weights == formats::WeightType::kFloat16) {
     fc.weights_f16 = ToHalves(w, "folded");
   } else if (o.weights == formats::WeightType::kInt8) {
-    // Symmetric per-channel quantisation (schema 1.4): one scale per kernel and output channel,
-    // max |w| / 127 over its window, rounded to float first so q is chosen against the scale the
-    // runtime multiplies by. (Scales below the maximum, clipping the largest weight, measured no
-    // better on a KITTI-trained model: a window holds only 30 weights.) All-zero channels get scale 0.
-    const size_t K = rep.size();
-    fc.weight_scales.assign(K * C, 0.0f);
-    for (size_t k = 0; k < K; ++k)
-      for (size_t c = 0; c < C; ++c) {
-        double m = 0.0;
-        for (int64_t d = 0; d < R; ++d)
-          for (size_t j = 0; j < J; ++j)
-            m = std::max(m, std::abs(w[formats::FoldedWeightIndex(fc.weight_layout, K, size_t(R), J, C, k, size_t(d), j, c)]));
-        fc.weight_scales[k * C + c] = float(m / 127.0);
-      }
-    fc.weights_i8.resize(w.size());
-    for (size_t k = 0; k < K; ++k)
-      for (int64_t d = 0; d < R; ++d)
-        for (size_t j = 0; j < J; ++j)
-          for (size_t c = 0; c < C; ++c) {
-            const size_t at = formats::FoldedWeightIndex(fc.weight_layout, K, size_t(R), J, C, k, size_t(d), j, c);
-            const double s = fc.weight_scales[k * C + c];
-            const double q = s > 0.0 ? std::nearbyint(w[at] / s) : 0.0;
-            fc.weights_i8[at] = int8_t(std::clamp(q, -127.0, 127.0));
-          }
+    QuantiseInt8(w, rep.size(), size_t(R), J, C, &fc);
   } else {
     fc.weights.assign(w.begin(), w.end());
   }
-  f.first_dense = n_conv + 1;  // after the pool
+  f.first_dense = stack.layers + 1;  // after the pool
   return f;
 }
 

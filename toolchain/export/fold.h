@@ -19,18 +19,18 @@ namespace trajcast::exporter {
 
 struct FoldOptions {
   // Storage of the folded conv kernels: Float32, Float16 (reduced precision, half the bytes) or
-  // Int8 (schema 1.4: a quarter of the bytes, symmetric, one scale per kernel and output
-  // channel); errors measured in tests/export/fold_test.cc and documented in the README.
+  // Int8 (a quarter of the bytes, symmetric, one scale per kernel and output channel); errors
+  // measured in tests/export/fold_test.cc and documented in the README.
   formats::WeightType weights = formats::WeightType::kFloat32;
-  // Order of the folded kernels (schema 1.2): Blocked16, the order the SIMD kernels stream them
+  // Order of the folded kernels: Blocked16, the order the SIMD kernels stream them
   // ([C/16][num_kernels][window][2][16]), or Plain ([num_kernels][window][2][C]). Blocked16 needs
   // C % 16 == 0; FoldModel stores Plain otherwise.
   formats::WeightLayout layout = formats::WeightLayout::kBlocked16;
   // Fold a Dense chain whose activations are all linear into one Dense (else it is kept).
   bool fold_dense = true;
-  // With Float16 or Int8 kernels, store the Dense layers of every folded network in binary16 too
-  // (schema 1.5): half the bytes of the folded paper model's 1024 x 50 head, which a forecast
-  // reads from L2 after the kernels have streamed through it.
+  // With Float16 or Int8 kernels, store the Dense layers of every folded network in binary16 too:
+  // half the bytes of the folded paper model's 1024 x 50 head, which a forecast reads from L2
+  // after the kernels have streamed through it.
   bool reduced_dense = true;
 };
 
@@ -45,7 +45,7 @@ bool CanFold(const formats::ModelSpec& spec);
 // reduced_dense, dense) overflows.
 formats::ModelSpec FoldModel(const formats::ModelSpec& spec, const FoldOptions& options = {});
 
-// Every plain Conv1D of the model (the layer form) stored in `layout` (schema 1.2): Blocked16
+// Every plain Conv1D of the model (the layer form) stored in `layout`: Blocked16
 // ([out/16][kernel][in][16], what the runtime's outer-product conv kernels stream) where
 // out % 16 == 0, the rest left plain; Plain turns blocked layers back. Same numbers, other order.
 void PackConvLayers(formats::ModelSpec* spec, formats::WeightLayout layout = formats::WeightLayout::kBlocked16);
