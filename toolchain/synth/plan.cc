@@ -37,6 +37,9 @@ class Planner {
  private:
   double T() const { return static_cast<double>(plan_.options.frames) / plan_.options.fps; }
   VehiclePlan Draw(const std::string& role, int index, int opposite_index, int num_opposite);
+  void DrawSameDirection(const std::string& role, VehiclePlan& v);
+  void DrawOncoming(VehiclePlan& v, int k, int num_opposite);
+  void AddLaneChange(VehiclePlan& v, double t0, int from, int to);
   void SetClass(VehiclePlan& v, VehicleClass cls);
   bool Conflicts(const VehiclePlan& v) const;
   int FramesInView(const VehiclePlan& v) const;
@@ -86,14 +89,24 @@ VehiclePlan Planner::Draw(const std::string& role, int index, int opposite_index
   VehiclePlan v;
   v.info.track_id = index + 1;
   v.info.role = role;
-  const double ve = plan_.ego.v0, T = this->T();
   v.amp = rng_.Uniform(0.2, 0.8);
   v.period = rng_.Uniform(6.0, 14.0);
   v.phase = rng_.Uniform(0, 2 * kPi);
-  auto lane_change = [&](double t0, int from, int to) {
-    const double dur = std::min(rng_.Uniform(2.5, 3.6), std::max(0.8, 0.4 * T));
-    v.lane_changes.push_back({t0, dur, from, to});
-  };
+  if (role == "opposite") {
+    DrawOncoming(v, opposite_index, num_opposite);
+  } else {
+    DrawSameDirection(role, v);
+  }
+  return v;
+}
+
+void Planner::AddLaneChange(VehiclePlan& v, double t0, int from, int to) {
+  const double dur = std::min(rng_.Uniform(2.5, 3.6), std::max(0.8, 0.4 * T()));
+  v.lane_changes.push_back({t0, dur, from, to});
+}
+
+void Planner::DrawSameDirection(const std::string& role, VehiclePlan& v) {
+  const double ve = plan_.ego.v0, T = this->T();
   if (role == "lead_lane_change") {
     // The car ahead in the ego's lane moves out (mostly left, then speeds up) and uncovers the truck.
     SetClass(v, rng_.Coin(0.8) ? VehicleClass::kCar : VehicleClass::kVan);
@@ -102,7 +115,7 @@ VehiclePlan Planner::Draw(const std::string& role, int index, int opposite_index
     v.v = ve + rng_.Uniform(-0.3, 0.8);
     const double t0 = T * rng_.Uniform(0.1, 0.3);
     const bool left = rng_.Coin(0.7);
-    lane_change(t0, 1, left ? 0 : 2);
+    AddLaneChange(v, t0, 1, left ? 0 : 2);
     if (left) v.speed_changes.push_back({t0, 4.0, rng_.Uniform(1.5, 4.0)});
   } else if (role == "truck_ahead") {
     SetClass(v, VehicleClass::kTruck);
@@ -126,7 +139,7 @@ VehiclePlan Planner::Draw(const std::string& role, int index, int opposite_index
     if (rng_.Coin(0.65)) {
       const double ahead = rng_.Uniform(12, 25);
       const double tc = (ahead - v.z0) / dv;
-      lane_change(tc, 0, 1);
+      AddLaneChange(v, tc, 0, 1);
       v.speed_changes.push_back({tc + 0.5, 4.0, -dv - rng_.Uniform(0.5, 1.5)});
     }
   } else if (role == "far_right") {
@@ -140,30 +153,7 @@ VehiclePlan Planner::Draw(const std::string& role, int index, int opposite_index
     v.lane0 = 0;
     v.z0 = rng_.Uniform(65, 115);
     v.v = ve + rng_.Uniform(-0.5, 3.0);
-    if (rng_.Coin(0.5)) lane_change(T * rng_.Uniform(0.3, 0.7), 0, 1);
-  } else if (role == "opposite") {
-    const int k = opposite_index;
-    SetClass(v, k == 0 ? (rng_.Coin(0.7) ? VehicleClass::kCar : VehicleClass::kVan)
-                       : (rng_.Coin(0.4) ? VehicleClass::kTruck : rng_.Coin(0.5) ? VehicleClass::kVan : VehicleClass::kCar));
-    v.info.opposite = true;
-    v.lane0 = 3 + rng_.Int(2);
-    const double speed = rng_.Uniform(22, 30);
-    v.v = -speed;
-    v.amp = rng_.Uniform(0.1, 0.4);
-    // Timed to be 45-75 m ahead at the first frame of a 51-frame window (the paper's windows start
-    // at k * (beta + 1), beta = 50), windows spread over the scene; in shorter scenes 45-75 m ahead
-    // at frame k * frames / num_opposite.
-    const double closing = ve + speed;
-    const int windows = plan_.options.frames / 51;
-    double t_pass = 0;
-    if (windows >= num_opposite && windows >= 2) {
-      const int w = static_cast<int>((k + 0.5) * windows / num_opposite);
-      v.key_frame = w * 51;
-    } else {
-      v.key_frame = plan_.options.frames * k / num_opposite;
-    }
-    t_pass = v.key_frame / plan_.options.fps + rng_.Uniform(45, 75) / closing;
-    v.z0 = closing * t_pass;
+    if (rng_.Coin(0.5)) AddLaneChange(v, T * rng_.Uniform(0.3, 0.7), 0, 1);
   } else {  // "extra"
     const int k = rng_.Int(3);
     SetClass(v, k == 0 ? VehicleClass::kVan : k == 1 && rng_.Coin(0.5) ? VehicleClass::kTruck : VehicleClass::kCar);
@@ -172,10 +162,35 @@ VehiclePlan Planner::Draw(const std::string& role, int index, int opposite_index
     v.v = ve + rng_.Uniform(-6, 6);
     if (rng_.Coin(0.4)) {
       const int to = v.lane0 == 0 ? 1 : v.lane0 == 2 ? 1 : (rng_.Coin(0.5) ? 0 : 2);
-      lane_change(T * rng_.Uniform(0.1, 0.8), v.lane0, to);
+      AddLaneChange(v, T * rng_.Uniform(0.1, 0.8), v.lane0, to);
     }
   }
-  return v;
+}
+
+// The k-th of num_opposite vehicles on the opposite carriageway.
+void Planner::DrawOncoming(VehiclePlan& v, int k, int num_opposite) {
+  const double ve = plan_.ego.v0;
+  SetClass(v, k == 0 ? (rng_.Coin(0.7) ? VehicleClass::kCar : VehicleClass::kVan)
+                     : (rng_.Coin(0.4) ? VehicleClass::kTruck : rng_.Coin(0.5) ? VehicleClass::kVan : VehicleClass::kCar));
+  v.info.opposite = true;
+  v.lane0 = 3 + rng_.Int(2);
+  const double speed = rng_.Uniform(22, 30);
+  v.v = -speed;
+  v.amp = rng_.Uniform(0.1, 0.4);
+  // Timed to be 45-75 m ahead at the first frame of a 51-frame window (the paper's windows start
+  // at k * (beta + 1), beta = 50), windows spread over the scene; in shorter scenes 45-75 m ahead
+  // at frame k * frames / num_opposite.
+  const double closing = ve + speed;
+  const int windows = plan_.options.frames / 51;
+  double t_pass = 0;
+  if (windows >= num_opposite && windows >= 2) {
+    const int w = static_cast<int>((k + 0.5) * windows / num_opposite);
+    v.key_frame = w * 51;
+  } else {
+    v.key_frame = plan_.options.frames * k / num_opposite;
+  }
+  t_pass = v.key_frame / plan_.options.fps + rng_.Uniform(45, 75) / closing;
+  v.z0 = closing * t_pass;
 }
 
 bool Planner::Conflicts(const VehiclePlan& v) const {

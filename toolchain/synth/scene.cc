@@ -202,6 +202,59 @@ void Scene::Render(int frame, cv::Mat& bgr) const {
 formats::TracksFile Scene::Truth() const { return MakeTracks(*impl_, false); }
 formats::TracksFile Scene::Boxes() const { return MakeTracks(*impl_, true); }
 
+namespace {
+
+// One vehicle of scene.json: what it is, how it drives, and when it is visible, detectable and
+// occluded.
+nlohmann::ordered_json VehicleJson(const Scene::Impl& impl, size_t i) {
+  using Json = nlohmann::ordered_json;
+  const ScenePlan& plan = impl.plan;
+  const SceneOptions& o = plan.options;
+  const size_t nv = plan.vehicles.size();
+  const VehiclePlan& v = plan.vehicles[i];
+  const VehicleInfo& info = v.info;
+  auto ann = [&](int f) -> const VehicleFrame& { return impl.annotations[static_cast<size_t>(f) * nv + i]; };
+  int first = -1, last = -1, visible = 0, detectable = 0;
+  double max_occ = 0;
+  for (int f = 0; f < o.frames; ++f) {
+    if (!ann(f).visible) continue;
+    if (first < 0) first = f;
+    last = f;
+    ++visible;
+    detectable += ann(f).detectable ? 1 : 0;
+    max_occ = std::max(max_occ, static_cast<double>(ann(f).occluded_fraction));
+  }
+  Json lane_changes = Json::array();
+  for (const LaneChange& lc : info.lane_changes) {
+    lane_changes.push_back({{"start_frame", lc.start_frame}, {"end_frame", lc.end_frame}, {"from", lc.from_lane}, {"to", lc.to_lane}});
+  }
+  Json jv;
+  jv["track_id"] = info.track_id;
+  jv["class"] = ClassName(info.cls);
+  jv["role"] = info.role;
+  jv["carriageway"] = info.opposite ? "opposite" : "same";
+  jv["direction"] = info.opposite ? "oncoming" : "same";
+  if (info.opposite) jv["key_frame"] = info.key_frame;
+  jv["start_lane"] = info.start_lane;
+  jv["lane_changes"] = lane_changes;
+  jv["start_offset_m"] = Round(v.z0, 0.01);
+  jv["mean_speed_mps"] = Round(info.mean_speed_mps, 0.01);
+  jv["size_m"] = {{"length", Round(info.length_m, 0.001)}, {"width", Round(info.width_m, 0.001)}, {"height", Round(info.height_m, 0.001)}};
+  jv["colour_bgr"] = info.colour_bgr;
+  jv["first_visible_frame"] = first;
+  jv["last_visible_frame"] = last;
+  jv["visible_frames"] = visible;
+  jv["detectable_frames"] = detectable;
+  jv["max_occluded_fraction"] = Round(max_occ, 0.001);
+  jv["occluded_frames"] = Ranges(o.frames, [&](int f) {
+    return ann(f).visible && ann(f).w * ann(f).h >= 64 && ann(f).occluded_fraction >= 0.1f;
+  });
+  jv["detectable_ranges"] = Ranges(o.frames, [&](int f) { return ann(f).detectable; });
+  return jv;
+}
+
+}  // namespace
+
 std::string Scene::SceneJson(const std::string& video) const {
   const ScenePlan& plan = impl_->plan;
   const SceneOptions& o = plan.options;
@@ -245,49 +298,9 @@ std::string Scene::SceneJson(const std::string& video) const {
                 {"max_depth_m", kMaxVehicleDepth}};
   Json vehicles = Json::array();
   Json candidates = Json::array();
-  const size_t nv = plan.vehicles.size();
-  for (size_t i = 0; i < nv; ++i) {
-    const VehiclePlan& v = plan.vehicles[i];
-    const VehicleInfo& info = v.info;
-    auto ann = [&](int f) -> const VehicleFrame& { return impl_->annotations[static_cast<size_t>(f) * nv + i]; };
-    int first = -1, last = -1, visible = 0, detectable = 0;
-    double max_occ = 0;
-    for (int f = 0; f < o.frames; ++f) {
-      if (!ann(f).visible) continue;
-      if (first < 0) first = f;
-      last = f;
-      ++visible;
-      detectable += ann(f).detectable ? 1 : 0;
-      max_occ = std::max(max_occ, static_cast<double>(ann(f).occluded_fraction));
-    }
-    Json lane_changes = Json::array();
-    for (const LaneChange& lc : info.lane_changes) {
-      lane_changes.push_back({{"start_frame", lc.start_frame}, {"end_frame", lc.end_frame}, {"from", lc.from_lane}, {"to", lc.to_lane}});
-    }
-    Json jv;
-    jv["track_id"] = info.track_id;
-    jv["class"] = ClassName(info.cls);
-    jv["role"] = info.role;
-    jv["carriageway"] = info.opposite ? "opposite" : "same";
-    jv["direction"] = info.opposite ? "oncoming" : "same";
-    if (info.opposite) jv["key_frame"] = info.key_frame;
-    jv["start_lane"] = info.start_lane;
-    jv["lane_changes"] = lane_changes;
-    jv["start_offset_m"] = Round(v.z0, 0.01);
-    jv["mean_speed_mps"] = Round(info.mean_speed_mps, 0.01);
-    jv["size_m"] = {{"length", Round(info.length_m, 0.001)}, {"width", Round(info.width_m, 0.001)}, {"height", Round(info.height_m, 0.001)}};
-    jv["colour_bgr"] = info.colour_bgr;
-    jv["first_visible_frame"] = first;
-    jv["last_visible_frame"] = last;
-    jv["visible_frames"] = visible;
-    jv["detectable_frames"] = detectable;
-    jv["max_occluded_fraction"] = Round(max_occ, 0.001);
-    jv["occluded_frames"] = Ranges(o.frames, [&](int f) {
-      return ann(f).visible && ann(f).w * ann(f).h >= 64 && ann(f).occluded_fraction >= 0.1f;
-    });
-    jv["detectable_ranges"] = Ranges(o.frames, [&](int f) { return ann(f).detectable; });
-    vehicles.push_back(jv);
-    if (info.opposite) candidates.push_back(info.track_id);
+  for (size_t i = 0; i < plan.vehicles.size(); ++i) {
+    vehicles.push_back(VehicleJson(*impl_, i));
+    if (plan.vehicles[i].info.opposite) candidates.push_back(plan.vehicles[i].info.track_id);
   }
   j["vehicles"] = vehicles;
   j["failure_candidates"] = candidates;
