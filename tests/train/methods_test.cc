@@ -35,7 +35,7 @@ tt::Matrix Tracks(int rows, int steps, float seed) {
 std::vector<std::string> EveryName() {
   std::vector<std::string> names;
   for (const auto& m : tt::Methods()) names.push_back(m.name);
-  names.push_back("cnn_joint_best_member");
+  names.push_back(tt::BestMemberMethod("cnn_joint"));
   return names;
 }
 
@@ -70,6 +70,7 @@ TEST_SUITE("train.methods") {
       CHECK((m.kind == tt::MethodKind::kBaseline) == (m.baseline != nullptr));
       if (m.paper_mse != nullptr) CHECK(m.paper_row > 0);
     }
+    CHECK(tt::BestMemberMethod("cnn_joint") == "cnn_joint_best_member");
     CHECK(tt::FindMethod("cnn_joint_best_member") == nullptr);
     for (auto s : {tt::CnnStrategy::kJoint, tt::CnnStrategy::kIndependent, tt::CnnStrategy::kIterative}) {
       CHECK(tt::CnnMethod(s).name == "cnn_" + std::string(tt::StrategyName(s)));
@@ -93,7 +94,7 @@ TEST_SUITE("train.methods") {
     CHECK_THROWS_WITH(b.Predict("cnn_joint", test.leftCols(50)), doctest::Contains("unknown baseline"));
   }
 
-  TEST_CASE("report order keeps every name: the table's first, then the others; paper order puts its rows first") {
+  TEST_CASE("report order keeps every name, the table's first and then the others, and paper order puts its rows first") {
     const std::vector<std::string> order = tt::ReportOrder({"zeta", "kalman", "mean", "cnn_joint"});
     CHECK(order == std::vector<std::string>{"mean", "kalman", "cnn_joint", "zeta"});
     const std::vector<std::string> paper =

@@ -94,7 +94,7 @@ class SavedModels {
     if (!fs::exists(path)) return;
     const double t1 = Now();
     const Matrix pred = Checkpoint(path);
-    (*results)[members.empty() ? method : method + "_best_member"] = Score(pred, t1);
+    (*results)[members.empty() ? method : BestMemberMethod(method)] = Score(pred, t1);
   }
 
   Matrix Checkpoint(const std::string& path) const {

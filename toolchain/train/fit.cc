@@ -199,7 +199,7 @@ void FoldFitter::TrainEnsemble(const Job& job, const std::string& path) {
   const std::string best_path = (fs::path(dir_) / (job.name + ".member" + std::to_string(best + 1) + ".ckpt")).string();
   formats::WriteFileAtomically(path, formats::ReadFileBytes(best_path));
   Trained& b = members[best];
-  const std::string single_name = job.name + "_best_member";
+  const std::string single_name = BestMemberMethod(job.name);
   f_.training[single_name] = TrainingJson(b, *job.data);
   f_.training[single_name]["member"] = best + 1;
   f_.results[single_name] = Score(b.pred, b.r.seconds);

@@ -94,6 +94,8 @@ const Method& PaperCnnMethod() {
   throw std::logic_error("no CNN method in the paper's configuration");
 }
 
+std::string BestMemberMethod(const std::string& cnn_method) { return cnn_method + "_best_member"; }
+
 std::vector<std::string> ReportOrder(const std::vector<std::string>& names) {
   std::vector<std::string> out;
   for (const Method& m : Methods()) {

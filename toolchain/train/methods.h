@@ -41,6 +41,8 @@ const Method* FindMethod(const std::string& name);
 const Method& CnnMethod(Strategy s);
 // The CNN trained in the paper's configuration beside the chosen one (cnn_joint_paper).
 const Method& PaperCnnMethod();
+// With --ensemble, the method of a CNN method's best-validation member ("cnn_joint_best_member").
+std::string BestMemberMethod(const std::string& cnn_method);
 
 // `names` (a run's methods) in report order: the table's methods in table order, then the others
 // in the order given. Nothing is dropped.
