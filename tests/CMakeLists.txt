@@ -49,6 +49,16 @@ add_test(NAME tests.case_name_check_fires_on_a_semicolon
          COMMAND ${CMAKE_COMMAND} -DDIR=${CMAKE_CURRENT_SOURCE_DIR}/support/name_fixture -P ${CMAKE_CURRENT_SOURCE_DIR}/check_test_names.cmake)
 set_tests_properties(tests.case_name_check_fires_on_a_semicolon PROPERTIES WILL_FAIL ON)
 
+# Source files stay under 500 lines and functions under 80 unless a `// long: <reason>` comment
+# says why (scripts/sizes, universal-ctags); the control: a planted 90-line function must fail it.
+find_program(TRAJCAST_PYTHON3 python3 REQUIRED)
+add_test(NAME tests.source_sizes_have_reasons COMMAND ${TRAJCAST_PYTHON3} ${PROJECT_SOURCE_DIR}/scripts/sizes --check)
+add_test(NAME tests.source_size_check_fires_on_a_long_function
+         COMMAND ${TRAJCAST_PYTHON3} ${PROJECT_SOURCE_DIR}/scripts/sizes --check ${CMAKE_CURRENT_SOURCE_DIR}/support/sizes_fixture)
+set_tests_properties(tests.source_size_check_fires_on_a_long_function PROPERTIES WILL_FAIL ON)
+set_tests_properties(tests.source_sizes_have_reasons tests.source_size_check_fires_on_a_long_function
+                     PROPERTIES LABELS architecture)
+
 # Skips are reported as skipped (tests/support/skip.h): the exit codes of doctest_main.cc, and
 # scripts/check-skips (run by scripts/test after ctest) on three JUnit fixtures: a skip whose
 # requirement is absent passes; one whose requirement is present, or one that names none, fails.
