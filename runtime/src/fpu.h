@@ -6,7 +6,7 @@
 //   AArch64: FPCR.FZ; Armv7E-M with an FPU (Cortex-M7): FPSCR.FZ. Both flush inputs and results.
 //   Elsewhere (no FPU, or a compiler without the intrinsics): nothing is changed; such a target's
 //   integrator sets flush-to-zero at start-up if the FPU has one (runtime/README.md).
-// Cost: two control-register reads and two writes per forecast call (tens of cycles).
+// Cost: one control-register read and two writes per forecast call (tens of cycles).
 #ifndef TRAJCAST_RUNTIME_FPU_H_
 #define TRAJCAST_RUNTIME_FPU_H_
 
@@ -18,50 +18,49 @@
 
 namespace trajcast::internal {
 
+// The control register that holds flush-to-zero, its flush bits, and how to read and write it.
+#if defined(__x86_64__) || defined(__i386__)
+using FpuControl = uint32_t;
+inline constexpr FpuControl kFlushToZeroBits = 0x8000u | 0x0040u;  // MXCSR.FTZ | MXCSR.DAZ
+inline FpuControl ReadFpuControl() { return _mm_getcsr(); }
+inline void WriteFpuControl(FpuControl v) { _mm_setcsr(v); }
+#elif defined(__aarch64__)
+using FpuControl = uint64_t;
+inline constexpr FpuControl kFlushToZeroBits = uint64_t{1} << 24;  // FPCR.FZ
+inline FpuControl ReadFpuControl() {
+  FpuControl v;
+  __asm__ __volatile__("mrs %0, fpcr" : "=r"(v));
+  return v;
+}
+inline void WriteFpuControl(FpuControl v) { __asm__ __volatile__("msr fpcr, %0" : : "r"(v) : "memory"); }
+#elif defined(__arm__) && defined(__ARM_FP) && !defined(__SOFTFP__)
+using FpuControl = uint32_t;
+inline constexpr FpuControl kFlushToZeroBits = uint32_t{1} << 24;  // FPSCR.FZ
+inline FpuControl ReadFpuControl() {
+  FpuControl v;
+  __asm__ __volatile__("vmrs %0, fpscr" : "=r"(v));
+  return v;
+}
+inline void WriteFpuControl(FpuControl v) { __asm__ __volatile__("vmsr fpscr, %0" : : "r"(v) : "memory"); }
+#else
+#define TRAJCAST_NO_FPU_CONTROL 1  // nothing to set: the integrator's start-up code owns the FPU
+#endif
+
 class ScopedFlushToZero {
  public:
-#if defined(__x86_64__) || defined(__i386__)
-  static constexpr bool kActive = true;
-  ScopedFlushToZero() : saved_(_mm_getcsr()) { _mm_setcsr(saved_ | kFtz | kDaz); }
-  ~ScopedFlushToZero() { _mm_setcsr(saved_); }
-
- private:
-  static constexpr uint32_t kFtz = 0x8000u, kDaz = 0x0040u;
-  uint32_t saved_;
-#elif defined(__aarch64__)
-  static constexpr bool kActive = true;
-  ScopedFlushToZero() : saved_(Read()) { Write(saved_ | kFz); }
-  ~ScopedFlushToZero() { Write(saved_); }
-
- private:
-  static constexpr uint64_t kFz = uint64_t{1} << 24;
-  static uint64_t Read() {
-    uint64_t v;
-    __asm__ __volatile__("mrs %0, fpcr" : "=r"(v));
-    return v;
-  }
-  static void Write(uint64_t v) { __asm__ __volatile__("msr fpcr, %0" : : "r"(v) : "memory"); }
-  uint64_t saved_;
-#elif defined(__arm__) && defined(__ARM_FP) && !defined(__SOFTFP__)
-  static constexpr bool kActive = true;
-  ScopedFlushToZero() : saved_(Read()) { Write(saved_ | kFz); }
-  ~ScopedFlushToZero() { Write(saved_); }
-
- private:
-  static constexpr uint32_t kFz = uint32_t{1} << 24;
-  static uint32_t Read() {
-    uint32_t v;
-    __asm__ __volatile__("vmrs %0, fpscr" : "=r"(v));
-    return v;
-  }
-  static void Write(uint32_t v) { __asm__ __volatile__("vmsr fpscr, %0" : : "r"(v) : "memory"); }
-  uint32_t saved_;
+#ifndef TRAJCAST_NO_FPU_CONTROL
+  ScopedFlushToZero() : saved_(ReadFpuControl()) { WriteFpuControl(saved_ | kFlushToZeroBits); }
+  ~ScopedFlushToZero() { WriteFpuControl(saved_); }
 #else
-  static constexpr bool kActive = false;
   ScopedFlushToZero() = default;
 #endif
   ScopedFlushToZero(const ScopedFlushToZero&) = delete;
   ScopedFlushToZero& operator=(const ScopedFlushToZero&) = delete;
+
+ private:
+#ifndef TRAJCAST_NO_FPU_CONTROL
+  FpuControl saved_;
+#endif
 };
 
 }  // namespace trajcast::internal

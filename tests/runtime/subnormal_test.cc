@@ -9,9 +9,7 @@
 #include "tests/support/model_fixtures.h"
 #include "trajcast/forecaster.h"
 
-#if defined(__x86_64__) || defined(__i386__)
-#include <xmmintrin.h>
-#endif
+#include "fpu.h"
 
 namespace {
 
@@ -26,16 +24,26 @@ using trajcast::testing::Arena;
 
 // The control register that holds flush-to-zero on this CPU, or 0 where the runtime leaves it.
 uint64_t FpuControl() {
-#if defined(__x86_64__) || defined(__i386__)
-  return _mm_getcsr();
-#elif defined(__aarch64__)
-  uint64_t v;
-  __asm__ __volatile__("mrs %0, fpcr" : "=r"(v));
-  return v;
+#ifndef TRAJCAST_NO_FPU_CONTROL
+  return trajcast::internal::ReadFpuControl();
 #else
   return 0;
 #endif
 }
+
+// A forecaster on one kernel path, its model and arena kept beside it.
+struct OnPath {
+  Arena arena;
+  Forecaster f;
+  OnPath(const AlignedBytes& model, uint32_t vehicles, KernelPath path) : arena(Need(model, vehicles)) {
+    REQUIRE(f.Init(model.data(), model.size, arena.data(), arena.size, vehicles, path) == Status::kOk);
+  }
+  static size_t Need(const AlignedBytes& model, uint32_t vehicles) {
+    size_t need = 0;
+    REQUIRE(Forecaster::RequiredArenaBytes(model.data(), model.size, vehicles, &need) == Status::kOk);
+    return need;
+  }
+};
 
 LayerSpec Layer(LayerKind kind, uint32_t in, uint32_t out, float weight) {
   LayerSpec l;
@@ -74,11 +82,8 @@ TEST_SUITE("runtime.subnormal") {
     CHECK(tiny * 1.0f != 0.0f);
     for (KernelPath path : trajcast::testing::KernelPaths()) {
       CAPTURE(Forecaster::KernelPathName(path));
-      size_t need = 0;
-      REQUIRE(Forecaster::RequiredArenaBytes(model.data(), model.size, 2, &need) == Status::kOk);
-      Arena arena(need);
-      Forecaster f;
-      REQUIRE(f.Init(model.data(), model.size, arena.data(), need, 2, path) == Status::kOk);
+      OnPath rig(model, 2, path);
+      Forecaster& f = rig.f;
       for (uint32_t t = 0; t < 4; ++t) {
         REQUIRE(f.Observe(1, t, 100.0f + float(t), 50.0f) == Status::kOk);
         REQUIRE(f.Observe(2, t, 120.0f, 60.0f + float(t)) == Status::kOk);
@@ -116,11 +121,8 @@ TEST_SUITE("runtime.subnormal") {
     const std::vector<double> expect = trajcast::testing::RefForecast(spec, past);
     for (KernelPath path : trajcast::testing::KernelPaths()) {
       CAPTURE(Forecaster::KernelPathName(path));
-      size_t need = 0;
-      REQUIRE(Forecaster::RequiredArenaBytes(model.data(), model.size, 1, &need) == Status::kOk);
-      Arena arena(need);
-      Forecaster f;
-      REQUIRE(f.Init(model.data(), model.size, arena.data(), need, 1, path) == Status::kOk);
+      OnPath rig(model, 1, path);
+      Forecaster& f = rig.f;
       for (uint32_t t = 0; t < 25; ++t) REQUIRE(f.Observe(1, t, float(past[2 * t]), float(past[2 * t + 1])) == Status::kOk);
       std::vector<float> out(50);
       REQUIRE(f.Forecast(1, out.data(), out.size()) == Status::kOk);

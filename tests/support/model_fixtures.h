@@ -95,34 +95,31 @@ inline formats::ModelSpec SmallModel(const SmallModelOptions& o) {
   return spec;
 }
 
-// The paper's CNN: 7 conv layers 24..1024, kernel 3, dense 256/128/64, joint head of 25 steps.
-inline formats::ModelSpec PaperJointModel(uint32_t seed = 7) {
+// A joint-strategy CNN (alpha 25, beta 50, kernel 3) of the given layers, with random weights.
+inline formats::ModelSpec JointModel(const std::vector<uint32_t>& filters, const std::vector<uint32_t>& dense,
+                                     formats::Activation activation, uint32_t seed, double scale) {
   formats::ModelSpec spec;
   spec.alpha = 25;
   spec.beta = 50;
   spec.strategy = Strategy::kJoint;
   formats::NetworkSpec n;
   n.output_steps = 25;
-  n.layers = formats::CnnLayerShapes({24, 32, 64, 128, 256, 512, 1024}, 3, {256, 128, 64}, 25,
-                                     formats::Activation::kLinear);
-  FillRandom(n, seed);
+  n.layers = formats::CnnLayerShapes(filters, 3, dense, 25, activation);
+  FillRandom(n, seed, scale);
   spec.networks.push_back(std::move(n));
   return spec;
 }
 
+// The paper's CNN: 7 conv layers 24..1024, kernel 3, dense 256/128/64, joint head of 25 steps.
+inline formats::ModelSpec PaperJointModel(uint32_t seed = 7) {
+  return JointModel({24, 32, 64, 128, 256, 512, 1024}, {256, 128, 64}, formats::Activation::kLinear, seed, 1.0);
+}
+
 // The network `trajcast train` writes by default (train::DefaultCnnOptions: Conv1D 32-64-64,
-// kernel 3, ReLU, dense 64, joint head of 25 steps, layer form), with random weights.
+// kernel 3, ReLU, dense 64, joint head of 25 steps, layer form), with random weights; scale 2:
+// a gain of about 1 per ReLU layer, so activations keep their scale.
 inline formats::ModelSpec DefaultTrainModel(uint32_t seed = 11) {
-  formats::ModelSpec spec;
-  spec.alpha = 25;
-  spec.beta = 50;
-  spec.strategy = Strategy::kJoint;
-  formats::NetworkSpec n;
-  n.output_steps = 25;
-  n.layers = formats::CnnLayerShapes({32, 64, 64}, 3, {64}, 25, formats::Activation::kRelu);
-  FillRandom(n, seed, 2.0);  // gain about 1 per ReLU layer, so activations keep their scale
-  spec.networks.push_back(std::move(n));
-  return spec;
+  return JointModel({32, 64, 64}, {64}, formats::Activation::kRelu, seed, 2.0);
 }
 
 // The same model with its first layer's weights and biases scaled by 1e-39: every later
