@@ -96,6 +96,10 @@ fb::Offset<s::Layer> SerializeLayer(fb::FlatBufferBuilder& b, const LayerSpec& l
       auto op = s::CreateGlobalMaxPool1D(b);
       return s::CreateLayer(b, s::LayerOp::GlobalMaxPool1D, op.Union());
     }
+    case LayerKind::kFlatten: {
+      auto op = s::CreateFlatten(b);
+      return s::CreateLayer(b, s::LayerOp::Flatten, op.Union());
+    }
     case LayerKind::kFoldedConvPool: {
       auto steps = b.CreateVector(l.kernel_of_step);
       fb::Offset<fb::Vector<float>> w32;
@@ -149,7 +153,7 @@ std::vector<uint8_t> Serialize(const ModelSpec& spec, uint64_t scratch_bytes) {
   }
   auto model = s::CreateModel(b, spec.schema_major, spec.schema_minor, spec.alpha, spec.beta,
                               static_cast<s::Strategy>(spec.strategy), b.CreateVector(networks), norm,
-                              scratch_bytes, prov, features);
+                              scratch_bytes, prov, features, spec.ensemble_size);
   s::FinishModelBuffer(b, model);
   return std::vector<uint8_t>(b.GetBufferPointer(), b.GetBufferPointer() + b.GetSize());
 }
@@ -274,6 +278,8 @@ LayerSpec ParseLayer(const s::Layer* l) {
     ls.weight_layout = static_cast<WeightLayout>(c->weight_layout());
   } else if (l->op_as_GlobalMaxPool1D()) {
     ls.kind = LayerKind::kGlobalMaxPool1D;
+  } else if (l->op_as_Flatten()) {
+    ls.kind = LayerKind::kFlatten;
   } else {
     throw std::runtime_error("model file holds a layer type this tool does not know");
   }
@@ -293,6 +299,7 @@ ModelSpec ParseModelFile(const std::vector<uint8_t>& bytes) {
   spec.beta = m->beta();
   spec.strategy = static_cast<Strategy>(m->strategy());
   spec.scratch_arena_bytes = m->scratch_arena_bytes();
+  spec.ensemble_size = m->ensemble_size() == 0 ? 1 : m->ensemble_size();
   if (m->networks()) {
     for (const s::Network* n : *m->networks()) {
       NetworkSpec ns;
@@ -338,7 +345,8 @@ ModelSpec ParseModelFile(const std::vector<uint8_t>& bytes) {
 
 std::vector<LayerSpec> CnnLayerShapes(const std::vector<uint32_t>& filters, uint32_t kernel,
                                       const std::vector<uint32_t>& dense, uint32_t output_steps,
-                                      Activation activation, uint32_t input_channels) {
+                                      Activation activation, uint32_t input_channels, LayerKind pool,
+                                      uint32_t input_steps) {
   std::vector<LayerSpec> layers;
   uint32_t channels = input_channels;
   for (uint32_t f : filters) {
@@ -351,9 +359,10 @@ std::vector<LayerSpec> CnnLayerShapes(const std::vector<uint32_t>& filters, uint
     layers.push_back(l);
     channels = f;
   }
-  LayerSpec pool;
-  pool.kind = LayerKind::kGlobalMaxPool1D;
-  layers.push_back(pool);
+  LayerSpec pooling;
+  pooling.kind = pool;
+  layers.push_back(pooling);
+  if (pool == LayerKind::kFlatten) channels *= input_steps;
   for (uint32_t d : dense) {
     LayerSpec l;
     l.kind = LayerKind::kDense;

@@ -15,7 +15,7 @@
 
 namespace trajcast::formats {
 
-enum class LayerKind { kConv1D, kDense, kGlobalMaxPool1D, kFoldedConvPool };
+enum class LayerKind { kConv1D, kDense, kGlobalMaxPool1D, kFoldedConvPool, kFlatten };  // kFlatten: 1.6
 
 // The schema (schemas/trajcast_model.fbs) is the one source of these values: Activation mirrors
 // schema::Activation and trajcast::Strategy (runtime/include/trajcast/forecaster.h) mirrors
@@ -107,6 +107,8 @@ struct ModelSpec {
   // Schema 1.3: the network input channels; empty = absent = [X, Y]. Box inputs:
   // BoxInputFeatures(), with normalization.input_mean / input_std of 4 entries.
   std::vector<InputFeature> input_features;
+  // Schema 1.6: members of an ensemble; `networks` holds them one after another (see the schema).
+  uint32_t ensemble_size = 1;
 };
 
 inline std::vector<InputFeature> BoxInputFeatures() {
@@ -128,11 +130,13 @@ ModelSpec ParseModelFile(const std::vector<uint8_t>& bytes);
 ProvenanceSpec ReadProvenance(const uint8_t* bytes, size_t size);
 
 // Convenience for tests and the exporter: the layer list of the paper's CNN and friends.
-// conv filters with the given kernel and activation, global max pool, dense hidden sizes, then a
+// conv filters with the given kernel and activation, the pool (kGlobalMaxPool1D, or kFlatten over
+// input_steps, schema 1.6; filters may be empty only with kFlatten), dense hidden sizes, then a
 // linear head of 2 * output_steps. Weights are zero-sized: the caller fills them.
 std::vector<LayerSpec> CnnLayerShapes(const std::vector<uint32_t>& filters, uint32_t kernel,
                                       const std::vector<uint32_t>& dense, uint32_t output_steps,
-                                      Activation activation, uint32_t input_channels = 2);
+                                      Activation activation, uint32_t input_channels = 2,
+                                      LayerKind pool = LayerKind::kGlobalMaxPool1D, uint32_t input_steps = 0);
 
 }  // namespace trajcast::formats
 

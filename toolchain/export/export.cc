@@ -213,6 +213,9 @@ void InspectLayer(const formats::LayerSpec& l, std::ostream& out) {
     case formats::LayerKind::kGlobalMaxPool1D:
       out << "GlobalMaxPool1D";
       break;
+    case formats::LayerKind::kFlatten:
+      out << "Flatten";
+      break;
     case formats::LayerKind::kFoldedConvPool:
       out << "FoldedConvPool " << l.in << " -> " << l.out << ", " << l.steps << " positions, window " << l.window
           << " (" << l.window_left << " left), " << (l.out ? l.bias.size() / l.out : 0) << " distinct kernels, "
@@ -222,7 +225,8 @@ void InspectLayer(const formats::LayerSpec& l, std::ostream& out) {
           << (l.weight_layout == formats::WeightLayout::kBlocked16 ? "blocked by 16 channels" : "plain layout");
       break;
   }
-  if (l.kind != formats::LayerKind::kGlobalMaxPool1D && l.kind != formats::LayerKind::kFoldedConvPool) {
+  if (l.kind != formats::LayerKind::kGlobalMaxPool1D && l.kind != formats::LayerKind::kFoldedConvPool &&
+      l.kind != formats::LayerKind::kFlatten) {
     out << ", " << formats::ActivationName(l.activation);
   }
   out << "\n";
