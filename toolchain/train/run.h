@@ -93,7 +93,15 @@ struct TrainSettings {
   std::string config = "default";  // or "paper"
   bool resume = false, overwrite = false, plots = true, progress = true;
   uint32_t folds = 0;      // >= 2: K-fold cross-validation by sequence (RunCrossVal)
+  // --repeats R (with --folds): the K-fold cross-validation R times, repeat r (0-based) with the
+  // fold assignment and validation draws of seed + r and the CNNs initialised and shuffled with
+  // seed + r (so training variance is inside the spread over repeats); DIR/repeat<r+1>/fold<k>/
+  // when R > 1, DIR/fold<k>/ when R = 1. report.json crossval.summary_over_repeats.
+  uint32_t repeats = 1;
   bool paper_row = true;   // also train cnn_joint_paper beside the chosen configuration
+  // --paper-repeats N: the paper's row in the first N repeats only (its ~3 min per fold would
+  // make 5x5 take over an hour); the tables and report.json say how many repeats each row has.
+  uint32_t paper_repeats = 1;
   // Epoch cap of the paper's row (cnn_joint_paper) beside the chosen configuration; --config
   // paper itself trains --epochs. The row's 2.4 M-parameter network at batch 3 is most of a run's
   // time (README, toolchain/train): at 30 epochs --folds 5 took about 40 min on 2 cores.

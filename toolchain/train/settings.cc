@@ -27,13 +27,20 @@ void ValidateSettings(const TrainSettings& s) {
   if (s.split.mode == SplitMode::kRandom && s.stride < s.beta) {
     throw std::runtime_error("--split random with --stride " + std::to_string(s.stride) + " < beta " +
                              std::to_string(s.beta) + ": overlapping windows of one track would straddle train and "
-                             "test; use --split sequence (or --folds), or --stride " + std::to_string(s.beta));
+                             "test; use --split random --stride " + std::to_string(s.beta) +
+                             " (= --beta), or --split sequence (or --folds), which needs windows from at least 3 sequences");
   }
   if (s.folds == 1) throw std::runtime_error("--folds must be at least 2 (or 0 for one split)");
   if (s.folds >= 2 && s.split.mode == SplitMode::kRandom) {
     throw std::runtime_error("--folds splits by sequence; drop --split random");
   }
   if (s.folds >= 2 && s.resume) throw std::runtime_error("--resume is not supported with --folds");
+  if (s.repeats == 0 || s.repeats > 100) throw std::runtime_error("--repeats must be in [1, 100]");
+  if (s.repeats > 1 && s.folds < 2) throw std::runtime_error("--repeats needs --folds K (K >= 2): it repeats the K-fold cross-validation");
+  if (s.paper_repeats > s.repeats) {
+    throw std::runtime_error("--paper-repeats " + std::to_string(s.paper_repeats) + " exceeds --repeats " +
+                             std::to_string(s.repeats) + ": give at most --repeats (or 0 with --no-paper-row)");
+  }
   if (s.paper_epochs == 0) throw std::runtime_error("--paper-epochs must be at least 1");
   if (s.ensemble == 0 || s.ensemble > 32) throw std::runtime_error("--ensemble must be in [1, 32]");
   if (s.ensemble > 1 && s.resume) throw std::runtime_error("--resume is not supported with --ensemble > 1");
@@ -124,6 +131,8 @@ Json SettingsToJson(const TrainSettings& s) {
           {"inputs", s.cnn.box_inputs ? "xywh" : "xy"},
           {"inputs_flag", InputsName(s.inputs)},
           {"folds", s.folds},
+          {"repeats", s.repeats},
+          {"paper_repeats", s.paper_row ? s.paper_repeats : 0},
           {"paper_row", s.paper_row},
           {"paper_epochs", s.paper_epochs},
           {"ensemble", s.ensemble},
@@ -165,6 +174,7 @@ Json Fingerprint(const Json& settings, const std::string& sha) {
   f.erase("bootstrap");
   f.erase("paper_row");
   f.erase("paper_epochs");
+  f.erase("paper_repeats");
   f.erase("ensemble");  // --resume refuses ensembles; runs before it had no such field
   f["tracks_sha256"] = sha;
   return f;

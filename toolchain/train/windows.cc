@@ -167,22 +167,38 @@ std::vector<std::vector<std::string>> FoldSequences(const std::vector<Window>& w
   for (const auto& w : windows) ++count[w.sequence];
   if (folds < 2) throw std::runtime_error("--folds must be at least 2");
   if (count.size() < static_cast<size_t>(folds) + 2) {
+    const std::string fit = count.size() >= 4 ? "use --folds " + std::to_string(count.size() - 2) + " or fewer, " : "";
     throw std::runtime_error("--folds " + std::to_string(folds) + " needs windows from at least " +
-                             std::to_string(folds + 2) + " sequences, got " + std::to_string(count.size()));
+                             std::to_string(folds + 2) + " sequences (test, validation and training in every fold), "
+                             "these tracks have " + std::to_string(count.size()) + ": add clips, " + fit +
+                             "or train without --folds");
   }
   std::vector<std::string> names;
   for (const auto& [n, c] : count) names.push_back(n);
   std::vector<size_t> perm(names.size());
   for (size_t i = 0; i < perm.size(); ++i) perm[i] = i;
   SeededShuffle(&perm, seed ^ 0xF01D5ull);
-  // Largest first (ties in the seeded order), each to the fold that holds the fewest windows.
-  std::stable_sort(perm.begin(), perm.end(), [&](size_t a, size_t b) { return count[names[a]] > count[names[b]]; });
+  // The sequences in the seeded order, laid end to end by window count, cut at the targets
+  // k/K of all windows: a sequence goes to the fold its midpoint falls in, never skipping a fold
+  // (at most one fold further than the previous sequence's) and leaving none empty (late enough
+  // that every remaining fold still gets a sequence).
+  double total = 0;
+  for (const auto& [n, c] : count) total += static_cast<double>(c);
   std::vector<std::vector<std::string>> out(folds);
-  std::vector<size_t> held(folds, 0);
-  for (size_t i : perm) {
-    const size_t f = static_cast<size_t>(std::min_element(held.begin(), held.end()) - held.begin());
-    out[f].push_back(names[i]);
-    held[f] += count[names[i]];
+  double before = 0;
+  size_t prev = 0;
+  for (size_t i = 0; i < perm.size(); ++i) {
+    const double c = static_cast<double>(count[names[perm[i]]]);
+    const double mid = (before + c / 2) / total;
+    size_t f = std::min<size_t>(folds - 1, static_cast<size_t>(mid * folds));
+    const size_t left = perm.size() - i;  // this sequence and those after it
+    if (i == 0) f = 0;
+    f = std::min(f, i == 0 ? size_t{0} : prev + 1);
+    f = std::max(f, folds > left ? static_cast<size_t>(folds - left) : size_t{0});
+    f = std::max(f, prev);
+    out[f].push_back(names[perm[i]]);
+    prev = f;
+    before += c;
   }
   for (auto& f : out) std::sort(f.begin(), f.end());
   return out;
@@ -256,8 +272,12 @@ Split SplitWindows(const std::vector<Window>& windows, const SplitOptions& optio
     std::map<std::string, std::vector<size_t>> groups;
     for (size_t i = 0; i < windows.size(); ++i) groups[windows[i].sequence].push_back(i);
     if (groups.size() < 3) {
-      throw std::runtime_error("--split sequence needs windows from at least 3 sequences, got " +
-                               std::to_string(groups.size()) + " (use --split random)");
+      const std::string beta = std::to_string(windows.front().xy.size() / 2);
+      throw std::runtime_error("--split sequence needs windows from at least 3 sequences (test, validation, "
+                               "training), these tracks have " + std::to_string(groups.size()) +
+                               ": add clips (trajcast merge), or use --split random --stride " + beta +
+                               " (= --beta; the paper's protocol, which leaks neighbouring windows of one drive "
+                               "across the parts)");
     }
     std::vector<std::string> names;
     for (const auto& [name, members] : groups) names.push_back(name);

@@ -67,8 +67,11 @@ struct Split {
 };
 Split SplitWindows(const std::vector<Window>& windows, const SplitOptions& options);
 
-// K-fold cross-validation by sequence: the sequences dealt into `folds` groups of about equal
-// window counts (seeded order, largest sequence first, each to the group holding fewest windows).
+// K-fold cross-validation by sequence: the sequences in a seeded random order, laid end to end by
+// their window counts and cut into `folds` consecutive groups at the targets k/K of all windows
+// (a sequence joins the group its midpoint falls in; no group is skipped or left empty). A
+// different seed gives a different assignment, so repeats (--repeats) see different folds;
+// a sequence larger than 1/K of the windows makes its group larger than the others.
 // Throws when there are fewer than folds + 2 sequences.
 std::vector<std::vector<std::string>> FoldSequences(const std::vector<Window>& windows, uint32_t folds,
                                                     uint64_t seed);
