@@ -85,6 +85,10 @@ void AddNetworkFlags(CLI::App* cmd, TrainOptions* o) {
                   "iterative strategy: one-step samples per window and epoch (0: all)")->capture_default_str();
   cmd->add_option("--threads", ts.cnn.threads, "training threads (0: all cores)")->capture_default_str();
   cmd->add_option("--folds", ts.folds, "K-fold cross-validation by sequence (0: one split)")->capture_default_str();
+  cmd->add_option("--repeats", ts.repeats,
+                  "with --folds: repeat the K-fold cross-validation R times, folds redrawn and CNN seeds seed + r "
+                  "per repeat (mean ± sd over repeats in report.json crossval.summary_over_repeats)")
+      ->capture_default_str();
   cmd->add_option("--bootstrap", ts.bootstrap, "bootstrap resamples for the 95 % intervals")->capture_default_str();
 }
 
@@ -93,6 +97,9 @@ void AddRunFlags(CLI::App* cmd, TrainOptions* o) {
   train::TrainSettings& ts = o->s;
   std::vector<CLI::Option*>& fixed = o->fixed_by_paper;
   cmd->add_flag("--no-paper-row", o->no_paper_row, "do not train the paper's configuration beside the chosen one");
+  cmd->add_option("--paper-repeats", ts.paper_repeats,
+                  "with --repeats: train the paper's row in the first N repeats only (about 3 min per fold)")
+      ->capture_default_str();
   cmd->add_option("--paper-epochs", ts.paper_epochs, "epoch cap of the paper's row beside the chosen configuration")
       ->capture_default_str();
   fixed.push_back(cmd->add_option("--ensemble", ts.ensemble,

@@ -2,7 +2,7 @@
 # reports (the `train` and `eval` subcommands in cli/).
 add_library(trajcast_train STATIC
   windows.cc dataset.cc metrics.cc methods.cc baselines.cc regressors.cc cnn_model.cc cnn_train.cc checkpoint.cc
-  settings.cc tables.cc plots.cc run.cc fit.cc eval.cc crossval.cc stats.cc)
+  settings.cc tables.cc plots.cc run.cc fit.cc eval.cc crossval.cc crossval_summary.cc stats.cc)
 add_library(trajcast::train ALIAS trajcast_train)
 target_include_directories(trajcast_train PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(trajcast_train PUBLIC trajcast_nn trajcast_formats trajcast_runtime Eigen3::Eigen

@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <ostream>
+#include <set>
 #include <stdexcept>
 
 #include "formats/atomic_file.h"
@@ -47,6 +48,7 @@ Json IntervalTable(const std::map<std::string, Matrix>& pred, const Matrix& trut
     if (cv) m["ade_over_constant_velocity"] = iv(boot.Ratio(e.ade, cv->ade));
     table["methods"][name] = m;
   }
+  SetTableRanking(&table);
   return table;
 }
 
@@ -60,9 +62,16 @@ void PrintIntervalTable(const Json& table, std::ostream& out, const std::string&
   } else {
     out << "; means only: no interval and no verdict against Kalman from a single sequence\n";
   }
+  if (table.contains("ranking") && !table.at("ranking").at("rankable").get<bool>()) {
+    out << "too small to rank methods: " << table.at("ranking").at("reason").get<std::string>() << "\n";
+  }
+  const Json* summary = table.contains("summary_over_repeats") ? &table.at("summary_over_repeats").at("methods") : nullptr;
+  const std::string over = summary ? "ADE / CV over " + std::to_string(table.at("summary_over_repeats").at("repeats").get<size_t>()) +
+                                         " repeats"
+                                   : "";
   char buf[512];
-  std::snprintf(buf, sizeof buf, "%-26s %-26s %-22s %-22s %-24s %-22s %s\n", "method", "MSE px^2", "ADE px", "FDE px",
-                "ADE - Kalman px", "ADE / CV", "");
+  std::snprintf(buf, sizeof buf, "%-26s %-26s %-22s %-22s %-24s %-22s %-24s %s\n", "method", "MSE px^2", "ADE px", "FDE px",
+                "ADE - Kalman px", "ADE / CV", over.c_str(), "");
   out << buf;
   auto cell = [](const Json& j, int prec) {
     char b[96];
@@ -85,8 +94,21 @@ void PrintIntervalTable(const Json& table, std::ostream& out, const std::string&
       if (!d.at("lo").is_null() && d.at("lo").get<double>() > 0) mark = "worse than Kalman";
     }
     const std::string ratio = m.contains("ade_over_constant_velocity") ? cell(m.at("ade_over_constant_velocity"), 3) : "--";
-    std::snprintf(buf, sizeof buf, "%-26s %-26s %-22s %-22s %-24s %-22s %s\n", name.c_str(), cell(m.at("mse"), 0).c_str(),
-                  cell(m.at("ade"), 2).c_str(), cell(m.at("fde"), 1).c_str(), vs.c_str(), ratio.c_str(), mark.c_str());
+    std::string spread;
+    if (summary && summary->contains(name) && !summary->at(name).at("ratio_to_cv_mean").is_null()) {
+      const Json& r = summary->at(name);
+      char b[96];
+      if (r.at("ratio_to_cv_sd").is_null()) {
+        std::snprintf(b, sizeof b, "%.3f (%zu)", r.at("ratio_to_cv_mean").get<double>(), r.at("repeats").get<size_t>());
+      } else {
+        std::snprintf(b, sizeof b, "%.3f ± %.3f (%zu)", r.at("ratio_to_cv_mean").get<double>(),
+                      r.at("ratio_to_cv_sd").get<double>(), r.at("repeats").get<size_t>());
+      }
+      spread = b;
+    }
+    std::snprintf(buf, sizeof buf, "%-26s %-26s %-22s %-22s %-24s %-22s %-24s %s\n", name.c_str(), cell(m.at("mse"), 0).c_str(),
+                  cell(m.at("ade"), 2).c_str(), cell(m.at("fde"), 1).c_str(), vs.c_str(), ratio.c_str(), spread.c_str(),
+                  mark.c_str());
     out << buf;
   }
 }
@@ -110,42 +132,152 @@ Json FoldJson(uint32_t k, const Split& split, const internal::PartData& d, const
     if (f.training.count(name)) fj["methods"][name]["training"] = f.training.at(name);
   }
   fj["baselines"] = {{"kalman_q", f.baselines.kalman.q}, {"kalman_r", f.baselines.kalman.r},
-                     {"ridge_lambda", f.baselines.ridge.lambda}, {"smoothed_cv_span", f.baselines.smoothed_cv_span},
+                     {"ridge_lambda", f.baselines.ridge.lambda}, {"ridge_selection", f.baselines.ridge_selection.ToJson()},
+                     {"smoothed_cv_span", f.baselines.smoothed_cv_span},
                      {"smoothed_ca_span", f.baselines.smoothed_ca_span}};
   return fj;
 }
 
-// The folds' test windows stacked: every window of the data set is a test window once.
 struct Pooled {
   Matrix truth;
   std::map<std::string, Matrix> preds;       // the methods every fold has
   std::map<std::string, Evaluated> results;  // their metrics on the pooled windows
 };
 
-Pooled Pool(const std::map<std::string, std::vector<Matrix>>& preds, const std::vector<Matrix>& truths, uint32_t folds,
-            uint32_t block) {
+// The folds' test windows in the order of the protocol's test windows (every window of the data
+// set is a test window once), so the repeats' forecasts line up window by window.
+Pooled Pool(const std::map<std::string, std::vector<Matrix>>& preds, const std::vector<Matrix>& truths,
+            const std::vector<std::vector<size_t>>& rows_of_fold, uint32_t block) {
   Eigen::Index rows = 0;
   for (const auto& t : truths) rows += t.rows();
-  auto stack = [&](const std::vector<Matrix>& parts) {
+  auto place = [&](const std::vector<Matrix>& parts) {
     Matrix m(rows, truths.front().cols());
-    Eigen::Index r = 0;
-    for (const auto& part : parts) {
-      m.middleRows(r, part.rows()) = part;
-      r += part.rows();
+    for (size_t k = 0; k < parts.size(); ++k) {
+      for (size_t i = 0; i < rows_of_fold[k].size(); ++i) {
+        m.row(static_cast<Eigen::Index>(rows_of_fold[k][i])) = parts[k].row(static_cast<Eigen::Index>(i));
+      }
     }
     return m;
   };
   Pooled p;
-  p.truth = stack(truths);
+  p.truth = place(truths);
   for (const auto& [name, parts] : preds) {
-    if (parts.size() != folds) continue;
-    p.preds[name] = stack(parts);
+    if (parts.size() != truths.size()) continue;
+    p.preds[name] = place(parts);
     Evaluated e;
     e.pred = p.preds[name];
     e.metrics = ComputeMetrics(e.pred, p.truth, block);
     p.results[name] = std::move(e);
   }
   return p;
+}
+
+struct RepeatOutcome {
+  Pooled pooled;
+  Json table;     // the interval table on the pooled windows
+  Json per_fold;  // FoldJson of every fold
+  Json info;      // repeat, seeds, whether the paper's row ran
+};
+
+std::string FoldDir(const TrainSettings& s, uint32_t r, uint32_t k) {
+  fs::path d(s.out);
+  if (s.repeats > 1) d /= "repeat" + std::to_string(r + 1);
+  return (d / ("fold" + std::to_string(k + 1))).string();
+}
+
+// Repeat r: the folds of seed + r, the CNNs of seed + r, every fold fitted and scored.
+RepeatOutcome RunRepeat(const TrainSettings& s, const internal::Protocol& p, uint32_t r, const Json& settings,
+                        std::ostream& out) {
+  using namespace internal;  // NOLINT: the run's shared pieces
+  TrainSettings sr = s;
+  sr.split.seed = s.split.seed + r;
+  sr.cnn.seed = s.cnn.seed + r;
+  sr.paper_row = s.paper_row && s.config != "paper" && r < s.paper_repeats;
+  const auto folds = FoldSequences(p.test_windows, s.folds, sr.split.seed);
+  SplitOptions so = sr.split;
+  so.alpha = s.alpha;
+  std::map<std::string, std::vector<Matrix>> preds;  // per method, per fold
+  std::vector<Matrix> truths;
+  std::vector<std::vector<size_t>> rows_of_fold;
+  RepeatOutcome o;
+  o.per_fold = Json::array();
+  const std::string tag = s.repeats > 1 ? "repeat " + std::to_string(r + 1) + "/" + std::to_string(s.repeats) + ", " : "";
+  for (uint32_t k = 0; k < s.folds; ++k) {
+    const Split split = FoldSplit(p.test_windows, folds, k, so);
+    const PartData d = MakePartData(sr, p, split);
+    out << tag << "fold " << k + 1 << "/" << s.folds << ": train " << d.data.train_past.rows() << " windows ("
+        << split.train_sequences.size() << " sequences), val " << d.data.val_past.rows() << " ("
+        << split.val_sequences.size() << "), test " << d.test_past.rows() << " (" << split.test_sequences.size()
+        << "), validation motion ratio " << split.val_motion_ratio << "\n";
+    const std::string dir = FoldDir(s, r, k);
+    formats::EnsureDirectory(dir);
+    const Json run_info = {{"settings", settings}, {"fingerprint", Fingerprint(settings, p.sha)}, {"fold", k + 1},
+                           {"repeat", r + 1}, {"tracks_sha256", p.sha}, {"tool_version", kToolVersion}};
+    const FoldOutcome f = FitAndScore(sr, d, dir, run_info, out);
+    for (const auto& [name, e] : f.results) preds[name].push_back(e.pred);
+    truths.push_back(d.test_future);
+    rows_of_fold.push_back(split.test);
+    o.per_fold.push_back(FoldJson(k, split, d, f));
+  }
+  o.pooled = Pool(preds, truths, rows_of_fold, s.cnn.report_block);
+  std::vector<std::string> cluster;
+  for (const Window& w : p.test_windows) cluster.push_back(w.sequence);
+  o.table = IntervalTable(o.pooled.preds, o.pooled.truth, cluster, s.bootstrap, s.split.seed);
+  o.info = {{"repeat", r + 1}, {"fold_seed", sr.split.seed}, {"cnn_seed", sr.cnn.seed}, {"paper_row", sr.paper_row}};
+  return o;
+}
+
+// crossval.ridge_lambda: the ridge penalty of every fit (repeat by repeat, fold by fold), how it
+// was chosen, and how many fits chose the edge of the (extended) grid.
+Json RidgeLambdas(const std::vector<RepeatOutcome>& reps) {
+  Json values = Json::array();
+  size_t edge = 0, extended = 0, n = 0;
+  std::set<std::string> how;
+  for (const auto& r : reps) {
+    for (const auto& f : r.per_fold) {
+      const Json& sel = f.at("baselines").at("ridge_selection");
+      values.push_back(sel.at("lambda"));
+      edge += sel.at("at_grid_edge").get<bool>() ? 1 : 0;
+      extended += sel.at("grid_extended").get<bool>() ? 1 : 0;
+      how.insert(sel.at("method").get<std::string>());
+      ++n;
+    }
+  }
+  return {{"values", values}, {"fits", n}, {"at_grid_edge", edge}, {"grid_extended", extended},
+          {"methods", std::vector<std::string>(how.begin(), how.end())}};
+}
+
+void PrintRidgeNote(const Json& rl, std::ostream& out) {
+  double lo = INFINITY, hi = 0;
+  for (const auto& v : rl.at("values")) lo = std::min(lo, v.get<double>()), hi = std::max(hi, v.get<double>());
+  out << "ridge_cv_residual: lambda chosen by ";
+  for (const auto& m : rl.at("methods")) out << m.get<std::string>() << " ";
+  out << "in " << rl.at("fits").get<size_t>() << " fits, " << lo << " .. " << hi << "; grid extended in "
+      << rl.at("grid_extended").get<size_t>() << ", still at the grid's edge in " << rl.at("at_grid_edge").get<size_t>()
+      << (rl.at("at_grid_edge").get<size_t>() ? " (the penalty there is a bound, not a choice)" : "") << "\n";
+}
+
+// run.json of a --folds run: "folds" (R = 1, models in DIR/fold<k>/) or "repeats" (R > 1, each
+// with its "folds", models in DIR/repeat<r>/fold<k>/); no per-window metrics.
+void WriteRunJson(const TrainSettings& s, const std::string& path, const Json& tracks, const Json& settings,
+                  const std::string& sha, const std::vector<RepeatOutcome>& reps) {
+  Json run = {{"format", "trajcast-run"}, {"version", 1}, {"tool_version", kToolVersion}, {"created_utc", UtcNow()},
+              {"tracks", tracks}, {"settings", settings}, {"fingerprint", internal::Fingerprint(settings, sha)}};
+  auto strip = [](Json folds) {
+    for (auto& f : folds) f.erase("methods");
+    return folds;
+  };
+  if (s.repeats == 1) {
+    run["folds"] = strip(reps.front().per_fold);
+  } else {
+    run["repeats"] = Json::array();
+    for (const auto& r : reps) {
+      Json rj = r.info;
+      rj["folds"] = strip(r.per_fold);
+      run["repeats"].push_back(rj);
+    }
+  }
+  formats::WriteFileAtomically(path, run.dump(1));
 }
 
 }  // namespace
@@ -158,58 +290,63 @@ Json RunCrossVal(const TrainSettings& s_flags, std::ostream& out) {
   const double t0 = Now();
   Protocol p = CutProtocol(s_flags);
   const TrainSettings s = ResolveInputs(s_flags, p.test_windows, out);
-  const auto folds = FoldSequences(p.test_windows, s.folds, s.split.seed);
+  FoldSequences(p.test_windows, s.folds, s.split.seed);  // too few sequences: refused before any directory
   formats::EnsureDirectory(s.out);
   const std::string run_path = (fs::path(s.out) / "run.json").string();
   if (fs::exists(run_path) && !s.overwrite) {
     throw std::runtime_error(s.out + ": already holds a training run (run.json); pass --overwrite to replace it "
                              "(--resume is not supported with --folds)");
   }
-  SplitOptions so = s.split;
-  so.alpha = s.alpha;
   const Json settings = SettingsToJson(s);
-  std::map<std::string, std::vector<Matrix>> preds;  // per method, per fold
-  std::vector<Matrix> truths;
+  std::vector<RepeatOutcome> reps;
+  for (uint32_t r = 0; r < s.repeats; ++r) reps.push_back(RunRepeat(s, p, r, settings, out));
+  const Pooled& first = reps.front().pooled;
+  std::vector<CrossValRepeat> views;
+  for (const auto& r : reps) views.push_back({&r.pooled.preds, &r.table});
   std::vector<std::string> cluster;
-  Json per_fold = Json::array();
-  for (uint32_t k = 0; k < s.folds; ++k) {
-    const Split split = FoldSplit(p.test_windows, folds, k, so);
-    const PartData d = MakePartData(s, p, split);
-    out << "fold " << k + 1 << "/" << s.folds << ": train " << d.data.train_past.rows() << " windows ("
-        << split.train_sequences.size() << " sequences), val " << d.data.val_past.rows() << " ("
-        << split.val_sequences.size() << "), test " << d.test_past.rows() << " (" << split.test_sequences.size()
-        << "), validation motion ratio " << split.val_motion_ratio << "\n";
-    const std::string dir = (fs::path(s.out) / ("fold" + std::to_string(k + 1))).string();
-    formats::EnsureDirectory(dir);
-    const Json run_info = {{"settings", settings}, {"fingerprint", Fingerprint(settings, p.sha)}, {"fold", k + 1},
-                           {"tracks_sha256", p.sha}, {"tool_version", kToolVersion}};
-    const FoldOutcome f = FitAndScore(s, d, dir, run_info, out);
-    for (const auto& [name, e] : f.results) preds[name].push_back(e.pred);
-    truths.push_back(d.test_future);
-    for (size_t i : split.test) cluster.push_back(p.test_windows[i].sequence);
-    per_fold.push_back(FoldJson(k, split, d, f));
+  for (const Window& w : p.test_windows) cluster.push_back(w.sequence);
+  Json table = reps.front().table;
+  table["methods_from_repeat"] = 1;
+  if (s.repeats > 1) {
+    table["repeats"] = Json::array();
+    for (const auto& r : reps) table["repeats"].push_back(r.table);
   }
-  const Pooled pooled = Pool(preds, truths, s.folds, s.cnn.report_block);
-  const Json table = IntervalTable(pooled.preds, pooled.truth, cluster, s.bootstrap, s.split.seed);
+  table["summary_over_repeats"] = SummaryOverRepeats(views, first.truth, cluster, s);
+  table["ridge_lambda"] = RidgeLambdas(reps);
   const Json tracks = {{"path", fs::absolute(s.tracks).string()}, {"sha256", p.sha}};
-  const Json split = {{"mode", "folds"}, {"folds", s.folds}, {"val_fraction", s.split.val_fraction}};
+  const Json split = {{"mode", "folds"}, {"folds", s.folds}, {"repeats", s.repeats}, {"val_fraction", s.split.val_fraction}};
   const Json counts = {{"tracks", p.counts.tracks}, {"runs", p.counts.runs}, {"windows", p.counts.windows},
-                       {"test", pooled.truth.rows()}, {"skipped_failed_tracks", p.counts.skipped_failed_tracks}};
+                       {"test", first.truth.rows()}, {"skipped_failed_tracks", p.counts.skipped_failed_tracks}};
   Json report = ReportHead(tracks, s.split.seed, settings, split, counts, s.alpha, s.beta, s.cnn.report_block);
-  for (const auto& [name, e] : pooled.results) report["methods"][name] = MethodJson(e);
-  FinishReport(&report, pooled.results);
+  for (const auto& [name, e] : first.results) report["methods"][name] = MethodJson(e);
+  FinishReport(&report, first.results);
+  SetRanking(&report, table);
   report["crossval"] = table;
-  report["folds"] = per_fold;
+  report["per_sequence"] = PerSequenceTable(views, first.truth, cluster);
+  report["per_horizon"] = PerHorizonCurves(views, first.truth);
+  report["folds"] = reps.front().per_fold;
+  if (s.repeats > 1) {
+    report["repeats"] = Json::array();
+    for (const auto& r : reps) {
+      Json rj = r.info;
+      rj["folds"] = r.per_fold;
+      report["repeats"].push_back(rj);
+    }
+  }
   report["wall_seconds"] = Now() - t0;
-  Json run = {{"format", "trajcast-run"}, {"version", 1}, {"tool_version", kToolVersion}, {"created_utc", UtcNow()},
-              {"tracks", tracks}, {"settings", settings}, {"fingerprint", Fingerprint(settings, p.sha)},
-              {"folds", per_fold}};
-  for (auto& f : run["folds"]) f.erase("methods");
-  formats::WriteFileAtomically(run_path, run.dump(1));
+  WriteRunJson(s, run_path, tracks, settings, p.sha, reps);
   std::vector<std::string> written;
-  if (s.plots) PlotErrorVsHorizon(s.out, report, &written);
+  if (s.plots) {
+    PlotErrorVsHorizon(s.out, report, &written);
+    PlotPerHorizon(s.out, report.at("per_horizon"), &written);
+    PlotPerSequence(s.out, report.at("per_sequence"), &written);
+  }
   SaveReport(s.out, written, &report, out);
-  PrintIntervalTable(table, out, "Cross-validation (" + std::to_string(s.folds) + " folds by sequence, pooled out-of-fold test windows)");
+  const std::string title = "Cross-validation (" + std::to_string(s.folds) + " folds by sequence, pooled out-of-fold "
+                            "test windows" + (s.repeats > 1 ? ", repeat 1 of " + std::to_string(s.repeats) : "") + ")";
+  PrintIntervalTable(table, out, title);
+  PrintRepeatSummary(table.at("summary_over_repeats"), report.at("per_sequence"), out);
+  PrintRidgeNote(table.at("ridge_lambda"), out);
   out << "wall time " << FormatDuration(Now() - t0) << "\n";
   return report;
 }

@@ -127,23 +127,45 @@ struct Scored {
   Matrix truth;
   std::vector<std::string> cluster;
   Json folds = Json::array();  // a --folds run: each fold's own metrics
+  std::vector<std::string> not_scored;  // methods some fold model lacks
 };
+
+// The (repeat, fold) model directories of a --folds run.json: repeat 0 for DIR/fold<k>/ (no
+// --repeats), r >= 1 for DIR/repeat<r>/fold<k>/.
+std::vector<std::pair<size_t, size_t>> FoldModels(const Json& run) {
+  std::vector<std::pair<size_t, size_t>> out;
+  if (run.contains("repeats") && run.at("repeats").is_array()) {
+    for (const auto& r : run.at("repeats")) {
+      for (size_t k = 1; k <= r.at("folds").size(); ++k) out.emplace_back(r.at("repeat").get<size_t>(), k);
+    }
+  } else if (run.contains("folds") && run.at("folds").is_array()) {
+    for (size_t k = 1; k <= run.at("folds").size(); ++k) out.emplace_back(0, k);
+  }
+  return out;
+}
 
 // A --folds run: every fold's models forecast every window. A method's error on a window is the
 // mean over the K fold models (rows stacked K times, so ComputeMetrics and the cluster bootstrap
 // over sequences see each window's K forecasts together): the expected error of a model trained by
 // this procedure on (K-1)/K of the training data; "folds" lists each fold's own.
-Scored ScoreFolds(const std::string& run_dir, size_t k_folds, uint32_t alpha, uint32_t beta, const EvalWindows& w,
-                  uint32_t block) {
+// A --repeats run: the R x K models of every repeat and fold, the same way. A method not in
+// every model directory (the paper's row beyond --paper-repeats) is not scored; "not_scored" says so.
+Scored ScoreFolds(const std::string& run_dir, const std::vector<std::pair<size_t, size_t>>& repeat_fold, uint32_t alpha,
+                  uint32_t beta, const EvalWindows& w, uint32_t block) {
   Scored s;
   std::map<std::string, std::vector<Matrix>> parts;
   std::map<std::string, double> seconds;
-  for (size_t k = 1; k <= k_folds; ++k) {
-    const std::string dir = (fs::path(run_dir) / ("fold" + std::to_string(k))).string();
+  const size_t k_folds = repeat_fold.size();
+  for (const auto& [r, k] : repeat_fold) {
+    fs::path d(run_dir);
+    if (r > 0) d /= "repeat" + std::to_string(r);
+    const std::string dir = (d / ("fold" + std::to_string(k))).string();
     if (!fs::is_directory(dir)) {
-      throw std::runtime_error(run_dir + ": run.json lists " + std::to_string(k_folds) + " folds but " + dir + " is missing");
+      throw std::runtime_error(run_dir + ": run.json lists " + std::to_string(k_folds) + " fold models but " + dir +
+                               " is missing");
     }
     Json fj = {{"fold", k}, {"methods", Json::object()}};
+    if (r > 0) fj["repeat"] = r;
     for (const auto& [name, e] : SavedModels(dir, alpha, beta, w, block).Predict()) {
       parts[name].push_back(e.pred);
       seconds[name] += e.seconds;
@@ -158,7 +180,10 @@ Scored ScoreFolds(const std::string& run_dir, size_t k_folds, uint32_t alpha, ui
     s.cluster.insert(s.cluster.end(), w.cluster.begin(), w.cluster.end());
   }
   for (const auto& [name, ps] : parts) {
-    if (ps.size() != k_folds) continue;  // a method some fold lacks is not scored
+    if (ps.size() != k_folds) {  // a method some fold lacks is not scored
+      s.not_scored.push_back(name);
+      continue;
+    }
     Matrix m(s.truth.rows(), s.truth.cols());
     for (size_t k = 0; k < k_folds; ++k) m.middleRows(static_cast<Eigen::Index>(k) * n, n) = ps[k];
     Evaluated e;
@@ -183,10 +208,11 @@ Json RunEval(const std::string& tracks_path, const std::string& run_dir, const s
   const uint32_t alpha = settings.at("alpha"), beta = settings.at("beta");
   const uint32_t block = settings.at("report_block");
   const EvalWindows w = LoadWindows(tracks_path, alpha, beta);
-  const bool folded = run.contains("folds") && run.at("folds").is_array() && !run.at("folds").empty();
+  const auto models = FoldModels(run);
+  const bool folded = !models.empty();
   Scored scored;
   if (folded) {
-    scored = ScoreFolds(run_dir, run.at("folds").size(), alpha, beta, w, block);
+    scored = ScoreFolds(run_dir, models, alpha, beta, w, block);
   } else {
     scored.results = SavedModels(run_dir, alpha, beta, w, block).Predict();
     for (const auto& [name, e] : scored.results) scored.preds[name] = e.pred;
@@ -209,10 +235,17 @@ Json RunEval(const std::string& tracks_path, const std::string& run_dir, const s
   if (folded) {
     table["windows"] = w.windows.size();
     table["models_per_window"] = scored.folds.size();
-    table["note"] = "each window's error is the mean over the folds' models";
+    table["note"] = "each window's error is the mean over the folds' models" +
+                    std::string(run.contains("repeats") ? " of every repeat" : "");
+    if (!scored.not_scored.empty()) {
+      table["not_scored"] = scored.not_scored;
+      table["not_scored_why"] = "not in every fold model directory (the paper's row beyond --paper-repeats)";
+    }
     report["folds"] = scored.folds;
+    SetTableRanking(&table);  // on the windows, not the stacked forecasts
   }
   report["intervals"] = table;
+  SetRanking(&report, table);
   formats::EnsureDirectory(out_dir);
   std::vector<std::string> written;
   if (plots) PlotErrorVsHorizon(out_dir, report, &written);
@@ -220,6 +253,11 @@ Json RunEval(const std::string& tracks_path, const std::string& run_dir, const s
   PrintIntervalTable(table, out, folded ? "Evaluation windows (mean over the " + std::to_string(scored.folds.size()) +
                                               " fold models)"
                                         : "Evaluation windows");
+  if (!scored.not_scored.empty()) {
+    out << "not scored (not in every fold model directory, e.g. the paper's row beyond --paper-repeats):";
+    for (const auto& n : scored.not_scored) out << " " << n;
+    out << "\n";
+  }
   return report;
 }
 

@@ -155,6 +155,52 @@ void PlotErrorVsHorizon(const std::string& dir, const Json& report, std::vector<
   written->push_back(path);
 }
 
+void PlotPerHorizon(const std::string& dir, const Json& per_horizon, std::vector<std::string>* written) {
+  plot::Chart c;
+  c.title = "ADE per future step, out of fold (mean over repeats)";
+  c.x_label = "future step";
+  c.y_label = "mean displacement (px)";
+  const Json& methods = per_horizon.at("methods");
+  size_t colour = 0;
+  for (const auto& name : ReportOrder(MethodNames(per_horizon))) {
+    if (name == "mean" || name == "last_value" || name == "decision_tree") continue;  // off the scale of the rest
+    const auto ade = methods.at(name).at("ade").get<std::vector<double>>();
+    std::vector<double> x(ade.size());
+    for (size_t k = 0; k < x.size(); ++k) x[k] = static_cast<double>(k + 1);
+    plot::Series sr = Line(name, x, ade, colour >= plot::kPaletteSize ? plot::Style::kLinePoints : plot::Style::kLine);
+    sr.color = plot::PaletteColor(colour++);
+    c.series.push_back(sr);
+  }
+  const std::string path = (fs::path(dir) / "ade_vs_horizon.png").string();
+  plot::WriteChartPng(c, path);
+  written->push_back(path);
+}
+
+void PlotPerSequence(const std::string& dir, const Json& per_sequence, std::vector<std::string>* written) {
+  const auto seqs = per_sequence.at("sequences").get<std::vector<std::string>>();
+  const auto windows = per_sequence.at("windows").get<std::vector<size_t>>();
+  std::vector<size_t> order(seqs.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return windows[a] > windows[b]; });
+  plot::Chart c;
+  c.title = "ADE per sequence, out of fold (x: sequences by window count, largest first)";
+  c.x_label = "sequence rank by windows";
+  c.y_label = "ADE (px)";
+  size_t colour = 0;
+  for (const auto& name : ReportOrder(MethodNames(per_sequence))) {
+    if (name != "constant_velocity" && name != "kalman" && name != "ridge_cv_residual" && name.rfind("cnn_", 0) != 0) continue;
+    const auto ade = per_sequence.at("methods").at(name).at("ade").get<std::vector<double>>();
+    std::vector<double> x, y;
+    for (size_t i = 0; i < order.size(); ++i) x.push_back(static_cast<double>(i + 1)), y.push_back(ade[order[i]]);
+    plot::Series sr = Line(name, x, y, plot::Style::kLinePoints);
+    sr.color = plot::PaletteColor(colour++);
+    c.series.push_back(sr);
+  }
+  const std::string path = (fs::path(dir) / "ade_per_sequence.png").string();
+  plot::WriteChartPng(c, path);
+  written->push_back(path);
+}
+
 // Fig. 3 analogue: one test window, x and y against time, past / truth / every forecast.
 std::vector<plot::Chart> TrajectoryPanels(const Window& w, const std::string& title_suffix, uint32_t alpha,
                                           const std::map<std::string, Matrix>& forecasts) {

@@ -90,6 +90,7 @@ PartData MakePartData(const TrainSettings& s, const Protocol& p, const Split& sp
     d.val_idx = WindowsOfSequences(p.train_windows, split.val_sequences);
   }
   const std::vector<Window>& tw = s.split.mode == SplitMode::kRandom ? p.test_windows : p.train_windows;
+  for (size_t i : d.train_idx) d.train_groups.push_back(tw[i].sequence);
   d.data.train_past = Steps(tw, d.train_idx, 0, s.alpha);
   d.data.train_future = Steps(tw, d.train_idx, s.alpha, horizon);
   d.data.val_past = Steps(tw, d.val_idx, 0, s.alpha);
@@ -249,6 +250,7 @@ Json RunTrain(const TrainSettings& s_flags, std::ostream& out) {
   for (size_t i : d.test_idx) cluster.push_back(p.test_windows[i].sequence);
   const Json table = IntervalTable(preds, d.test_future, cluster, s.bootstrap, s.split.seed);
   report["intervals"] = table;
+  SetRanking(&report, table);
   report["wall_seconds"] = Now() - t0;
   std::vector<std::string> written;
   if (s.plots) written = PlotRun(s, f, report, p.test_windows[split.test[sample]], sample);

@@ -46,6 +46,7 @@ struct PartData {
   Matrix test_box;  // [n][2*alpha] (w, h) of the test windows' past steps
   std::vector<size_t> train_idx, val_idx;  // into train_windows (test_windows under --split random)
   std::vector<size_t> test_idx;            // into test_windows
+  std::vector<std::string> train_groups;   // the sequence of every training window (the ridge's grouped CV)
 };
 PartData MakePartData(const TrainSettings& s, const Protocol& p, const Split& split);
 
@@ -68,7 +69,39 @@ FoldOutcome FitAndScore(const TrainSettings& s, const PartData& d, const std::st
 // Kalman filter; ADE over constant velocity's (format in run.h).
 Json IntervalTable(const std::map<std::string, Matrix>& pred, const Matrix& truth,
                    const std::vector<std::string>& cluster, uint32_t resamples, uint64_t seed);
+// Prints the table; with "summary_over_repeats" in it, a column of ADE / CV mean ± sd over repeats.
 void PrintIntervalTable(const Json& table, std::ostream& out, const std::string& title);
+
+// ---- crossval_summary.cc: --folds K --repeats R
+// One repeat's pooled out-of-fold forecasts (rows in the protocol's test-window order, the same in
+// every repeat) and its interval table.
+struct CrossValRepeat {
+  const std::map<std::string, Matrix>* preds;
+  const Json* table;
+};
+// crossval.summary_over_repeats (format in run.h): per method over the repeats that have it, the
+// pooled ADE ratio to constant velocity (mean, sd), the median per-window ADE ratio, and the
+// paired ADE differences to kalman, linear_regression and ridge_cv_residual per repeat (cluster
+// bootstrap over sequences, the same resamples in every repeat).
+Json SummaryOverRepeats(const std::vector<CrossValRepeat>& reps, const Matrix& truth,
+                        const std::vector<std::string>& cluster, const TrainSettings& s);
+// report.json per_sequence: ADE per method per sequence (mean over the repeats that have it).
+Json PerSequenceTable(const std::vector<CrossValRepeat>& reps, const Matrix& truth, const std::vector<std::string>& cluster);
+// report.json per_horizon: ADE (mean displacement, px) at every future step per method.
+Json PerHorizonCurves(const std::vector<CrossValRepeat>& reps, const Matrix& truth);
+// The summary and the paired differences of every cnn_* row per repeat, and the per-sequence ADE.
+void PrintRepeatSummary(const Json& summary, const Json& per_sequence, std::ostream& out);
+
+// ---- tables.cc: when a test set is too small to rank methods
+// Fewer than kRankMinSequences sequences or fewer than kRankMinWindows windows: the table's
+// means are reported, but no "best" is claimed (report.json "ranking", every printed table).
+constexpr size_t kRankMinWindows = 30, kRankMinSequences = 3;
+// {"rankable", "rule", "reason"} for a test set of `windows` from `sequences`.
+Json RankingJson(size_t windows, size_t sequences);
+// table["ranking"] from its windows and sequences.
+void SetTableRanking(Json* table);
+// report["ranking"] = table["ranking"].
+void SetRanking(Json* report, const Json& table);
 
 // ---- settings.cc
 // What must not change for --resume: everything but epochs, patience, threads, strategies.
@@ -105,6 +138,10 @@ void PlotStrategies(const std::string& dir, const std::map<std::string, Json>& h
                     std::vector<std::string>* written);
 // error_vs_horizon.png from a report: every method's per-step RMSE.
 void PlotErrorVsHorizon(const std::string& dir, const Json& report, std::vector<std::string>* written);
+// ade_vs_horizon.png: per_horizon's ADE per step of every method (--folds).
+void PlotPerHorizon(const std::string& dir, const Json& per_horizon, std::vector<std::string>* written);
+// ade_per_sequence.png: per_sequence's ADE of every sequence (x: the sequences, largest first).
+void PlotPerSequence(const std::string& dir, const Json& per_sequence, std::vector<std::string>* written);
 plot::Chart ErrorVsHorizonChart(const Json& report);
 // fig3_trajectory.png: one test window, past / truth / every forecast (rows of 2*horizon); the
 // panels are x and y.

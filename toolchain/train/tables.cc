@@ -48,6 +48,27 @@ void FinishReport(Json* report, const std::map<std::string, Evaluated>& results)
   }
 }
 
+Json RankingJson(size_t windows, size_t sequences) {
+  const bool rankable = windows >= kRankMinWindows && sequences >= kRankMinSequences;
+  std::string reason;
+  if (!rankable) {
+    reason = "only " + std::to_string(windows) + (windows == 1 ? " test window" : " test windows") + " from " +
+             std::to_string(sequences) + (sequences == 1 ? " sequence" : " sequences") + "; ranking methods needs at least " +
+             std::to_string(kRankMinWindows) + " windows from at least " + std::to_string(kRankMinSequences) +
+             " sequences (add clips, or use --folds)";
+  }
+  return {{"rankable", rankable},
+          {"rule", "methods are ranked only on at least " + std::to_string(kRankMinWindows) + " test windows from at least " +
+                       std::to_string(kRankMinSequences) + " sequences"},
+          {"reason", reason}};
+}
+
+void SetTableRanking(Json* table) {
+  (*table)["ranking"] = RankingJson(table->at("windows").get<size_t>(), table->at("sequences").get<size_t>());
+}
+
+void SetRanking(Json* report, const Json& table) { (*report)["ranking"] = table.at("ranking"); }
+
 std::vector<std::string> MethodNames(const Json& report) {
   std::vector<std::string> names;
   for (const auto& [name, m] : report.at("methods").items()) names.push_back(name);
@@ -110,7 +131,21 @@ void PrintTables(const Json& report, std::ostream& out) {
       out << buf;
     }
   }
-  out << "best by MSE: " << report.value("best_method", std::string("?")) << "\n";
+  const Json* sel = methods.contains("ridge_cv_residual") && methods.at("ridge_cv_residual").contains("lambda_selection")
+                        ? &methods.at("ridge_cv_residual").at("lambda_selection") : nullptr;
+  if (sel != nullptr) {
+    out << "ridge_cv_residual: lambda " << sel->at("lambda").get<double>() << " chosen by "
+        << (sel->at("method") == "grouped_cv" ? "cross-validation grouped by sequence on the training windows ("
+                                                  + std::to_string(sel->at("inner_folds").get<uint32_t>()) + " folds)"
+                                              : "the validation windows (" + sel->value("why", std::string()) + ")");
+    if (sel->at("at_grid_edge").get<bool>()) out << "; at the grid's edge (" << sel->at("grid_lo").get<double>() << ".." << sel->at("grid_hi").get<double>() << "): a bound, not a choice";
+    out << "\n";
+  }
+  out << "best by MSE: " << report.value("best_method", std::string("?"));
+  if (report.contains("ranking") && !report.at("ranking").at("rankable").get<bool>()) {
+    out << " -- not a ranking: " << report.at("ranking").at("reason").get<std::string>();
+  }
+  out << "\n";
 }
 
 }  // namespace trajcast::train
