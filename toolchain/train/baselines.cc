@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <set>
 #include <stdexcept>
 #include <vector>
 
@@ -269,12 +270,15 @@ double MseOf(const Matrix& a, const Matrix& b) {
 }  // namespace
 
 void Baselines::Fit(const Matrix& past, const Matrix& future, bool relative_fit, const Matrix& val_past,
-                    const Matrix& val_future) {
+                    const Matrix& val_future, const std::vector<std::string>& groups) {
+  if (!groups.empty() && groups.size() != static_cast<size_t>(past.rows())) {
+    throw std::runtime_error("baselines: one group (sequence) per training window expected");
+  }
   alpha = static_cast<uint32_t>(past.cols() / 2);
   horizon = static_cast<uint32_t>(future.cols() / 2);
   relative = relative_fit;
   fit_seconds.clear();
-  const BaselineData d{past, future, val_past, val_future};
+  const BaselineData d{past, future, val_past, val_future, groups};
   for (const Method& m : Methods()) {
     if (m.kind != MethodKind::kBaseline || m.baseline->fit == nullptr) continue;
     const auto t0 = std::chrono::steady_clock::now();
@@ -299,16 +303,29 @@ void Baselines::FitKalmanNoise(const BaselineData& d) {
 
 void Baselines::FitRidge(const BaselineData& d) {
   const MatrixD rx = RidgeInputs(d.past), ry = RidgeTargets(d.past, d.future);
-  const Matrix base = PredictConstantVelocity(d.val_past, horizon);
-  const MatrixD vx = RidgeInputs(d.val_past);
-  double best = INFINITY, best_lambda = 1;
-  for (int e = -8; e <= 28; ++e) {
-    const double lambda = std::pow(10.0, e / 4.0);
-    ridge.Fit(rx, ry, lambda);
-    const double mse = MseOf(base + ridge.Predict(vx).cast<float>(), d.val_future);
-    if (mse < best) best = mse, best_lambda = lambda;
+  const std::set<std::string> distinct(d.groups.begin(), d.groups.end());
+  if (distinct.size() >= 2) {
+    ridge_selection = ChooseRidgeByGroupedCv(rx, ry, d.groups);
+  } else {
+    // One training sequence (or none named): no grouped folds to hold out; the validation windows.
+    RidgeSelection sel;
+    sel.why = d.groups.empty() ? "the training windows' sequences were not given"
+                               : "the training windows come from one sequence";
+    const Matrix base = PredictConstantVelocity(d.val_past, horizon);
+    const MatrixD vx = RidgeInputs(d.val_past);
+    double best = INFINITY;
+    for (int e = -8; e <= 28; ++e) {
+      const double lambda = std::pow(10.0, e / 4.0);
+      ridge.Fit(rx, ry, lambda);
+      const double mse = MseOf(base + ridge.Predict(vx).cast<float>(), d.val_future);
+      sel.grid.push_back(lambda);
+      sel.score.push_back(mse);
+      if (mse < best) best = mse, sel.lambda = lambda;
+    }
+    sel.at_edge = sel.lambda == sel.grid.front() || sel.lambda == sel.grid.back();
+    ridge_selection = sel;
   }
-  ridge.Fit(rx, ry, best_lambda);
+  ridge.Fit(rx, ry, ridge_selection.lambda);
 }
 
 uint32_t Baselines::BestSmoothingSpan(const BaselineData& d, uint32_t degree) const {
@@ -371,7 +388,8 @@ nlohmann::json Baselines::ToJson() const {
   j["kalman"] = {{"q", kalman.q}, {"r", kalman.r}, {"log_likelihood", kalman.log_likelihood}};
   std::vector<double> rw(ridge.weights.data(), ridge.weights.data() + ridge.weights.size());
   j["ridge_cv_residual"] = {{"lambda", ridge.lambda}, {"inputs", ridge.weights.rows()},
-                            {"outputs", ridge.weights.cols()}, {"weights", rw}, {"bias", ridge.bias}};
+                            {"outputs", ridge.weights.cols()}, {"weights", rw}, {"bias", ridge.bias},
+                            {"selection", ridge_selection.ToJson()}};
   j["smoothed_cv"] = {{"span", smoothed_cv_span}};
   j["smoothed_ca"] = {{"span", smoothed_ca_span}};
   j["fit_seconds"] = fit_seconds;
@@ -426,6 +444,16 @@ Baselines Baselines::FromJson(const nlohmann::json& j) {
     b.ridge.weights = Eigen::Map<const MatrixD>(rw.data(), rin, rout);
     b.ridge.bias = rr.at("bias").get<std::vector<double>>();
     b.ridge.lambda = rr.at("lambda");
+    b.ridge_selection.lambda = b.ridge.lambda;
+    if (rr.contains("selection")) {  // older files: none
+      const auto& sel = rr.at("selection");
+      b.ridge_selection.method = sel.at("method");
+      b.ridge_selection.inner_folds = sel.at("inner_folds");
+      b.ridge_selection.groups = sel.at("groups");
+      b.ridge_selection.extended = sel.at("grid_extended");
+      b.ridge_selection.at_edge = sel.at("at_grid_edge");
+      b.ridge_selection.why = sel.value("why", std::string());
+    }
     if (static_cast<Index>(b.ridge.bias.size()) != rout) throw std::runtime_error("ridge_cv_residual.bias size");
     b.smoothed_cv_span = j.at("smoothed_cv").at("span");
     b.smoothed_ca_span = j.at("smoothed_ca").at("span");

@@ -55,6 +55,29 @@ struct RidgeRegression {
   MatrixD Predict(const MatrixD& x) const;
 };
 
+// ---- the ridge penalty by cross-validation grouped by sequence (scikit-learn's GroupKFold and
+// GridSearchCV with Ridge and neg_mean_squared_error): the training windows' sequences dealt into
+// K = min(max_folds, sequences) inner folds as GroupKFold does (largest sequence first, ties in
+// name order, each to the fold holding fewest windows); for every lambda of the log10 grid
+// 1e-2..1e7 (quarter decades) the mean over inner folds of the held-out MSE (mean over windows and
+// outputs); the lowest mean wins (ties: the smaller lambda). A choice at the grid's upper or lower
+// edge extends the grid there by two decades at a time, up to 1e12 and down to 1e-6; still at the
+// edge there, at_edge is set and report.json and the tables say so.
+struct RidgeSelection {
+  std::string method = "validation";  // "grouped_cv" or "validation" (the validation windows' MSE)
+  std::string why;                    // when "validation": why not grouped_cv
+  uint32_t inner_folds = 0, groups = 0;
+  std::vector<double> grid, score;    // lambdas tried (increasing) and their CV (or validation) MSE
+  double lambda = 1;
+  bool extended = false, at_edge = false;
+  nlohmann::json ToJson() const;      // without the grid and scores: "lambda", "method", ... , "grid_lo", "grid_hi"
+};
+// GroupKFold's assignment: the inner fold of every window (0..k-1). Throws when k < 2 or k > groups.
+std::vector<uint32_t> GroupKFoldAssign(const std::vector<std::string>& groups, uint32_t k);
+// The grouped cross-validation above on ridge inputs x and targets y (one group per row).
+RidgeSelection ChooseRidgeByGroupedCv(const MatrixD& x, const MatrixD& y, const std::vector<std::string>& groups,
+                                      uint32_t max_folds = 5);
+
 // ---- CART regression tree (scikit-learn DecisionTreeRegressor semantics with its defaults:
 // criterion squared_error averaged over outputs, min_samples_split = 2, min_samples_leaf = 1,
 // no depth limit): nodes split while they hold at least 2 samples with non-zero impurity and
@@ -102,6 +125,7 @@ struct BaselineData {
   const Matrix& future;
   const Matrix& val_past;
   const Matrix& val_future;
+  const std::vector<std::string>& groups;  // the training windows' sequences (empty: unknown)
 };
 
 struct Baselines {
@@ -112,15 +136,20 @@ struct Baselines {
   KalmanParams kalman;
   // Strong versions beside the paper's: ridge on the residual to constant velocity (inputs the
   // past relative to its last position, targets future - constant velocity), its penalty chosen
-  // on the validation windows over a log10 grid (1e-2..1e7, quarter decades); and the smoothed
-  // constant acceleration / velocity, their spans chosen on the training windows.
+  // by cross-validation grouped by sequence on the training windows (ChooseRidgeByGroupedCv; on
+  // the validation windows only when the training windows come from one sequence or their
+  // sequences are not given); and the smoothed constant acceleration / velocity, their spans
+  // chosen on the training windows.
   RidgeRegression ridge;
+  RidgeSelection ridge_selection;
   uint32_t smoothed_ca_span = 3, smoothed_cv_span = 2;
   std::map<std::string, double> fit_seconds;  // method name -> its fit's wall time (fitted ones only)
 
   // Fits every baseline of the method table (methods.h) that has parameters.
+  // groups: the training windows' sequences, one per row of past (empty: the ridge penalty is
+  // chosen on the validation windows).
   void Fit(const Matrix& past, const Matrix& future, bool relative_fit, const Matrix& val_past,
-           const Matrix& val_future);
+           const Matrix& val_future, const std::vector<std::string>& groups = {});
   // The forecast of the baseline `name` (a kBaseline entry of the method table) from past
   // [n][2*alpha]; throws on another name or width.
   Matrix Predict(const std::string& name, const Matrix& past) const;

@@ -122,7 +122,8 @@ FoldOutcome FoldFitter::Run() {
 }
 
 void FoldFitter::FitBaselines() {
-  f_.baselines.Fit(d_.data.train_past, d_.data.train_future, s_.cnn.relative, d_.data.val_past, d_.data.val_future);
+  f_.baselines.Fit(d_.data.train_past, d_.data.train_future, s_.cnn.relative, d_.data.val_past, d_.data.val_future,
+                   d_.train_groups);
   formats::WriteFileAtomically((fs::path(dir_) / "baselines.json").string(), f_.baselines.ToJson().dump());
   for (const auto& name : BaselineNames()) {
     const double tb = Now();

@@ -29,7 +29,9 @@ const BaselineOps kKalman{[](Baselines& b, const BaselineData& d) { b.FitKalmanN
                           [](const Baselines& b) { return Json{{"q", b.kalman.q}, {"r", b.kalman.r}}; }};
 const BaselineOps kRidge{[](Baselines& b, const BaselineData& d) { b.FitRidge(d); },
                          [](const Baselines& b, const Matrix& p) { return b.PredictRidge(p); },
-                         [](const Baselines& b) { return Json{{"lambda", b.ridge.lambda}}; }};
+                         [](const Baselines& b) {
+                           return Json{{"lambda", b.ridge.lambda}, {"lambda_selection", b.ridge_selection.ToJson()}};
+                         }};
 const BaselineOps kSmoothedCv{
     [](Baselines& b, const BaselineData& d) { b.smoothed_cv_span = b.BestSmoothingSpan(d, 1); },
     [](const Baselines& b, const Matrix& p) { return PredictPolynomial(p, b.horizon, 1, b.smoothed_cv_span); },

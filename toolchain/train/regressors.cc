@@ -5,6 +5,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
+#include <set>
 #include <numeric>
 #include <stdexcept>
 #include <string>
@@ -61,6 +63,109 @@ void RidgeRegression::Fit(const MatrixD& x, const MatrixD& y, double penalty) {
 }
 
 MatrixD RidgeRegression::Predict(const MatrixD& x) const { return Affine(x, weights, bias, "ridge"); }
+
+// ---------------------------------------------------------------- ridge penalty, grouped CV
+
+std::vector<uint32_t> GroupKFoldAssign(const std::vector<std::string>& groups, uint32_t k) {
+  std::map<std::string, size_t> size;
+  for (const auto& g : groups) ++size[g];
+  if (k < 2 || k > size.size()) throw std::runtime_error("grouped folds: need 2 <= folds <= groups");
+  std::vector<std::pair<std::string, size_t>> order(size.begin(), size.end());  // name order
+  std::stable_sort(order.begin(), order.end(), [](const auto& a, const auto& b) { return a.second > b.second; });
+  std::vector<size_t> held(k, 0);
+  std::map<std::string, uint32_t> fold_of;
+  for (const auto& [name, n] : order) {
+    const uint32_t f = static_cast<uint32_t>(std::min_element(held.begin(), held.end()) - held.begin());
+    fold_of[name] = f;
+    held[f] += n;
+  }
+  std::vector<uint32_t> out;
+  out.reserve(groups.size());
+  for (const auto& g : groups) out.push_back(fold_of.at(g));
+  return out;
+}
+
+namespace {
+
+// One inner fold: the training rows' ridge path, evaluated on the held-out rows for any lambda
+// through the eigendecomposition of the centred Gram matrix (W = V (D + lambda)^-1 V' Xc' Yc).
+class RidgePath {
+ public:
+  RidgePath(const MatrixD& x, const MatrixD& y, const std::vector<uint32_t>& fold, uint32_t k) {
+    std::vector<Index> tr, te;
+    for (size_t i = 0; i < fold.size(); ++i) (fold[i] == k ? te : tr).push_back(static_cast<Index>(i));
+    const MatrixD xt = x(tr, Eigen::all), yt = y(tr, Eigen::all);
+    xm_ = xt.colwise().mean();
+    ym_ = yt.colwise().mean();
+    const MatrixD xc = xt.rowwise() - xm_, yc = yt.rowwise() - ym_;
+    Eigen::SelfAdjointEigenSolver<MatrixD> eig(xc.transpose() * xc);
+    d_ = eig.eigenvalues();
+    v_ = eig.eigenvectors();
+    b_ = v_.transpose() * (xc.transpose() * yc);
+    xh_ = (x(te, Eigen::all).rowwise() - xm_) * v_;  // held-out inputs, centred, in the eigenbasis
+    yh_ = y(te, Eigen::all).rowwise() - ym_;
+  }
+  // Held-out MSE (mean over rows and outputs) at `lambda`.
+  double Mse(double lambda) const {
+    const Eigen::VectorXd inv = (d_.array() + lambda).inverse();
+    const MatrixD pred = xh_ * (inv.asDiagonal() * b_);
+    return (pred - yh_).squaredNorm() / static_cast<double>(yh_.size());
+  }
+
+ private:
+  Eigen::RowVectorXd xm_, ym_;
+  Eigen::VectorXd d_;
+  MatrixD v_, b_, xh_, yh_;
+};
+
+}  // namespace
+
+RidgeSelection ChooseRidgeByGroupedCv(const MatrixD& x, const MatrixD& y, const std::vector<std::string>& groups,
+                                      uint32_t max_folds) {
+  if (groups.size() != static_cast<size_t>(x.rows()) || x.rows() != y.rows()) {
+    throw std::runtime_error("ridge grouped CV: one group per row expected");
+  }
+  RidgeSelection sel;
+  sel.method = "grouped_cv";
+  sel.groups = static_cast<uint32_t>(std::set<std::string>(groups.begin(), groups.end()).size());
+  sel.inner_folds = std::min(max_folds, sel.groups);
+  const std::vector<uint32_t> fold = GroupKFoldAssign(groups, sel.inner_folds);
+  std::vector<RidgePath> paths;
+  for (uint32_t k = 0; k < sel.inner_folds; ++k) paths.emplace_back(x, y, fold, k);
+  auto score = [&](int e) {
+    double s = 0;
+    for (const auto& p : paths) s += p.Mse(std::pow(10.0, e / 4.0));
+    return s / static_cast<double>(paths.size());
+  };
+  // Quarter-decade exponents: 1e-2..1e7, extended two decades at a time up to 1e12 / down to 1e-6.
+  constexpr int kLo = -8, kHi = 28, kLoMax = -24, kHiMax = 48, kStep = 8;
+  std::map<int, double> scores;
+  for (int e = kLo; e <= kHi; ++e) scores[e] = score(e);
+  for (;;) {
+    const auto best = std::min_element(scores.begin(), scores.end(), [](const auto& a, const auto& b) { return a.second < b.second; });
+    const int lo = scores.begin()->first, hi = scores.rbegin()->first;
+    if (best->first == hi && hi < kHiMax) {
+      for (int e = hi + 1; e <= hi + kStep; ++e) scores[e] = score(e);
+    } else if (best->first == lo && lo > kLoMax) {
+      for (int e = lo - kStep; e < lo; ++e) scores[e] = score(e);
+    } else {
+      sel.lambda = std::pow(10.0, best->first / 4.0);
+      sel.at_edge = best->first == lo || best->first == hi;
+      break;
+    }
+    sel.extended = true;
+  }
+  for (const auto& [e, v] : scores) sel.grid.push_back(std::pow(10.0, e / 4.0)), sel.score.push_back(v);
+  return sel;
+}
+
+nlohmann::json RidgeSelection::ToJson() const {
+  nlohmann::json j = {{"lambda", lambda}, {"method", method}, {"inner_folds", inner_folds}, {"groups", groups},
+                      {"grid_lo", grid.empty() ? 0.0 : grid.front()}, {"grid_hi", grid.empty() ? 0.0 : grid.back()},
+                      {"grid_extended", extended}, {"at_grid_edge", at_edge}};
+  if (!why.empty()) j["why"] = why;
+  return j;
+}
 
 // ---------------------------------------------------------------- decision tree
 
