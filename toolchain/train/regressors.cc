@@ -145,9 +145,9 @@ RidgeSelection ChooseRidgeByGroupedCv(const MatrixD& x, const MatrixD& y, const 
     const auto best = std::min_element(scores.begin(), scores.end(), [](const auto& a, const auto& b) { return a.second < b.second; });
     const int lo = scores.begin()->first, hi = scores.rbegin()->first;
     if (best->first == hi && hi < kHiMax) {
-      for (int e = hi + 1; e <= hi + kStep; ++e) scores[e] = score(e);
+      for (int e = hi + 1; e <= std::min(hi + kStep, kHiMax); ++e) scores[e] = score(e);
     } else if (best->first == lo && lo > kLoMax) {
-      for (int e = lo - kStep; e < lo; ++e) scores[e] = score(e);
+      for (int e = std::max(lo - kStep, kLoMax); e < lo; ++e) scores[e] = score(e);
     } else {
       sel.lambda = std::pow(10.0, best->first / 4.0);
       sel.at_edge = best->first == lo || best->first == hi;
