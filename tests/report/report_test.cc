@@ -252,6 +252,43 @@ TEST_CASE("the report shows every method of a run in Table 2 and in its figures"
   fs::remove_all(d);
 }
 
+TEST_CASE("a --repeats run shows the summary over repeats, the per-sequence table and the small-test-set note") {
+  const fs::path d = FreshDir("repeats");
+  nlohmann::json report = nlohmann::json::parse(kReport);
+  report["ranking"] = {{"rankable", false}, {"rule", "r"}, {"reason", "only 2 test windows from 1 sequence; ranking "
+                                                                   "methods needs at least 30 windows from at least 3 sequences"}};
+  report["crossval"]["ranking"] = report["ranking"];
+  report["crossval"]["repeats"] = nlohmann::json::array({report["crossval"], report["crossval"]});
+  report["crossval"]["summary_over_repeats"] = nlohmann::json::parse(R"({"repeats":2,"paper_repeats":1,"methods":{
+    "cnn_joint":{"repeats":2,"ratio_to_cv_mean":0.9125,"ratio_to_cv_sd":0.0375,"median_window_ade_ratio":0.8875,
+      "paired_vs_kalman":[{"mean":-1.25,"lo":-2.25,"hi":-0.25},{"mean":0.5,"lo":-0.75,"hi":1.75}],
+      "paired_vs_linear_regression":[{"mean":-3.5,"lo":-4.5,"hi":-2.5},{"mean":-3.0,"lo":-4.0,"hi":-2.0}],
+      "paired_vs_ridge_cv_residual":[{"mean":0.25,"lo":null,"hi":null}]},
+    "kalman":{"repeats":2,"ratio_to_cv_mean":0.975,"ratio_to_cv_sd":null,"median_window_ade_ratio":0.95}}})");
+  report["crossval"]["ridge_lambda"] = {{"values", {10.0, 1e12}}, {"fits", 10}, {"at_grid_edge", 3}, {"grid_extended", 4},
+                                        {"methods", {"grouped_cv"}}};
+  report["per_sequence"] = nlohmann::json::parse(R"({"sequences":["0001","0020"],"windows":[12,75],"methods":{
+    "cnn_joint":{"ade":[4.125,9.375],"repeats":2},"kalman":{"ade":[5.0625,10.5],"repeats":2}}})");
+  Write(d / "run" / "report.json", report.dump());
+  ReportOptions o;
+  o.inputs = {d.string()};
+  o.out_html = (d / "report.html").string();
+  WriteReport(o);
+  const std::string html = ReadFileText((d / "report.html").string());
+  CHECK(html.find("lowest MSE (too small to rank methods: only 2 test windows from 1 sequence") != std::string::npos);
+  CHECK(html.find("joint CNN ADE / constant velocity 0.912 ± 0.037 over 2 repeat(s)") != std::string::npos);
+  CHECK(html.find("Too small to rank methods: only 2 test windows") != std::string::npos);
+  CHECK(html.find("summary over 2 repeat(s)") != std::string::npos);
+  CHECK(html.find("<td>-1.25 [-2.25, -0.25]; 0.50 [-0.75, 1.75]</td>") != std::string::npos);
+  CHECK(html.find("<td>-3.50 [-4.50, -2.50]; -3.00 [-4.00, -2.00]</td>") != std::string::npos);
+  CHECK(html.find("<td>0.25</td>") != std::string::npos);  // no interval: the mean alone
+  CHECK(html.find("<td>0.912</td><td>0.037</td><td>0.887</td>") != std::string::npos);
+  CHECK(html.find("<td>0020</td><td>75</td>") != std::string::npos);
+  CHECK(html.find("<td>9.38</td>") != std::string::npos);
+  CHECK(html.find("still at the grid's edge (a bound, not a choice) in 3") != std::string::npos);
+  fs::remove_all(d);
+}
+
 TEST_CASE("the review page embeds every track's strip, shows the automatic flag and saves the review format") {
   const fs::path d = FreshDir("page");
   Write(d / "tracks.csv",

@@ -102,6 +102,56 @@ double SampleSd(const std::vector<double>& v) {
   return std::sqrt(ss / static_cast<double>(v.size() - 1));
 }
 
+double Mean(const std::vector<double>& v) {
+  double m = 0;
+  for (double x : v) m += x / static_cast<double>(v.size());
+  return m;
+}
+
+// summary_over_repeats of method m against every repeat's own interval table, and per_sequence /
+// per_horizon against the repeats' mean ADE.
+void CheckSummaryOf(const nlohmann::json& rep, const char* m, size_t repeats) {
+  const auto& cv = rep.at("crossval");
+  CAPTURE(m);
+  const auto& sm = cv.at("summary_over_repeats").at("methods").at(m);
+  CHECK(sm.at("repeats") == repeats);
+  std::vector<double> ratios;
+  for (size_t r = 0; r < repeats; ++r) {
+    const auto& t = cv.at("repeats")[r].at("methods").at(m);
+    ratios.push_back(t.at("ade_over_constant_velocity").at("mean").get<double>());
+    // The paired difference to Kalman per repeat is that repeat's table's minus_kalman.
+    const auto& pk = sm.at("paired_vs_kalman")[r];
+    CHECK(pk.at("mean").get<double>() == doctest::Approx(t.at("minus_kalman").at("ade").at("mean").get<double>()));
+    CHECK(pk.at("lo").get<double>() == doctest::Approx(t.at("minus_kalman").at("ade").at("lo").get<double>()));
+    CHECK(pk.at("hi").get<double>() == doctest::Approx(t.at("minus_kalman").at("ade").at("hi").get<double>()));
+    // Against linear regression: the difference of the two ADE means.
+    const double lr = cv.at("repeats")[r].at("methods").at("linear_regression").at("ade").at("mean").get<double>();
+    CHECK(sm.at("paired_vs_linear_regression")[r].at("mean").get<double>() ==
+          doctest::Approx(t.at("ade").at("mean").get<double>() - lr));
+  }
+  CHECK(sm.at("ratio_to_cv_mean").get<double>() == doctest::Approx(Mean(ratios)));
+  CHECK(sm.at("ratio_to_cv_sd").get<double>() == doctest::Approx(SampleSd(ratios)));
+  CHECK(sm.at("median_window_ade_ratio").get<double>() > 0);
+  // Per sequence: the window-weighted mean over sequences is the mean ADE over repeats.
+  const auto& ps = rep.at("per_sequence");
+  double weighted = 0, n = 0, over_repeats = 0;
+  for (size_t q = 0; q < ps.at("sequences").size(); ++q) {
+    weighted += ps.at("methods").at(m).at("ade")[q].get<double>() * ps.at("windows")[q].get<double>();
+    n += ps.at("windows")[q].get<double>();
+  }
+  for (size_t r = 0; r < repeats; ++r) {
+    over_repeats += cv.at("repeats")[r].at("methods").at(m).at("ade").at("mean").get<double>() / static_cast<double>(repeats);
+  }
+  CHECK(weighted / n == doctest::Approx(over_repeats));
+  CHECK(sm.at("ade_mean").get<double>() == doctest::Approx(over_repeats));
+  // Per horizon: the mean over steps is the ADE.
+  const auto curve = rep.at("per_horizon").at("methods").at(m).at("ade").get<std::vector<double>>();
+  REQUIRE(curve.size() == 25);
+  double mean_step = 0;
+  for (double v : curve) mean_step += v / 25;
+  CHECK(mean_step == doctest::Approx(over_repeats));
+}
+
 }  // namespace
 
 TEST_SUITE("train.protocol") {
@@ -207,44 +257,7 @@ TEST_SUITE("train.protocol") {
     CHECK(cv.at("methods") == cv.at("repeats")[0].at("methods"));
     const auto& sum = cv.at("summary_over_repeats");
     CHECK(sum.at("repeats") == 3);
-    for (const char* m : {"cnn_joint", "ridge_cv_residual", "constant_acceleration"}) {
-      CAPTURE(m);
-      const auto& sm = sum.at("methods").at(m);
-      CHECK(sm.at("repeats") == 3);
-      std::vector<double> ratios;
-      for (size_t r = 0; r < 3; ++r) {
-        const auto& t = cv.at("repeats")[r].at("methods").at(m);
-        ratios.push_back(t.at("ade_over_constant_velocity").at("mean").get<double>());
-        // The paired difference to Kalman per repeat is that repeat's table's minus_kalman.
-        const auto& pk = sm.at("paired_vs_kalman")[r];
-        CHECK(pk.at("mean").get<double>() == doctest::Approx(t.at("minus_kalman").at("ade").at("mean").get<double>()));
-        CHECK(pk.at("lo").get<double>() == doctest::Approx(t.at("minus_kalman").at("ade").at("lo").get<double>()));
-        CHECK(pk.at("hi").get<double>() == doctest::Approx(t.at("minus_kalman").at("ade").at("hi").get<double>()));
-        // Against linear regression: the difference of the two ADE means.
-        const double lr = cv.at("repeats")[r].at("methods").at("linear_regression").at("ade").at("mean").get<double>();
-        CHECK(sm.at("paired_vs_linear_regression")[r].at("mean").get<double>() ==
-              doctest::Approx(t.at("ade").at("mean").get<double>() - lr));
-      }
-      CHECK(sm.at("ratio_to_cv_mean").get<double>() == doctest::Approx((ratios[0] + ratios[1] + ratios[2]) / 3));
-      CHECK(sm.at("ratio_to_cv_sd").get<double>() == doctest::Approx(SampleSd(ratios)));
-      CHECK(sm.at("median_window_ade_ratio").get<double>() > 0);
-      // Per sequence: the window-weighted mean over sequences is the mean ADE over repeats.
-      const auto& ps = rep.at("per_sequence");
-      double weighted = 0, n = 0, over_repeats = 0;
-      for (size_t q = 0; q < ps.at("sequences").size(); ++q) {
-        weighted += ps.at("methods").at(m).at("ade")[q].get<double>() * ps.at("windows")[q].get<double>();
-        n += ps.at("windows")[q].get<double>();
-      }
-      for (size_t r = 0; r < 3; ++r) over_repeats += cv.at("repeats")[r].at("methods").at(m).at("ade").at("mean").get<double>() / 3;
-      CHECK(weighted / n == doctest::Approx(over_repeats));
-      CHECK(sm.at("ade_mean").get<double>() == doctest::Approx(over_repeats));
-      // Per horizon: the mean over steps is the ADE.
-      const auto curve = rep.at("per_horizon").at("methods").at(m).at("ade").get<std::vector<double>>();
-      REQUIRE(curve.size() == 25);
-      double mean_step = 0;
-      for (double v : curve) mean_step += v / 25;
-      CHECK(mean_step == doctest::Approx(over_repeats));
-    }
+    for (const char* m : {"cnn_joint", "ridge_cv_residual", "constant_acceleration"}) CheckSummaryOf(rep, m, 3);
     CHECK(sum.at("methods").at("kalman").contains("paired_vs_kalman") == false);
     CHECK(log.str().find("ADE / CV over 3 repeats") != std::string::npos);
     CHECK(log.str().find("cnn_joint - ridge_cv_residual:") != std::string::npos);

@@ -198,6 +198,8 @@ class Builder {
 
   // Cross-validation: optional fields, read defensively, shown as found.
   Section CrossValidation();
+  // --repeats: the summary over repeats, the per-sequence table and the per-horizon figures.
+  void RepeatSummary(Section* s, const TrainRun& r, const Json& summary);
 
 
   Section Fig1();

@@ -44,8 +44,20 @@ Section Builder::Glance() {
   for (const auto& r : in_.train) {
     const Json& m = r.report.value("methods", Json::object());
     const std::string best = r.report.value("best_method", std::string());
-    std::string line = "Run " + r.label + ": " + Num(r.report, {"counts", "test"}, 0) + " test windows; best by MSE: " +
+    const Json* ranking = At(r.report, {"ranking"});
+    const bool rankable = !ranking || ranking->value("rankable", true);
+    std::string line = "Run " + r.label + ": " + Num(r.report, {"counts", "test"}, 0) + " test windows; " +
+                       (rankable ? "best by MSE: " : "lowest MSE (too small to rank methods: " +
+                                                         Str(*ranking, {"reason"}) + "): ") +
                        best + " (" + Num(m, {best.c_str(), "mse"}, 1) + " px^2, ADE " + Num(m, {best.c_str(), "ade"}, 1) + " px)";
+    if (const Json* sum = At(r.report, {"crossval", "summary_over_repeats", "methods", "cnn_joint"})) {
+      const Json& sm = *sum;
+      if (sm.value("ratio_to_cv_mean", Json()).is_number()) {
+        line += "; joint CNN ADE / constant velocity " + Fmt(sm.at("ratio_to_cv_mean").get<double>(), 3) +
+                (sm.value("ratio_to_cv_sd", Json()).is_number() ? " ± " + Fmt(sm.at("ratio_to_cv_sd").get<double>(), 3) : "") +
+                " over " + Num(sm, {"repeats"}, 0) + " repeat(s)";
+      }
+    }
     if (m.contains("cnn_joint")) line += "; joint CNN " + Num(m, {"cnn_joint", "mse"}, 1) + " px^2 (paper 3393.64)";
     if (m.contains("constant_velocity")) line += "; constant velocity " + Num(m, {"constant_velocity", "mse"}, 1);
     lines.push_back(line + ".");
@@ -357,11 +369,71 @@ Section Builder::CrossValidation() {
       s.Add(std::move(t), "Run " + r.label + ", " + what + ": " + Num(*table, {"windows"}, 0) + " windows from " +
                               Num(*table, {"sequences"}, 0) + " sequence(s); mean [" + Str(*table, {"interval"}) +
                               ", " + Num(*table, {"resamples"}, 0) + " resamples]. 'better'/'worse': the paired "
-                              "95 % interval of the ADE difference to the Kalman filter excludes 0.");
+                              "95 % interval of the ADE difference to the Kalman filter excludes 0." +
+                              (At(*table, {"repeats"}) ? " This table is repeat 1's; the summary over repeats follows." : ""));
+      if (const Json* rk = At(*table, {"ranking"}); rk && !rk->value("rankable", true)) {
+        s.Text("Too small to rank methods: " + Str(*rk, {"reason"}) + ".");
+      }
+      if (const Json* sum = At(*table, {"summary_over_repeats"})) RepeatSummary(&s, r, *sum);
+      if (const Json* rl = At(*table, {"ridge_lambda"})) {
+        s.Text("Ridge on the CV residual: its penalty chosen by " + Cell(rl->value("methods", Json::array())) + " in " +
+               Num(*rl, {"fits"}, 0) + " fits; the grid was extended in " + Num(*rl, {"grid_extended"}, 0) +
+               " and the choice is still at the grid's edge (a bound, not a choice) in " + Num(*rl, {"at_grid_edge"}, 0) + ".");
+      }
     }
   }
   if (!any) NotRun(&s, "no run among the inputs has interval tables (trajcast train writes them in report.json)");
   return s;
+}
+
+void Builder::RepeatSummary(Section* s, const TrainRun& r, const Json& sum) {
+  auto iv = [](const Json& i) {
+    std::string c = i.value("mean", Json()).is_number() ? Fmt(i.at("mean").get<double>(), 2) : "—";
+    if (i.value("lo", Json()).is_number() && i.value("hi", Json()).is_number()) {
+      c += " [" + Fmt(i.at("lo").get<double>(), 2) + ", " + Fmt(i.at("hi").get<double>(), 2) + "]";
+    }
+    return c;
+  };
+  auto list = [&](const Json& m, const char* key) {
+    if (!m.contains(key) || !m.at(key).is_array() || m.at(key).empty()) return std::string("—");
+    std::string c;
+    for (const auto& i : m.at(key)) c += (c.empty() ? "" : "; ") + iv(i);
+    return c;
+  };
+  Table t{{"method", "repeats", "ADE / CV mean", "sd", "median window ratio", "ADE - Kalman px per repeat",
+           "ADE - linear regression px per repeat", "ADE - ridge px per repeat"}, {}};
+  const Json& methods = sum.value("methods", Json::object());
+  for (const auto& name : MethodsInPaperOrder(methods)) {
+    const Json& m = methods.at(name);
+    t.rows.push_back({name, Num(m, {"repeats"}, 0), Num(m, {"ratio_to_cv_mean"}, 3), Num(m, {"ratio_to_cv_sd"}, 3),
+                      Num(m, {"median_window_ade_ratio"}, 3), list(m, "paired_vs_kalman"),
+                      list(m, "paired_vs_linear_regression"), list(m, "paired_vs_ridge_cv_residual")});
+  }
+  s->Add(std::move(t), "Run " + r.label + ", summary over " + Num(sum, {"repeats"}, 0) +
+                           " repeat(s) of the cross-validation (folds redrawn, CNN seeds seed + r; the paper's row in the "
+                           "first " + Num(sum, {"paper_repeats"}, 0) + "): the pooled ADE over constant velocity's, mean "
+                           "and sd over repeats; paired ADE differences, one 95 % cluster-bootstrap interval per repeat.");
+  const Json* ps = At(r.report, {"per_sequence"});
+  if (ps && ps->contains("sequences") && ps->contains("methods")) {
+    Table q{{"sequence", "windows"}, {}};
+    std::vector<std::string> cols;
+    for (const auto& name : MethodsInPaperOrder(ps->at("methods"))) {
+      if (name == "constant_velocity" || name == "kalman" || name == "ridge_cv_residual" || name.rfind("cnn_", 0) == 0) {
+        cols.push_back(name);
+        q.head.push_back(name + " ADE px");
+      }
+    }
+    for (size_t i = 0; i < ps->at("sequences").size(); ++i) {
+      std::vector<std::string> row{Cell(ps->at("sequences")[i]), Cell(ps->at("windows")[i])};
+      for (const auto& c : cols) row.push_back(Fmt(ps->at("methods").at(c).at("ade")[i].get<double>(), 2));
+      q.rows.push_back(row);
+    }
+    s->Add(std::move(q), "Run " + r.label + ", ADE per sequence (out of fold, mean over repeats):");
+  }
+  const fs::path dir = r.dir;
+  for (const char* png : {"ade_vs_horizon.png", "ade_per_sequence.png"}) {
+    if (fs::exists(dir / png)) FileFigure(s, dir / png, "Run " + r.label + ": " + png);
+  }
 }
 
 }  // namespace trajcast::report::internal
