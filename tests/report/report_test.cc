@@ -285,7 +285,7 @@ TEST_CASE("a --repeats run shows the summary over repeats, the per-sequence tabl
   CHECK(html.find("<td>0.912</td><td>0.037</td><td>0.887</td>") != std::string::npos);
   CHECK(html.find("<td>0020</td><td>75</td>") != std::string::npos);
   CHECK(html.find("<td>9.38</td>") != std::string::npos);
-  CHECK(html.find("still at the grid's edge (a bound, not a choice) in 3") != std::string::npos);
+  CHECK(html.find("edge (a bound, not a choice) in 3.") != std::string::npos);
   fs::remove_all(d);
 }
 

@@ -112,7 +112,12 @@ void PrintTables(const Json& report, std::ostream& out) {
     out << "\n";
   }
   out << "\nTable 2: test MSE (px^2, mean over x, y and all " << methods.begin()->at("per_step_rmse").size()
-      << " future steps) on " << report.at("counts").at("test") << " windows; ADE/FDE/median/p90 in px\n";
+      << " future steps) on " << report.at("counts").at("test") << " windows; ADE/FDE/median/p90 in px";
+  const Json* split = report.contains("split") ? &report.at("split") : nullptr;
+  if (split && split->value("repeats", 1u) > 1) {
+    out << "; repeat 1 of " << split->at("repeats").get<uint32_t>() << " (every repeat: the summary below)";
+  }
+  out << "\n";
   std::snprintf(buf, sizeof buf, "%-40s %12s %9s %9s %9s %9s\n", "method", "MSE", "ADE", "FDE", "median", "p90");
   out << buf;
   // The paper's rows first, in its order, then ours (marked +).
