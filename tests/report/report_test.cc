@@ -278,6 +278,7 @@ TEST_CASE("a --repeats run shows the summary over repeats, the per-sequence tabl
   CHECK(html.find("lowest MSE (too small to rank methods: only 2 test windows from 1 sequence") != std::string::npos);
   CHECK(html.find("joint CNN ADE / constant velocity 0.912 ± 0.037 over 2 repeat(s)") != std::string::npos);
   CHECK(html.find("Too small to rank methods: only 2 test windows") != std::string::npos);
+  CHECK(html.find(": too small to rank methods (only 2 test windows from 1 sequence") != std::string::npos);  // Table 2
   CHECK(html.find("summary over 2 repeat(s)") != std::string::npos);
   CHECK(html.find("<td>-1.25 [-2.25, -0.25]; 0.50 [-0.75, 1.75]</td>") != std::string::npos);
   CHECK(html.find("<td>-3.50 [-4.50, -2.50]; -3.00 [-4.00, -2.00]</td>") != std::string::npos);

@@ -59,6 +59,12 @@ TEST_SUITE("train.cli") {
     r = Run("train --tracks " + tracks + " --out " + out + " --epochs 0");
     CHECK(r.code == 2);
     CHECK(r.err.find("--epochs") != std::string::npos);
+    r = Run("train --tracks " + tracks + " --out " + out + " --repeats 3");
+    CHECK(r.code == 2);
+    CHECK(r.err.find("--repeats needs --folds K") != std::string::npos);
+    r = Run("train --tracks " + tracks + " --out " + out + " --folds 5 --repeats 2 --paper-repeats 3");
+    CHECK(r.code == 2);
+    CHECK(r.err.find("--paper-repeats 3 exceeds --repeats 2") != std::string::npos);
     CHECK(!fs::exists(out));
     // Valid flags, but the data has no 50-frame run: a runtime failure (exit 1) naming the file.
     r = Run("train --tracks " + tracks + " --out " + out + " --no-progress");

@@ -218,6 +218,7 @@ TEST_SUITE("train.protocol") {
     CHECK(log.str().find("best by MSE: " + r.at("best_method").get<std::string>() + " -- not a ranking: only ") !=
           std::string::npos);
     CHECK(log.str().find("too small to rank methods: only ") != std::string::npos);
+    CHECK(log.str().find("Note: too small to rank methods: only ") < log.str().find("Table 1"));
     fs::remove_all(dir);
   }
 

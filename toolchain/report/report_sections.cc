@@ -307,6 +307,12 @@ Section Builder::Table2() {
          "their mean, comparable to every other row, is 3,036.31, which would beat its joint CNN (3,393.64). "
          "Both are shown. The paper's baseline order (mean beating last value and linear regression) is implausible "
          "for moving vehicles; our numbers are what the data gives, not tuned towards the paper's.");
+  for (const auto& r : in_.train) {
+    if (const Json* rk = At(r.report, {"ranking"}); rk && !rk->value("rankable", true)) {
+      s.Text("Run " + r.label + ": too small to rank methods (" + Str(*rk, {"reason"}) + "); its column reports means, "
+             "not a ranking.");
+    }
+  }
   Table t{{"method", "paper MSE"}, {}};
   for (const auto& r : in_.train) {
     t.head.push_back(r.label + ": MSE");

@@ -23,7 +23,22 @@
 //      "methods": {name: {"mse"|"ade"|"fde": {"mean", "lo", "hi"},
 //                         "minus_kalman": {"mse"|"ade"|"fde": {"mean", "lo", "hi"}} (paired),
 //                         "ade_over_constant_velocity": {"mean", "lo", "hi"}}}},
-//   "folds" (--folds): per fold its sequences, counts and every method's test metrics}
+//     each interval table also has "ranking": {"rankable", "rule", "reason"} (below),
+//   "ranking": the test set's: rankable only with >= 30 windows from >= 3 sequences; otherwise
+//     every printed table and the "best by MSE" line say so (reason),
+//   "folds" (--folds): per fold its sequences, counts, every method's test metrics and its fitted
+//     baselines (ridge_selection: how the ridge penalty was chosen)}
+// --folds additionally: "crossval" is repeat 1's table ("methods_from_repeat": 1) with
+//   "repeats": [every repeat's table] (R > 1), "ridge_lambda": {"values", "fits", "at_grid_edge",
+//   "grid_extended", "methods"}, and "summary_over_repeats": {"repeats", "paper_repeats",
+//   "methods": {name: {"repeats", "in_repeats", "ade_mean", "ade_sd", "ratio_to_cv",
+//   "ratio_to_cv_mean", "ratio_to_cv_sd", "median_window_ade_ratio",
+//   "median_window_ade_ratio_per_repeat", "paired_vs_kalman", "paired_vs_linear_regression",
+//   "paired_vs_ridge_cv_residual": [{"mean", "lo", "hi"} per repeat, px]}}};
+//   "per_sequence": {"sequences", "windows", "methods": {name: {"ade": [per sequence], "repeats"}}},
+//   "per_horizon": {"steps", "methods": {name: {"ade": [per step], "repeats"}}} (means over the
+//   repeats that have the method), "repeats" (R > 1): [{"repeat", "fold_seed", "cnn_seed",
+//   "paper_row", "folds"}]; the top-level "methods" and "folds" are repeat 1's.
 //
 // Protocol: test windows are cut at stride beta from the test sequences whatever --stride is,
 // and the split is made on those windows, so no sequence changes part with --stride; --stride
@@ -136,13 +151,15 @@ nlohmann::json SettingsToJson(const TrainSettings& s);
 // With s.folds >= 2 it is RunCrossVal.
 nlohmann::json RunTrain(const TrainSettings& s, std::ostream& out);
 // K-fold cross-validation by sequence: per fold, everything RunTrain fits, on that fold's
-// sequences as test (validation from the others); DIR/fold<k>/ holds each fold's checkpoints, and
-// report.json the pooled out-of-fold metrics with intervals.
+// sequences as test (validation from the others); DIR/fold<k>/ holds each fold's checkpoints
+// (DIR/repeat<r>/fold<k>/ with --repeats R > 1), and report.json the pooled out-of-fold metrics
+// with intervals, per repeat and summarised over repeats.
 nlohmann::json RunCrossVal(const TrainSettings& s, std::ostream& out);
 
 // Evaluates every method saved in run_dir on the windows of `tracks` (all of them are test
 // windows), writing out_dir/report.json (same format) and the error-vs-horizon plot.
-// A --folds run (run.json "folds", models in run_dir/fold<k>/): every fold's models forecast
+// A --folds run (run.json "folds", models in run_dir/fold<k>/; or "repeats", models in
+// run_dir/repeat<r>/fold<k>/, all R x K of them): every fold's models forecast
 // every window; a method's per-window error is the mean over the K fold models (its metrics are
 // the mean of the folds' own, listed under "folds"), and the interval table ("intervals",
 // "models_per_window": K) resamples sequences with each window's K forecasts together.

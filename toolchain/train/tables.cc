@@ -87,6 +87,10 @@ void PrintTables(const Json& report, std::ostream& out) {
   const Json& methods = report.at("methods");
   const auto labels = report.at("blocks").get<std::vector<std::string>>();
   char buf[256];
+  if (report.contains("ranking") && !report.at("ranking").at("rankable").get<bool>()) {
+    out << "\nNote: too small to rank methods: " << report.at("ranking").at("reason").get<std::string>()
+        << "; the tables below report means, not a ranking.\n";
+  }
   out << "\nTable 1: test MSE (px^2) per horizon block (the paper printed the independent CNN's row)\n";
   std::snprintf(buf, sizeof buf, "%-24s", "method");
   out << buf;
