@@ -277,7 +277,7 @@ TEST_SUITE("train.protocol") {
     fs::remove_all(dir);
   }
 
-  TEST_CASE("--paper-repeats: the paper's row in the first repeat only, said in the summary; eval skips it") {
+  TEST_CASE("--paper-repeats: the paper's row in the first repeat only, said in the summary, eval skips it") {
     const fs::path dir = TempDir("paper_repeats");
     const std::string tracks = WriteTracks(dir, 5, 150);
     tt::TrainSettings s = Tiny(tracks, (dir / "cv").string());
