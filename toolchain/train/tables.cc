@@ -48,6 +48,27 @@ void FinishReport(Json* report, const std::map<std::string, Evaluated>& results)
   }
 }
 
+Json RankingJson(size_t windows, size_t sequences) {
+  const bool rankable = windows >= kRankMinWindows && sequences >= kRankMinSequences;
+  std::string reason;
+  if (!rankable) {
+    reason = "only " + std::to_string(windows) + (windows == 1 ? " test window" : " test windows") + " from " +
+             std::to_string(sequences) + (sequences == 1 ? " sequence" : " sequences") + "; ranking methods needs at least " +
+             std::to_string(kRankMinWindows) + " windows from at least " + std::to_string(kRankMinSequences) +
+             " sequences (add clips, or use --folds)";
+  }
+  return {{"rankable", rankable},
+          {"rule", "methods are ranked only on at least " + std::to_string(kRankMinWindows) + " test windows from at least " +
+                       std::to_string(kRankMinSequences) + " sequences"},
+          {"reason", reason}};
+}
+
+void SetTableRanking(Json* table) {
+  (*table)["ranking"] = RankingJson(table->at("windows").get<size_t>(), table->at("sequences").get<size_t>());
+}
+
+void SetRanking(Json* report, const Json& table) { (*report)["ranking"] = table.at("ranking"); }
+
 std::vector<std::string> MethodNames(const Json& report) {
   std::vector<std::string> names;
   for (const auto& [name, m] : report.at("methods").items()) names.push_back(name);
@@ -66,6 +87,10 @@ void PrintTables(const Json& report, std::ostream& out) {
   const Json& methods = report.at("methods");
   const auto labels = report.at("blocks").get<std::vector<std::string>>();
   char buf[256];
+  if (report.contains("ranking") && !report.at("ranking").at("rankable").get<bool>()) {
+    out << "\nNote: too small to rank methods: " << report.at("ranking").at("reason").get<std::string>()
+        << "; the tables below report means, not a ranking.\n";
+  }
   out << "\nTable 1: test MSE (px^2) per horizon block (the paper printed the independent CNN's row)\n";
   std::snprintf(buf, sizeof buf, "%-24s", "method");
   out << buf;
@@ -91,7 +116,12 @@ void PrintTables(const Json& report, std::ostream& out) {
     out << "\n";
   }
   out << "\nTable 2: test MSE (px^2, mean over x, y and all " << methods.begin()->at("per_step_rmse").size()
-      << " future steps) on " << report.at("counts").at("test") << " windows; ADE/FDE/median/p90 in px\n";
+      << " future steps) on " << report.at("counts").at("test") << " windows; ADE/FDE/median/p90 in px";
+  const Json* split = report.contains("split") ? &report.at("split") : nullptr;
+  if (split && split->value("repeats", 1u) > 1) {
+    out << "; repeat 1 of " << split->at("repeats").get<uint32_t>() << " (every repeat: the summary below)";
+  }
+  out << "\n";
   std::snprintf(buf, sizeof buf, "%-40s %12s %9s %9s %9s %9s\n", "method", "MSE", "ADE", "FDE", "median", "p90");
   out << buf;
   // The paper's rows first, in its order, then ours (marked +).
@@ -110,7 +140,21 @@ void PrintTables(const Json& report, std::ostream& out) {
       out << buf;
     }
   }
-  out << "best by MSE: " << report.value("best_method", std::string("?")) << "\n";
+  const Json* sel = methods.contains("ridge_cv_residual") && methods.at("ridge_cv_residual").contains("lambda_selection")
+                        ? &methods.at("ridge_cv_residual").at("lambda_selection") : nullptr;
+  if (sel != nullptr) {
+    out << "ridge_cv_residual: lambda " << sel->at("lambda").get<double>() << " chosen by "
+        << (sel->at("method") == "grouped_cv" ? "cross-validation grouped by sequence on the training windows ("
+                                                  + std::to_string(sel->at("inner_folds").get<uint32_t>()) + " folds)"
+                                              : "the validation windows (" + sel->value("why", std::string()) + ")");
+    if (sel->at("at_grid_edge").get<bool>()) out << "; at the grid's edge (" << sel->at("grid_lo").get<double>() << ".." << sel->at("grid_hi").get<double>() << "): a bound, not a choice";
+    out << "\n";
+  }
+  out << "best by MSE: " << report.value("best_method", std::string("?"));
+  if (report.contains("ranking") && !report.at("ranking").at("rankable").get<bool>()) {
+    out << " -- not a ranking: " << report.at("ranking").at("reason").get<std::string>();
+  }
+  out << "\n";
 }
 
 }  // namespace trajcast::train
