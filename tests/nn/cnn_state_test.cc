@@ -55,6 +55,51 @@ TEST_SUITE("nn.checkpoint") {
     CHECK(Flat(b.Parameters()) == Flat(a.Parameters()));
   }
 
+  TEST_CASE("Save then Load keeps the pool: flatten with and without conv layers") {
+    for (const CnnConfig& config : {SmallConfig({4, 3}, 3, {5}, 6, 2, Activation::kRelu, Pool::kFlatten),
+                                    SmallConfig({}, 3, {5}, 6, 2, Activation::kRelu, Pool::kFlatten)}) {
+      Cnn a(config, 3);
+      const Matrix x = RandomMatrix(3, 12, 1);
+      a.TrainStep(x, RandomMatrix(3, 4, 2), AdamOptions{});
+      std::stringstream s;
+      a.Save(s);
+      Cnn b = Cnn::Load(s);
+      CHECK(b.config().pool == Pool::kFlatten);
+      CHECK(b.config().filters == config.filters);
+      CHECK(Flat(b.Parameters()) == Flat(a.Parameters()));
+      CHECK(b.Forward(x) == a.Forward(x));
+    }
+  }
+
+  TEST_CASE("a version-2 stream (before the pool field) loads as max pool") {
+    Cnn a = TrainedModel();
+    std::stringstream s;
+    a.Save(s);
+    std::string bytes = s.str();
+    // v3 layout: magic, version, 2 filters (count + 2), kernel, 1 dense (count + 1), steps,
+    // channels, outputs, activation, pool: the pool is u32 number 12 (from 0). Drop it, say version 2,
+    // and re-sign with the stream's FNV-1a.
+    const size_t pool_at = 12 * 4;
+    uint32_t pool = 9;
+    std::memcpy(&pool, &bytes[pool_at], 4);
+    REQUIRE(pool == 0);
+    bytes.erase(pool_at, 4);
+    bytes[4] = 2;
+    uint64_t h = 0xcbf29ce484222325ULL;
+    for (size_t i = 0; i + 8 < bytes.size(); ++i) h = (h ^ static_cast<unsigned char>(bytes[i])) * 0x100000001b3ULL;
+    std::memcpy(&bytes[bytes.size() - 8], &h, 8);
+    std::stringstream in(bytes);
+    Cnn b = Cnn::Load(in);
+    CHECK(b.config().pool == Pool::kMax);
+    CHECK(Flat(b.Parameters()) == Flat(a.Parameters()));
+    // A version-2 stream with no filters is corrupt (only flatten, version 3, may have none).
+    std::string none = bytes;
+    const uint32_t zero = 0;
+    std::memcpy(&none[8], &zero, 4);
+    std::stringstream in2(none);
+    CHECK_THROWS_AS(Cnn::Load(in2), std::runtime_error);
+  }
+
   TEST_CASE("Load reads exactly one checkpoint, so two can share a stream") {
     Cnn a = TrainedModel();
     Cnn c(SmallConfig({2}, 1, {}, 3, 1), 5);
@@ -103,6 +148,12 @@ TEST_SUITE("nn.checkpoint") {
     SUBCASE("unknown version") {
       std::string bad = bytes;
       bad[4] = 9;
+      std::stringstream in(bad);
+      CHECK_THROWS_AS(Cnn::Load(in), std::runtime_error);
+    }
+    SUBCASE("an unknown pool") {
+      std::string bad = bytes;
+      bad[12 * 4] = 7;
       std::stringstream in(bad);
       CHECK_THROWS_AS(Cnn::Load(in), std::runtime_error);
     }
@@ -237,6 +288,31 @@ TEST_SUITE("nn.layout") {
     CHECK(spec.layers[0].activation == formats::Activation::kRelu);
     CHECK(spec.layers[3].activation == formats::Activation::kRelu);
     CHECK(spec.layers[4].activation == formats::Activation::kLinear);
+    const std::vector<ParamView> p = cnn.Parameters();
+    const int layer_of[] = {0, 0, 1, 1, 3, 3, 4, 4};
+    for (size_t i = 0; i < p.size(); ++i) {
+      const formats::LayerSpec& l = spec.layers[layer_of[i]];
+      const std::vector<float>& v = i % 2 == 0 ? l.weights : l.bias;
+      INFO(p[i].name);
+      CHECK(v == std::vector<float>(p[i].data, p[i].data + p[i].size));
+    }
+  }
+
+  TEST_CASE("ToNetworkSpec of a flatten network emits Flatten and a dense layer of T*C inputs") {
+    Cnn cnn(SmallConfig({4, 6}, 3, {7}, 9, 3, Activation::kRelu, Pool::kFlatten), 1);
+    const formats::NetworkSpec spec = cnn.ToNetworkSpec(0);
+    REQUIRE(spec.layers.size() == 5);
+    CHECK(spec.layers[2].kind == formats::LayerKind::kFlatten);
+    CHECK(spec.layers[2].weights.empty());
+    CHECK(spec.layers[3].kind == formats::LayerKind::kDense);
+    CHECK(spec.layers[3].in == 9 * 6);
+    CHECK(spec.layers[3].out == 7);
+    Cnn mlp(SmallConfig({}, 3, {}, 9, 3, Activation::kRelu, Pool::kFlatten), 1);
+    const formats::NetworkSpec m = mlp.ToNetworkSpec(0);
+    REQUIRE(m.layers.size() == 2);
+    CHECK(m.layers[0].kind == formats::LayerKind::kFlatten);
+    CHECK(m.layers[1].in == 9 * 2);
+    CHECK(m.layers[1].out == 6);
     const std::vector<ParamView> p = cnn.Parameters();
     const int layer_of[] = {0, 0, 1, 1, 3, 3, 4, 4};
     for (size_t i = 0; i < p.size(); ++i) {

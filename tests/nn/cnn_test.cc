@@ -30,14 +30,15 @@ using testing::RefNet;
 //   max_j |g_j - fd_j| <= 1e-5 * max_j |fd_j| + 1e-9
 // (the FD error is ~1e-10; what remains is float rounding in our forward and backward, observed
 // at most 2.3e-7 of the tensor maximum).
-void CheckGradients(const CnnConfig& config, uint64_t seed, Eigen::Index batch) {
+void CheckGradients(const CnnConfig& config, uint64_t seed, Eigen::Index batch, const LossSpec& spec = {}) {
   Cnn cnn(config, seed);
   cnn.set_num_threads(1);
-  const Matrix x = RandomMatrix(batch, 2 * config.input_steps, seed + 1);
+  const Matrix x = RandomMatrix(batch, config.input_channels * config.input_steps, seed + 1);
   const Matrix y = RandomMatrix(batch, 2 * config.output_steps, seed + 2);
-  const double loss = cnn.LossAndGradients(x, y);
+  const double loss = cnn.LossAndGradients(x, y, spec);
   RefNet ref = MakeRef(cnn);
-  CHECK(loss == doctest::Approx(RefLoss(ref, x, y)).epsilon(1e-5));
+  CHECK(loss == doctest::Approx(RefLoss(ref, x, y, spec)).epsilon(1e-5));
+  CHECK(cnn.Loss(x, y, spec) == doctest::Approx(loss).epsilon(1e-6));
   const std::vector<ParamView> grads = cnn.Gradients();
   REQUIRE(grads.size() == ref.tensors.size());
   for (size_t ti = 0; ti < grads.size(); ++ti) {
@@ -47,9 +48,9 @@ void CheckGradients(const CnnConfig& config, uint64_t seed, Eigen::Index batch) 
       const double orig = p[j];
       const double h = 1e-6 * std::max(1.0, std::abs(orig));
       p[j] = orig + h;
-      const double plus = RefLoss(ref, x, y);
+      const double plus = RefLoss(ref, x, y, spec);
       p[j] = orig - h;
-      const double minus = RefLoss(ref, x, y);
+      const double minus = RefLoss(ref, x, y, spec);
       p[j] = orig;
       const double fd = (plus - minus) / (2 * h);
       max_fd = std::max(max_fd, std::abs(fd));
@@ -93,6 +94,73 @@ TEST_SUITE("nn.gradients") {
   }
   TEST_CASE("a one-step head (the iterative strategy) has correct gradients") {
     CheckGradients(SmallConfig({4, 4}, 3, {4}, 6, 1), 21, 3);
+  }
+
+  // ADE: sx != sy, so a swapped or missing scale shows; targets of unit size against outputs
+  // near 0 keep every step's error well away from the root's kink.
+  LossSpec Ade(float sx, float sy) {
+    LossSpec spec;
+    spec.kind = LossKind::kAde;
+    spec.scale_x = sx;
+    spec.scale_y = sy;
+    return spec;
+  }
+  TEST_CASE("ADE loss gradients match central differences") {
+    SUBCASE("conv, max pool, per-axis scales") { CheckGradients(SmallConfig({4, 5}, 3, {5}, 7, 3), 31, 4, Ade(3.0f, 0.5f)); }
+    SUBCASE("relu, isotropic scale") {
+      CheckGradients(SmallConfig({5, 6}, 3, {7, 4}, 6, 4, Activation::kRelu), 32, 4, Ade(12.5f, 12.5f));
+    }
+    SUBCASE("one-step head") { CheckGradients(SmallConfig({4}, 3, {4}, 6, 1), 33, 5, Ade(2.0f, 1.0f)); }
+    SUBCASE("flatten head") {
+      CheckGradients(SmallConfig({3, 4}, 3, {5}, 6, 3, Activation::kRelu, Pool::kFlatten), 34, 4, Ade(0.7f, 1.9f));
+    }
+  }
+  TEST_CASE("flatten gradients match central differences") {
+    SUBCASE("two conv layers, kernel 3, relu") {
+      CheckGradients(SmallConfig({4, 3}, 3, {6}, 7, 2, Activation::kRelu, Pool::kFlatten), 41, 3);
+    }
+    SUBCASE("even kernel, no hidden dense layer") {
+      CheckGradients(SmallConfig({3, 4}, 4, {}, 5, 2, Activation::kLinear, Pool::kFlatten), 42, 3);
+    }
+    SUBCASE("no conv layer: an MLP on the window") {
+      CheckGradients(SmallConfig({}, 3, {8, 5}, 6, 3, Activation::kRelu, Pool::kFlatten), 43, 4);
+    }
+    SUBCASE("no conv and no hidden layer: a linear map of the window") {
+      CheckGradients(SmallConfig({}, 3, {}, 5, 2, Activation::kLinear, Pool::kFlatten), 44, 3);
+    }
+    SUBCASE("four input channels") {
+      CnnConfig c = SmallConfig({3}, 3, {4}, 5, 2, Activation::kRelu, Pool::kFlatten);
+      c.input_channels = 4;
+      CheckGradients(c, 45, 3);
+      c.filters.clear();
+      CheckGradients(c, 46, 3);
+    }
+  }
+
+  TEST_CASE("the ADE loss is the mean Euclidean step error in scaled units, finite at zero error") {
+    Cnn cnn(SmallConfig({3}, 3, {}, 4, 2), 5);
+    const Matrix x = RandomMatrix(2, 8, 1);
+    const Matrix y = cnn.Forward(x);
+    Matrix t = y;
+    t(0, 0) -= 0.3f;  // window 0, step 0: ex = 0.3, ey = 0.4
+    t(0, 1) -= 0.4f;
+    t(1, 3) += 1.0f;  // window 1, step 1: ey = -1
+    const LossSpec spec = Ade(2.0f, 2.0f);
+    const double e00 = 2.0 * std::hypot(static_cast<double>(y(0, 0)) - t(0, 0), static_cast<double>(y(0, 1)) - t(0, 1));
+    const double e11 = 2.0 * std::abs(static_cast<double>(y(1, 3)) - t(1, 3));
+    // The two exact steps each contribute sqrt(kAdeEps).
+    const double expected = (std::sqrt(e00 * e00 + kAdeEps) + std::sqrt(e11 * e11 + kAdeEps) + 2 * std::sqrt(kAdeEps)) / 4;
+    CHECK(cnn.Loss(x, t, spec) == doctest::Approx(expected).epsilon(1e-6));
+    CHECK(e00 == doctest::Approx(1.0).epsilon(1e-6));
+    CHECK(cnn.LossAndGradients(x, t, spec) == doctest::Approx(expected).epsilon(1e-6));
+    // At zero error everywhere the loss is sqrt(eps) and every gradient exactly 0, not NaN.
+    CHECK(cnn.LossAndGradients(x, y, spec) == doctest::Approx(std::sqrt(kAdeEps)).epsilon(1e-9));
+    for (const ParamView& g : cnn.Gradients()) {
+      for (size_t i = 0; i < g.size; ++i) CHECK(g.data[i] == 0.0f);
+    }
+    // Non-positive or non-finite scales are refused.
+    CHECK_THROWS_AS(cnn.Loss(x, t, Ade(0.0f, 1.0f)), std::runtime_error);
+    CHECK_THROWS_AS(cnn.LossAndGradients(x, t, Ade(1.0f, std::nanf(""))), std::runtime_error);
   }
 
   TEST_CASE("max pool sends the gradient to the first maximum on ties") {
@@ -154,6 +222,28 @@ TEST_SUITE("nn.forward") {
     SUBCASE("kernel longer than the sequence") {
       CheckForward(SmallConfig({8, 4}, 9, {8}, 3, 1), 5, 3);
     }
+    SUBCASE("flatten, relu") { CheckForward(SmallConfig({8, 16}, 3, {8}, 25, 25, Activation::kRelu, Pool::kFlatten), 6, 3); }
+    SUBCASE("flatten without conv layers") { CheckForward(SmallConfig({}, 3, {16}, 25, 25, Activation::kRelu, Pool::kFlatten), 7, 3); }
+  }
+  TEST_CASE("flatten feeds the dense layer [T][C] time-major: weight column t*C + c reads step t, channel c") {
+    // One conv filter of kernel 1 passing y through (c = 0 only), then the head reading one column.
+    Cnn cnn(SmallConfig({2}, 1, {}, 4, 1, Activation::kLinear, Pool::kFlatten), 1);
+    std::vector<ParamView> p = cnn.Parameters();
+    REQUIRE(p[2].name == "head.weight");
+    REQUIRE(p[2].size == 2 * 4 * 2);  // [2 outputs][T*C = 4*2]
+    std::fill(p[0].data, p[0].data + p[0].size, 0.0f);
+    p[0].data[0 * 2 + 1] = 1.0f;  // filter 0 = y;  conv0.weight [out][k][in]
+    p[0].data[1 * 2 + 0] = 1.0f;  // filter 1 = x
+    std::fill(p[1].data, p[1].data + p[1].size, 0.0f);
+    std::fill(p[2].data, p[2].data + p[2].size, 0.0f);
+    std::fill(p[3].data, p[3].data + p[3].size, 0.0f);
+    p[2].data[0 * 8 + 2 * 2 + 0] = 1.0f;  // output 0 <- t = 2, c = 0 (y at step 2)
+    p[2].data[1 * 8 + 3 * 2 + 1] = 1.0f;  // output 1 <- t = 3, c = 1 (x at step 3)
+    Matrix x(1, 8);
+    x << 10, 11, 20, 21, 30, 31, 40, 41;  // (x_t, y_t)
+    const Matrix y = cnn.Forward(x);
+    CHECK(y(0, 0) == 31.0f);
+    CHECK(y(0, 1) == 40.0f);
   }
   TEST_CASE("Forward of a large batch equals Forward of each window alone") {
     // More rows than Forward's internal chunk, and a ragged last chunk.
@@ -180,7 +270,10 @@ TEST_SUITE("nn.forward") {
     CHECK_THROWS_AS(cnn.Loss(Matrix::Zero(2, 10), Matrix::Zero(1, 4)), std::runtime_error);
   }
   TEST_CASE("an invalid config is rejected with a message") {
-    CHECK_THROWS_AS(Cnn(SmallConfig({}, 3, {4}, 5, 2), 1), std::runtime_error);
+    CHECK_THROWS_AS(Cnn(SmallConfig({}, 3, {4}, 5, 2), 1), std::runtime_error);  // max pool needs a conv layer
+    CHECK_NOTHROW(Cnn(SmallConfig({}, 3, {4}, 5, 2, Activation::kLinear, Pool::kFlatten), 1));
+    CHECK_THROWS_AS(Cnn(SmallConfig({4096}, 3, {4}, 25, 2, Activation::kLinear, Pool::kFlatten), 1),
+                    std::runtime_error);  // flatten width 25 * 4096 > 65536
     CHECK_THROWS_AS(Cnn(SmallConfig({4}, 0, {4}, 5, 2), 1), std::runtime_error);
     CHECK_THROWS_AS(Cnn(SmallConfig({4, 0}, 3, {4}, 5, 2), 1), std::runtime_error);
     CHECK_THROWS_AS(Cnn(SmallConfig({4}, 3, {0}, 5, 2), 1), std::runtime_error);

@@ -1,6 +1,7 @@
 // Cross-check with PyTorch: the same weights and windows go to tests/nn/torch_reference.py
-// (torch.nn.Conv1d(padding='same'), max over time, torch.nn.Linear, mse_loss, torch.optim.Adam,
-// all in float64), and its forward outputs, gradients and Adam steps come back for comparison.
+// (torch.nn.Conv1d(padding='same'), max over time or a reshape to [time*channel], torch.nn.Linear,
+// mse_loss or the ADE loss written in torch ops, torch.optim.Adam, all in float64), and its forward
+// outputs, gradients (autograd) and Adam steps come back for comparison.
 // Skips with a message when /usr/bin/python3 cannot import torch (apt-get install python3-torch).
 #include <doctest/doctest.h>
 
@@ -30,6 +31,7 @@ struct Case {
   Eigen::Index batch = 3;
   int adam_steps = 3;
   AdamOptions adam;
+  LossSpec loss;
 };
 
 Matrix RandomMatrix(Eigen::Index rows, Eigen::Index cols, uint64_t seed) {
@@ -76,7 +78,8 @@ Diff Compare(const float* ours, const double* ref, size_t n) {
 }
 
 // The networks compared: the paper's, an even kernel with ReLU, a sequence shorter than the
-// kernel, box inputs, kernel 1.
+// kernel, box inputs, kernel 1; the ADE loss (per-axis and isotropic scales), flatten heads with
+// and without conv layers.
 std::vector<Case> TorchCases() {
   std::vector<Case> cases;
   {
@@ -131,6 +134,55 @@ std::vector<Case> TorchCases() {
     c.adam.lr = 1e-3f;
     cases.push_back(c);
   }
+  Case ade;
+  ade.name = "ade_per_axis";  // the default CNN's shape, smaller, with the ADE loss
+  ade.config.filters = {8, 12};
+  ade.config.dense = {10};
+  ade.config.activation = Activation::kRelu;
+  ade.config.output_steps = 6;
+  ade.batch = 5;
+  ade.adam.lr = 1e-3f;
+  ade.loss.kind = LossKind::kAde;
+  ade.loss.scale_x = 23.5f;
+  ade.loss.scale_y = 4.25f;
+  cases.push_back(ade);
+  {
+    Case c = ade;
+    c.name = "flatten_ade_isotropic";
+    c.config.pool = Pool::kFlatten;
+    c.config.input_steps = 11;
+    c.loss.scale_y = c.loss.scale_x;
+    cases.push_back(c);
+  }
+  {
+    Case c;
+    c.name = "flatten_conv_mse";
+    c.config.filters = {6, 5};
+    c.config.kernel = 4;
+    c.config.dense = {7};
+    c.config.input_steps = 8;
+    c.config.output_steps = 3;
+    c.config.activation = Activation::kRelu;
+    c.config.pool = Pool::kFlatten;
+    c.adam.lr = 1e-3f;
+    cases.push_back(c);
+  }
+  {
+    Case c;
+    c.name = "mlp_box_inputs_ade";  // flatten with no conv layer: an MLP on a 4-channel window
+    c.config.filters = {};
+    c.config.dense = {9, 6};
+    c.config.input_steps = 7;
+    c.config.input_channels = 4;
+    c.config.output_steps = 4;
+    c.config.activation = Activation::kRelu;
+    c.config.pool = Pool::kFlatten;
+    c.adam.lr = 1e-3f;
+    c.loss.kind = LossKind::kAde;
+    c.loss.scale_x = 3.0f;
+    c.loss.scale_y = 0.5f;
+    cases.push_back(c);
+  }
   return cases;
 }
 
@@ -146,7 +198,10 @@ void WriteCase(const fs::path& dir, const Case& c, Cnn& net, const Matrix& x, co
       << c.batch << "\nadam_steps " << c.adam_steps << "\n";
   cfg.precision(9);
   cfg << "lr " << c.adam.lr << "\nbeta1 " << c.adam.beta1 << "\nbeta2 " << c.adam.beta2
-      << "\neps " << c.adam.eps << "\n";
+      << "\neps " << c.adam.eps << "\npool " << PoolName(c.config.pool) << "\n";
+  if (c.loss.kind == LossKind::kAde) {
+    cfg << "loss ade " << c.loss.scale_x << " " << c.loss.scale_y << " " << kAdeEps << "\n";
+  }
   cfg.close();
   std::vector<float> flat;
   for (const ParamView& p : net.Parameters()) flat.insert(flat.end(), p.data, p.data + p.size);
@@ -168,7 +223,7 @@ void CheckCase(const fs::path& dir, const Case& c, Cnn& net, const Matrix& x, co
   CHECK(fwd.max_err <= 1e-5 * fwd.max_ref);
 
   // Loss and gradients, tensor by tensor.
-  const double loss = net.LossAndGradients(x, y);
+  const double loss = net.LossAndGradients(x, y, c.loss);
   double ref_loss = 0;
   std::ifstream(dir / "loss.txt") >> ref_loss;
   CHECK(loss == doctest::Approx(ref_loss).epsilon(1e-5));
@@ -188,7 +243,7 @@ void CheckCase(const fs::path& dir, const Case& c, Cnn& net, const Matrix& x, co
 
   // Adam: the same steps as torch.optim.Adam. Each step moves a weight by about lr, so the
   // comparison is in units of lr.
-  for (int s = 0; s < c.adam_steps; ++s) net.TrainStep(x, y, c.adam);
+  for (int s = 0; s < c.adam_steps; ++s) net.TrainStep(x, y, c.adam, c.loss);
   const std::vector<double> ref_after = ReadDoubles(dir / "params_after.bin");
   REQUIRE(ref_after.size() == net.num_parameters());
   offset = 0;

@@ -20,8 +20,10 @@ inline Matrix RandomMatrix(Eigen::Index rows, Eigen::Index cols, uint64_t seed, 
 }
 
 inline CnnConfig SmallConfig(std::vector<uint32_t> filters, uint32_t kernel, std::vector<uint32_t> dense,
-                             uint32_t input_steps, uint32_t output_steps, Activation activation = Activation::kLinear) {
+                             uint32_t input_steps, uint32_t output_steps, Activation activation = Activation::kLinear,
+                             Pool pool = Pool::kMax) {
   CnnConfig c;
+  c.pool = pool;
   c.filters = std::move(filters);
   c.kernel = kernel;
   c.dense = std::move(dense);

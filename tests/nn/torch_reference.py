@@ -4,7 +4,11 @@
 Usage: torch_reference.py ROOT. Every subdirectory of ROOT is one case written by the test:
   config.txt   lines "key v1 v2 ...": filters, kernel, dense, input_steps, output_steps,
                activation (linear|relu), batch, adam_steps, lr, beta1, beta2, eps, and
-               optionally input_channels (2 = x, y, the default; 4 = x, y, w, h)
+               optionally input_channels (2 = x, y, the default; 4 = x, y, w, h),
+               pool (max, the default, or flatten: [batch][time][channel] reshaped to
+               [batch][time*channel]; filters may then be empty), and
+               loss (mse, the default, or "ade SX SY EPS": the mean over batch and steps of
+               sqrt(SX^2 ex^2 + SY^2 ey^2 + EPS))
   params.bin   float32, all tensors in trajcast order and layout (conv [out][kernel][in])
   inputs.bin   float32 [batch][input_steps*input_channels];  targets.bin float32 [batch][output_steps*2]
 Writes, in float64 computed from those float32 values:
@@ -38,16 +42,20 @@ def read_config(path):
 
 
 class Net(torch.nn.Module):
-    def __init__(self, filters, kernel, dense, input_steps, output_steps, relu, input_channels=2):
+    def __init__(self, filters, kernel, dense, input_steps, output_steps, relu, input_channels=2,
+                 flatten=False):
         super().__init__()
         self.input_steps = input_steps
         self.input_channels = input_channels
         self.relu = relu
+        self.flatten = flatten
         convs, c = [], input_channels
         for f in filters:
             convs.append(torch.nn.Conv1d(c, f, kernel, padding="same"))
             c = f
         self.convs = torch.nn.ModuleList(convs)
+        if flatten:
+            c *= input_steps
         layers = []
         for d in dense:
             layers.append(torch.nn.Linear(c, d))
@@ -61,7 +69,10 @@ class Net(torch.nn.Module):
             h = conv(h)
             if self.relu:
                 h = torch.relu(h)
-        h = h.max(dim=2).values  # global max pool over time
+        if self.flatten:  # [batch][channel][time] -> [batch][time][channel] -> [batch][time*channel]
+            h = h.transpose(1, 2).reshape(h.shape[0], -1)
+        else:
+            h = h.max(dim=2).values  # global max pool over time
         for layer in self.dense:
             h = layer(h)
             if self.relu:
@@ -92,12 +103,27 @@ def to_trajcast_layout(t, is_conv):
     return a.reshape(-1)
 
 
+def make_loss(cfg):
+    spec = cfg.get("loss", ["mse"])
+    if spec[0] == "mse":
+        return torch.nn.functional.mse_loss  # mean over batch, steps and coordinates
+    assert spec[0] == "ade", spec
+    sx, sy, eps = (float(v) for v in spec[1:4])
+
+    def ade(out, y):
+        e = (out - y).view(out.shape[0], -1, 2)  # [batch][step][x, y]
+        return torch.sqrt(sx * sx * e[..., 0] ** 2 + sy * sy * e[..., 1] ** 2 + eps).mean()
+    return ade
+
+
 def run_case(d):
     cfg = read_config(os.path.join(d, "config.txt"))
     ints = lambda k: [int(v) for v in cfg.get(k, [])]
     net = Net(ints("filters"), ints("kernel")[0], ints("dense"), ints("input_steps")[0],
               ints("output_steps")[0], cfg["activation"][0] == "relu",
-              ints("input_channels")[0] if "input_channels" in cfg else 2).double()
+              ints("input_channels")[0] if "input_channels" in cfg else 2,
+              cfg.get("pool", ["max"])[0] == "flatten").double()
+    loss_fn = make_loss(cfg)
     batch = ints("batch")[0]
     flat = np.fromfile(os.path.join(d, "params.bin"), dtype=np.float32).astype(np.float64)
     offset = 0
@@ -113,7 +139,7 @@ def run_case(d):
                          .astype(np.float64).reshape(batch, -1))
 
     out = net(x)
-    loss = torch.nn.functional.mse_loss(out, y)  # mean over batch, steps and coordinates
+    loss = loss_fn(out, y)
     net.zero_grad()
     loss.backward()
     out.detach().numpy().astype(np.float64).tofile(os.path.join(d, "forward.bin"))
@@ -128,7 +154,7 @@ def run_case(d):
                            eps=fl("eps"))
     for _ in range(steps):
         opt.zero_grad()
-        torch.nn.functional.mse_loss(net(x), y).backward()
+        loss_fn(net(x), y).backward()
         opt.step()
     np.concatenate([to_trajcast_layout(p, c) for p, c in net.tensors()]).tofile(
         os.path.join(d, "params_after.bin"))

@@ -34,8 +34,8 @@ void Cnn::AdamUpdate(const AdamOptions& adam) {
   });
 }
 
-float Cnn::TrainStep(const Matrix& inputs, const Matrix& targets, const AdamOptions& adam) {
-  const double loss = LossAndGradients(inputs, targets);
+float Cnn::TrainStep(const Matrix& inputs, const Matrix& targets, const AdamOptions& adam, const LossSpec& loss_spec) {
+  const double loss = LossAndGradients(inputs, targets, loss_spec);
   AdamUpdate(adam);
   return static_cast<float>(loss);
 }

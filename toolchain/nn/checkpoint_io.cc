@@ -15,8 +15,9 @@ using detail::kMaxLayers;
 using detail::kMaxWidth;
 
 constexpr uint32_t kMagic = 0x4E4E4354;  // "TCNN" little-endian
-// Version 2 adds input_channels after input_steps; version 1 streams (always 2 channels) are read.
-constexpr uint32_t kVersion = 2;
+// Version 2 adds input_channels after input_steps, version 3 the pool after the activation (and
+// allows no filters, with flatten); version 1 (always 2 channels) and 2 streams read as max pool.
+constexpr uint32_t kVersion = 3;
 constexpr uint64_t kMaxParameters = 1ull << 31;
 
 // Parameters of a valid config, in 64 bits (a corrupt header must not overflow it).
@@ -26,6 +27,7 @@ uint64_t ParameterCount(const CnnConfig& c) {
     total += f * (channels * c.kernel + 1);
     channels = f;
   }
+  if (c.pool == Pool::kFlatten) channels *= c.input_steps;
   for (uint32_t d : c.dense) {
     total += d * (channels + 1);
     channels = d;
@@ -128,6 +130,7 @@ void Cnn::Save(std::ostream& out) const {
   w.Pod<uint32_t>(config_.input_channels);
   w.Pod<uint32_t>(config_.output_steps);
   w.Pod<uint32_t>(config_.activation == Activation::kRelu ? 1u : 0u);
+  w.Pod<uint32_t>(static_cast<uint32_t>(config_.pool));
   w.Pod<uint64_t>(adam_steps_);
   w.Pod<uint64_t>(params_.size());
   w.Floats(params_.data(), params_.size());
@@ -140,12 +143,12 @@ Cnn Cnn::Load(std::istream& in) {
   Reader r(in);
   if (r.Pod<uint32_t>() != kMagic) throw std::runtime_error("cnn checkpoint: not a TCNN stream");
   const auto version = r.Pod<uint32_t>();
-  if (version != 1 && version != kVersion) {
+  if (version == 0 || version > kVersion) {
     throw std::runtime_error("cnn checkpoint: unknown version " + std::to_string(version));
   }
   Cnn cnn;
   const auto num_filters = r.Pod<uint32_t>();
-  if (num_filters == 0 || num_filters > kMaxLayers) {
+  if ((num_filters == 0 && version < 3) || num_filters > kMaxLayers) {
     throw std::runtime_error("cnn checkpoint: corrupt filter count");
   }
   cnn.config_.filters.resize(num_filters);
@@ -161,6 +164,9 @@ Cnn Cnn::Load(std::istream& in) {
   const auto activation = r.Pod<uint32_t>();
   if (activation > 1) throw std::runtime_error("cnn checkpoint: corrupt activation");
   cnn.config_.activation = activation == 1 ? Activation::kRelu : Activation::kLinear;
+  const auto pool = version >= 3 ? r.Pod<uint32_t>() : 0u;
+  if (pool > 1) throw std::runtime_error("cnn checkpoint: corrupt pool");
+  cnn.config_.pool = pool == 1 ? Pool::kFlatten : Pool::kMax;
   try {
     ValidateConfig(cnn.config_);
   } catch (const std::runtime_error& e) {

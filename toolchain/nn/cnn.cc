@@ -49,8 +49,19 @@ struct Cnn::Workspace {
 
 // ---- config and construction ------------------------------------------------------------------
 
+const char* PoolName(Pool p) { return p == Pool::kFlatten ? "flatten" : "max"; }
+
+Pool ParsePool(const std::string& name) {
+  if (name == "max") return Pool::kMax;
+  if (name == "flatten") return Pool::kFlatten;
+  throw std::runtime_error("unknown pool '" + name + "' (max, flatten)");
+}
+
 void ValidateConfig(const CnnConfig& config) {
-  if (config.filters.empty()) throw std::runtime_error("cnn config: no conv filters");
+  if (config.pool != Pool::kMax && config.pool != Pool::kFlatten) throw std::runtime_error("cnn config: unknown pool");
+  if (config.filters.empty() && config.pool == Pool::kMax) {
+    throw std::runtime_error("cnn config: no conv filters (global max pool needs one; flatten does not)");
+  }
   if (config.filters.size() + config.dense.size() + 1 > kMaxLayers) {
     throw std::runtime_error("cnn config: too many layers");
   }
@@ -84,6 +95,13 @@ void ValidateConfig(const CnnConfig& config) {
   }
   if (config.activation != Activation::kLinear && config.activation != Activation::kRelu) {
     throw std::runtime_error("cnn config: unknown activation");
+  }
+  if (config.pool == Pool::kFlatten) {
+    const uint64_t channels = config.filters.empty() ? config.input_channels : config.filters.back();
+    if (channels * config.input_steps > kMaxWidth) {
+      throw std::runtime_error("cnn config: flatten width " + std::to_string(channels * config.input_steps) +
+                               " (steps x channels) out of range 1.." + std::to_string(kMaxWidth));
+    }
   }
 }
 
@@ -133,6 +151,7 @@ void Cnn::BuildLayers() {
     add(true, channels, f, config_.kernel, relu);
     channels = f;
   }
+  if (config_.pool == Pool::kFlatten) channels *= config_.input_steps;
   for (uint32_t d : config_.dense) {
     add(false, channels, d, 1, relu);
     channels = d;
@@ -166,17 +185,25 @@ uint32_t Cnn::num_threads() const { return static_cast<uint32_t>(ThreadCount(thr
 
 // ---- forward ----------------------------------------------------------------------------------
 
+const float* Cnn::DenseInput(const Matrix& inputs, const Workspace& ws) const {
+  const size_t num_conv = config_.filters.size();
+  if (config_.pool == Pool::kMax) return ws.pooled.data();
+  // Flatten: [B*T][C] row-major is [B][T*C] row-major, the same floats in the same order.
+  return num_conv == 0 ? inputs.data() : ws.acts[num_conv - 1].data();
+}
+
 void Cnn::ForwardInto(const Matrix& inputs, Workspace& ws) const {
   const Index batch = inputs.rows();
   const Index steps = config_.input_steps;
   const int threads = ThreadCount(threads_);
+  const size_t num_conv = config_.filters.size();
   ws.batch = batch;
   ws.acts.resize(layers_.size());
-  ws.cols.resize(config_.filters.size());
+  ws.cols.resize(num_conv);
   const float* p = params_.data();
 
   size_t i = 0;
-  for (; i < config_.filters.size(); ++i) {
+  for (; i < num_conv; ++i) {
     const Layer& l = layers_[i];
     const Index in = l.in, out = l.out, k = l.kernel;
     const float* prev = i == 0 ? inputs.data() : ws.acts[i - 1].data();
@@ -195,14 +222,16 @@ void Cnn::ForwardInto(const Matrix& inputs, Workspace& ws) const {
     if (l.relu) ApplyRelu(y);
   }
 
-  const Index channels = layers_[i - 1].out;
-  ws.pooled.resize(batch, channels);
-  ws.argmax.resize(batch, channels);
-  MaxPool(ws.acts[i - 1].data(), batch, steps, channels, ws.pooled.data(), ws.argmax.data());
+  if (config_.pool == Pool::kMax) {
+    const Index channels = layers_[i - 1].out;
+    ws.pooled.resize(batch, channels);
+    ws.argmax.resize(batch, channels);
+    MaxPool(ws.acts[i - 1].data(), batch, steps, channels, ws.pooled.data(), ws.argmax.data());
+  }
 
   for (; i < layers_.size(); ++i) {
     const Layer& l = layers_[i];
-    const Matrix& x = i == config_.filters.size() ? ws.pooled : ws.acts[i - 1];
+    const ConstMap x(i == num_conv ? DenseInput(inputs, ws) : ws.acts[i - 1].data(), batch, l.in);
     Matrix& y = ws.acts[i];
     y.resize(batch, l.out);
     Product(x, ConstMap(p + l.weight_offset, l.out, l.in).transpose(), y, threads);
@@ -238,14 +267,13 @@ Matrix Cnn::Forward(const Matrix& inputs) const {
   return out;
 }
 
-double Cnn::Loss(const Matrix& inputs, const Matrix& targets) const {
+double Cnn::Loss(const Matrix& inputs, const Matrix& targets, const LossSpec& loss) const {
   CheckWidth(targets, config_.output_steps, "targets");
   if (targets.rows() != inputs.rows() || inputs.rows() == 0) {
     throw std::runtime_error("cnn: " + std::to_string(inputs.rows()) + " input rows but " +
                              std::to_string(targets.rows()) + " target rows");
   }
-  const Matrix y = Forward(inputs);
-  return (y - targets).cast<double>().squaredNorm() / static_cast<double>(y.size());
+  return detail::EvalLoss(Forward(inputs), targets, loss, nullptr);
 }
 
 // ---- backward ---------------------------------------------------------------------------------
@@ -262,21 +290,26 @@ void Cnn::Backward(const Matrix& inputs, Workspace& ws) {
   for (size_t i = layers_.size(); i-- > num_conv;) {
     const Layer& l = layers_[i];
     if (l.relu) MaskRelu(ws.d, ws.acts[i]);
-    const Matrix& x = i == num_conv ? ws.pooled : ws.acts[i - 1];
+    const ConstMap x(i == num_conv ? DenseInput(inputs, ws) : ws.acts[i - 1].data(), batch, l.in);
     Product(ws.d.transpose(), x, MutMap(g + l.weight_offset, l.out, l.in), threads);
     MutRow(g + l.bias_offset, l.out) = ws.d.colwise().sum();
+    if (i == 0) return;  // an MLP: no gradient for the inputs
     ws.d_prev.resize(batch, l.in);
     Product(ws.d, ConstMap(p + l.weight_offset, l.out, l.in), ws.d_prev, threads);
     std::swap(ws.d, ws.d_prev);
   }
 
-  // Max pool: the gradient goes to the first maximum of each channel.
   const Index channels = layers_[num_conv - 1].out;
-  ws.d_prev.setZero(batch * steps, channels);
-  for (Index b = 0; b < batch; ++b) {
-    for (Index c = 0; c < channels; ++c) {
-      ws.d_prev(b * steps + ws.argmax(b, c), c) = ws.d(b, c);
+  if (config_.pool == Pool::kMax) {
+    // The gradient goes to the first maximum of each channel.
+    ws.d_prev.setZero(batch * steps, channels);
+    for (Index b = 0; b < batch; ++b) {
+      for (Index c = 0; c < channels; ++c) {
+        ws.d_prev(b * steps + ws.argmax(b, c), c) = ws.d(b, c);
+      }
     }
+  } else {
+    ws.d_prev = ConstMap(ws.d.data(), batch * steps, channels);  // [B][T*C] -> [B*T][C]
   }
   std::swap(ws.d, ws.d_prev);
 
@@ -306,7 +339,7 @@ void Cnn::Backward(const Matrix& inputs, Workspace& ws) {
   }
 }
 
-double Cnn::LossAndGradients(const Matrix& inputs, const Matrix& targets) {
+double Cnn::LossAndGradients(const Matrix& inputs, const Matrix& targets, const LossSpec& loss_spec) {
   CheckWidth(inputs, config_.input_steps, "inputs", config_.input_channels);
   CheckWidth(targets, config_.output_steps, "targets");
   if (targets.rows() != inputs.rows() || inputs.rows() == 0) {
@@ -315,11 +348,7 @@ double Cnn::LossAndGradients(const Matrix& inputs, const Matrix& targets) {
   }
   Workspace& ws = *ws_;
   ForwardInto(inputs, ws);
-  const Matrix& y = ws.acts.back();
-  ws.d.resize(y.rows(), y.cols());
-  ws.d = y - targets;
-  const double loss = ws.d.cast<double>().squaredNorm() / static_cast<double>(y.size());
-  ws.d *= 2.0f / static_cast<float>(y.size());
+  const double loss = detail::EvalLoss(ws.acts.back(), targets, loss_spec, &ws.d);
   Backward(inputs, ws);
   return loss;
 }
@@ -356,11 +385,13 @@ formats::NetworkSpec Cnn::ToNetworkSpec(uint32_t first_step) const {
   formats::NetworkSpec spec;
   spec.first_step = first_step;
   spec.output_steps = config_.output_steps;
-  spec.layers = formats::CnnLayerShapes(config_.filters, config_.kernel, config_.dense,
-                                        config_.output_steps, config_.activation, config_.input_channels);
+  const formats::LayerKind pool =
+      config_.pool == Pool::kFlatten ? formats::LayerKind::kFlatten : formats::LayerKind::kGlobalMaxPool1D;
+  spec.layers = formats::CnnLayerShapes(config_.filters, config_.kernel, config_.dense, config_.output_steps,
+                                        config_.activation, config_.input_channels, pool, config_.input_steps);
   size_t li = 0;
   for (formats::LayerSpec& s : spec.layers) {
-    if (s.kind == formats::LayerKind::kGlobalMaxPool1D) continue;
+    if (s.kind == pool) continue;  // no parameters
     if (li >= layers_.size()) throw std::logic_error("cnn: layer list disagrees with formats");
     const Layer& l = layers_[li++];
     const uint32_t kernel = s.kind == formats::LayerKind::kConv1D ? s.kernel_size : 1;

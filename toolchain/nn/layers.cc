@@ -1,7 +1,9 @@
 #include "toolchain/nn/layers.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
+#include <stdexcept>
 
 namespace trajcast::nn::detail {
 
@@ -75,6 +77,39 @@ void ApplyRelu(Matrix& m) { m = m.cwiseMax(0.0f); }
 // d *= (activation > 0): the ReLU gradient, taken from the layer's output.
 void MaskRelu(Matrix& d, const Matrix& activation) {
   d.array() *= (activation.array() > 0.0f).cast<float>();
+}
+
+double EvalLoss(const Matrix& y, const Matrix& t, const LossSpec& spec, Matrix* grad) {
+  if (spec.kind == LossKind::kMse) {
+    if (grad == nullptr) return (y - t).cast<double>().squaredNorm() / static_cast<double>(y.size());
+    *grad = y - t;
+    const double loss = grad->cast<double>().squaredNorm() / static_cast<double>(y.size());
+    *grad *= 2.0f / static_cast<float>(y.size());
+    return loss;
+  }
+  if (spec.kind != LossKind::kAde) throw std::runtime_error("cnn: unknown loss kind");
+  if (!(spec.scale_x > 0) || !(spec.scale_y > 0) || !std::isfinite(spec.scale_x) || !std::isfinite(spec.scale_y)) {
+    throw std::runtime_error("cnn: ADE loss scales must be finite and > 0");
+  }
+  const double sx2 = static_cast<double>(spec.scale_x) * spec.scale_x;
+  const double sy2 = static_cast<double>(spec.scale_y) * spec.scale_y;
+  const Index steps = y.cols() / 2;
+  const double n = static_cast<double>(y.rows()) * static_cast<double>(steps);
+  if (grad != nullptr) grad->resize(y.rows(), y.cols());
+  double sum = 0;
+  for (Index r = 0; r < y.rows(); ++r) {
+    for (Index s = 0; s < steps; ++s) {
+      const double ex = static_cast<double>(y(r, 2 * s)) - t(r, 2 * s);
+      const double ey = static_cast<double>(y(r, 2 * s + 1)) - t(r, 2 * s + 1);
+      const double root = std::sqrt(sx2 * ex * ex + sy2 * ey * ey + kAdeEps);
+      sum += root;
+      if (grad != nullptr) {
+        (*grad)(r, 2 * s) = static_cast<float>(sx2 * ex / (root * n));
+        (*grad)(r, 2 * s + 1) = static_cast<float>(sy2 * ey / (root * n));
+      }
+    }
+  }
+  return sum / n;
 }
 
 }  // namespace trajcast::nn::detail

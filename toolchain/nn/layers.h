@@ -22,6 +22,9 @@ void MaxPool(const float* a, Index batch, Index steps, Index channels, float* po
 void ApplyRelu(Matrix& m);
 // d *= (activation > 0): the ReLU gradient, taken from the layer's output.
 void MaskRelu(Matrix& d, const Matrix& activation);
+// The loss of outputs y against targets t (same shape, [B][2*S]) as LossSpec defines it, summed
+// in double; with grad, *grad = d(loss)/dy. Throws on kAde scales that are not finite and > 0.
+double EvalLoss(const Matrix& y, const Matrix& t, const LossSpec& spec, Matrix* grad);
 
 }  // namespace trajcast::nn::detail
 
