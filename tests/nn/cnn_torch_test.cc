@@ -78,9 +78,8 @@ Diff Compare(const float* ours, const double* ref, size_t n) {
 }
 
 // The networks compared: the paper's, an even kernel with ReLU, a sequence shorter than the
-// kernel, box inputs, kernel 1; the ADE loss (per-axis and isotropic scales), flatten heads with
-// and without conv layers.
-std::vector<Case> TorchCases() {
+// kernel, box inputs, kernel 1, then AdeAndFlattenCases.
+std::vector<Case> MseCases() {
   std::vector<Case> cases;
   {
     Case c;
@@ -134,6 +133,12 @@ std::vector<Case> TorchCases() {
     c.adam.lr = 1e-3f;
     cases.push_back(c);
   }
+  return cases;
+}
+
+// The ADE loss (per-axis and isotropic scales) and flatten heads, with and without conv layers.
+std::vector<Case> AdeAndFlattenCases() {
+  std::vector<Case> cases;
   Case ade;
   ade.name = "ade_per_axis";  // the default CNN's shape, smaller, with the ADE loss
   ade.config.filters = {8, 12};
@@ -183,6 +188,12 @@ std::vector<Case> TorchCases() {
     c.loss.scale_y = 0.5f;
     cases.push_back(c);
   }
+  return cases;
+}
+
+std::vector<Case> TorchCases() {
+  std::vector<Case> cases = MseCases();
+  for (Case& c : AdeAndFlattenCases()) cases.push_back(std::move(c));
   return cases;
 }
 
