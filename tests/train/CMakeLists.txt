@@ -2,6 +2,7 @@
 # The scikit-learn cross-checks skip with a message when /usr/bin/python3 has no sklearn.
 trajcast_add_test_suite(train_tests
   SOURCES data_test.cc baselines_test.cc methods_test.cc run_test.cc cli_test.cc quality_test.cc box_inputs_test.cc
+          cnn_options_test.cc
   LIBS trajcast_train trajcast_export trajcast_formats trajcast_runtime
   LABELS train)
 target_compile_definitions(train_tests PRIVATE TRAJCAST_CLI_PATH="$<TARGET_FILE:trajcast>")

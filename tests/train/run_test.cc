@@ -65,7 +65,7 @@ tt::TrainSettings TinySettings(const std::string& tracks, const std::string& out
   s.stride = 25;
   s.strategies = {tt::CnnStrategy::kJoint, tt::CnnStrategy::kIndependent, tt::CnnStrategy::kIterative};
   s.cnn.residual.constant_velocity = false;  // the layer-form tests below; the folds test exports a residual model
-  s.cnn.isotropic_loss = false;
+  s.cnn.loss = tt::CnnLoss::kPerAxis;
   s.cnn.weight_decay = 0;
   s.cnn.cnn.activation = trajcast::nn::Activation::kLinear;
   s.cnn.flip = false;
@@ -221,7 +221,7 @@ TEST_SUITE("train.run") {
     tt::TrainSettings s = TinySettings(tracks, (dir / "cv").string());
     s.strategies = {tt::CnnStrategy::kJoint};
     s.cnn.residual.constant_velocity = true;
-    s.cnn.isotropic_loss = true;
+    s.cnn.loss = tt::CnnLoss::kIsotropic;
     s.cnn.epochs = 2;
     s.folds = 3;
     s.plots = false;
@@ -281,9 +281,9 @@ TEST_SUITE("train.run") {
     CHECK(training.at("members")[0].at("seed") == s.split.seed);
     CHECK(training.at("members")[2].at("seed") == s.split.seed + 2);
     const int best = training.at("best_member");
-    double best_val = 1e300;
-    for (const auto& m : training.at("members")) best_val = std::min(best_val, m.at("val_mse").get<double>());
-    CHECK(training.at("members")[static_cast<size_t>(best - 1)].at("val_mse").get<double>() == best_val);
+    double best_val = 1e300;  // the default --select ade: the lowest validation ADE
+    for (const auto& m : training.at("members")) best_val = std::min(best_val, m.at("val_ade").get<double>());
+    CHECK(training.at("members")[static_cast<size_t>(best - 1)].at("val_ade").get<double>() == best_val);
     const auto member = tf::ReadFileBytes((dir / "e" / ("cnn_joint.member" + std::to_string(best) + ".ckpt")).string());
     CHECK(tf::ReadFileBytes((dir / "e" / "cnn_joint.ckpt").string()) == member);
     // The squared error is convex: the mean forecast's MSE is at most the members' mean MSE.

@@ -2,7 +2,7 @@
 //
 // Defaults (train/run.h DefaultCnnOptions, chosen by 5-fold cross-validation on KITTI): joint
 // strategy, a small ReLU CNN (filters 32,64,64, dense 64) forecasting the residual on constant
-// velocity with an isotropic loss, AdamW (lr 1e-3, weight decay 1e-3, batch 16), left-right flip
+// velocity, trained on the ADE in pixels and early-stopped on validation ADE, AdamW (lr 1e-3, weight decay 1e-3, batch 16), left-right flip
 // augmentation, training windows at stride 5, test windows at stride beta, split by sequence;
 // --folds K cross-validates.
 // --config paper: the paper's network, raw pixels, random 80/20 split, stride beta, batch 3,
@@ -21,15 +21,42 @@
 namespace trajcast::cli {
 namespace {
 
+std::vector<std::string> FilterNames(const std::vector<uint32_t>& filters) {
+  std::vector<std::string> out;
+  for (uint32_t f : filters) out.push_back(std::to_string(f));
+  return out;
+}
+
 struct TrainOptions {
   train::TrainSettings s;
   std::string strategy = "joint", activation = "relu", config = "default";
-  std::vector<uint32_t> filters = train::DefaultCnnOptions().cnn.filters;
+  std::vector<std::string> filters = FilterNames(train::DefaultCnnOptions().cnn.filters);
   std::vector<uint32_t> dense = train::DefaultCnnOptions().cnn.dense;
   uint32_t stride = 0;  // 0: the default (train::kDefaultTrainStride; beta under --config paper)
   bool no_plots = false, no_progress = false, no_paper_row = false;
   std::vector<CLI::Option*> fixed_by_paper;  // the flags --config paper sets itself
 };
+
+// --filters: a comma list of conv widths, or "none" (no conv layer: with --pool flatten an MLP on
+// the window).
+std::vector<uint32_t> ParseFilters(const std::vector<std::string>& items) {
+  if (items.size() == 1 && items[0] == "none") return {};
+  std::vector<uint32_t> out;
+  for (const std::string& item : items) {
+    size_t used = 0;
+    unsigned long v = 0;
+    try {
+      v = std::stoul(item, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    if (used != item.size() || item.empty() || item[0] == '-' || v > 0xFFFFFFFFul) {
+      throw CLI::ValidationError("--filters", "'" + item + "' is not a filter count (a comma list of integers, or none)");
+    }
+    out.push_back(static_cast<uint32_t>(v));
+  }
+  return out;
+}
 
 std::vector<train::CnnStrategy> ParseStrategies(const std::string& text) {
   if (text == "all") {
@@ -74,9 +101,17 @@ void AddNetworkFlags(CLI::App* cmd, TrainOptions* o) {
   fixed.push_back(cmd->add_option("--batch", ts.cnn.batch, "batch size")->capture_default_str());
   fixed.push_back(cmd->add_option("--lr", ts.cnn.lr, "Adam learning rate")->capture_default_str());
   cmd->add_option("--patience", ts.cnn.patience, "early stopping: epochs without validation improvement")->capture_default_str();
+  fixed.push_back(AddChoiceOption(cmd, "--select", &ts.cnn.select, train::kSelectNames, "selection metric",
+                                  "validation metric of early stopping, the kept epoch and the --ensemble best "
+                                  "member: ade (px) or mse (px^2)"));
   fixed.push_back(cmd->add_option("--kernel", ts.cnn.cnn.kernel, "Conv1D kernel size")->capture_default_str());
-  fixed.push_back(
-      cmd->add_option("--filters", o->filters, "Conv1D filters per layer")->delimiter(',')->capture_default_str());
+  fixed.push_back(cmd->add_option("--filters", o->filters,
+                                  "Conv1D filters per layer, or none (no conv layer; needs --pool flatten)")
+                      ->delimiter(',')
+                      ->capture_default_str());
+  fixed.push_back(AddChoiceOption(cmd, "--pool", &ts.cnn.cnn.pool, train::kPoolNames, "pool",
+                                  "max (global max pool over time) or flatten (the last conv layer's [time][channel] "
+                                  "as one vector)"));
   fixed.push_back(cmd->add_option("--dense", o->dense, "hidden dense sizes")->delimiter(',')->capture_default_str());
   fixed.push_back(cmd->add_option("--activation", o->activation, "linear (the paper) or relu")->capture_default_str());
   fixed.push_back(
@@ -103,8 +138,12 @@ void AddRunFlags(CLI::App* cmd, TrainOptions* o) {
                                   "residual base", "cv (forecast the residual on constant velocity) or none"));
   fixed.push_back(cmd->add_option("--velocity-span", ts.cnn.residual.velocity_span,
                                   "steps over which the residual base's velocity is taken")->capture_default_str());
-  fixed.push_back(AddChoiceOption(cmd, "--loss", &ts.cnn.isotropic_loss, train::kLossNames, "loss",
-                                  "isotropic (one scale for x and y, as the pixel metric) or per-axis"));
+  fixed.push_back(AddChoiceOption(cmd, "--loss", &ts.cnn.loss, train::kLossNames, "loss",
+                                  "ade (mean step displacement in px, isotropic normalisation), isotropic (MSE, "
+                                  "one scale for x and y) or per-axis (MSE, x and y standardised apart)"));
+  fixed.push_back(AddChoiceOption(cmd, "--head-init", &ts.cnn.head_init, train::kHeadInitNames, "head init",
+                                  "auto (zero with --residual cv, else uniform), zero (the untrained network "
+                                  "forecasts its residual base exactly) or uniform (PyTorch's default)"));
   fixed.push_back(
       cmd->add_option("--weight-decay", ts.cnn.weight_decay, "AdamW decoupled weight decay")->capture_default_str());
   fixed.push_back(cmd->add_flag("--flip,!--no-flip", ts.cnn.flip, "add left-right mirrored training windows (default on)"));
@@ -136,7 +175,7 @@ train::TrainSettings Settings(const TrainOptions& o) {
     throw CLI::ValidationError("--activation", e.what());
   }
   if (o.stride != 0) s.stride = o.stride;
-  s.cnn.cnn.filters = o.filters;
+  s.cnn.cnn.filters = ParseFilters(o.filters);
   s.cnn.cnn.dense = o.dense;
   s.cnn.seed = s.split.seed;
   s.paper_row = !o.no_paper_row;

@@ -30,7 +30,8 @@ Json CnnConfigToJson(const nn::CnnConfig& c) {
           {"input_steps", c.input_steps},
           {"input_channels", c.input_channels},
           {"output_steps", c.output_steps},
-          {"activation", formats::ActivationName(c.activation)}};
+          {"activation", formats::ActivationName(c.activation)},
+          {"pool", nn::PoolName(c.pool)}};
 }
 
 nn::CnnConfig CnnConfigFromJson(const Json& j) {
@@ -42,6 +43,7 @@ nn::CnnConfig CnnConfigFromJson(const Json& j) {
   c.input_channels = j.value("input_channels", 2u);  // absent from checkpoints of (x, y) networks
   c.output_steps = j.at("output_steps");
   c.activation = formats::ParseActivation(j.at("activation").get<std::string>());
+  c.pool = nn::ParsePool(j.value("pool", std::string("max")));  // absent before --pool: max
   return c;
 }
 

@@ -10,6 +10,26 @@ using Index = Eigen::Index;
 
 }  // namespace
 
+nn::LossSpec TrainingLoss(CnnLoss loss, const formats::NormalizationSpec& norm) {
+  nn::LossSpec spec;
+  if (loss == CnnLoss::kAde) {
+    // The errors are in output-std units: scaled back, the loss is the displacement in pixels.
+    spec.kind = nn::LossKind::kAde;
+    spec.scale_x = norm.output_std[0];
+    spec.scale_y = norm.output_std[1];
+  }
+  return spec;
+}
+
+void ZeroResidualHead(const formats::NormalizationSpec& norm, nn::Cnn* net) {
+  std::vector<nn::ParamView> p = net->Parameters();
+  const nn::ParamView& w = p.at(p.size() - 2);
+  const nn::ParamView& b = p.back();
+  if (w.name != "head.weight" || b.name != "head.bias") throw std::logic_error("cnn: the head is not the last layer");
+  std::fill(w.data, w.data + w.size, 0.0f);
+  for (size_t i = 0; i < b.size; ++i) b.data[i] = -norm.output_mean[i % 2] / norm.output_std[i % 2];
+}
+
 Matrix PredictWith(CnnStrategy strategy, uint32_t alpha, uint32_t horizon, const formats::NormalizationSpec& norm,
                    const ResidualBase& residual, const std::vector<const nn::Cnn*>& nets, const std::vector<uint32_t>& first_step,
                    const Matrix& past, const Matrix& box) {

@@ -57,13 +57,28 @@ Matrix PredictWith(CnnStrategy strategy, uint32_t alpha, uint32_t horizon,
                    const std::vector<const nn::Cnn*>& nets,
                    const std::vector<uint32_t>& first_step, const Matrix& past, const Matrix& box = Matrix());
 
+// --loss: the training loss and the output normalisation it goes with.
+//   kPerAxis:   MSE on outputs standardised per axis (x and y each by its own std).
+//   kIsotropic: MSE on outputs scaled by one std for x and y: the pixel MSE over a constant.
+//   kAde:       the isotropic normalisation, and the mean Euclidean step error in pixels
+//               (nn::LossKind::kAde with the output std as scale): the ADE metric itself.
+enum class CnnLoss { kPerAxis, kIsotropic, kAde };
+// --select: the validation metric of early stopping, of the kept best epoch and of the
+// --ensemble best member, both in pixels through the evaluation's forecast path.
+enum class CnnSelect { kMse, kAde };
+// --head-init: how the head (the last Dense) starts. kUniform: PyTorch's default, as every other
+// layer. kZero: ZeroResidualHead (the network's output starts as exactly its residual base).
+// kAuto: kZero with the constant-velocity residual, else kUniform.
+enum class HeadInit { kAuto, kZero, kUniform };
+
 struct CnnTrainOptions {
-  nn::CnnConfig cnn;     // filters, kernel, dense, activation; steps are set per strategy
+  nn::CnnConfig cnn;     // filters, kernel, dense, activation, pool; steps are set per strategy
   bool relative = true;  // --normalize relative (else raw pixels)
   uint32_t epochs = 30;
   uint32_t batch = 3;
   float lr = 1e-4f;
   uint32_t patience = 8;   // epochs without a validation improvement before a network stops
+  CnnSelect select = CnnSelect::kMse;  // what "improvement" means (the paper's row keeps MSE)
   uint32_t blocks = 5;     // independent strategy
   uint32_t report_block = 5;
   uint64_t seed = 1;
@@ -74,7 +89,11 @@ struct CnnTrainOptions {
   uint32_t iterative_offsets = 5;
   // The better forecaster's options (each off in the paper's configuration):
   ResidualBase residual;        // output as a residual on constant velocity (dataset.h)
-  bool isotropic_loss = false;  // one output scale for x and y: the loss is the pixel MSE / const
+  CnnLoss loss = CnnLoss::kPerAxis;
+  HeadInit head_init = HeadInit::kUniform;
+  bool ZeroHead() const {
+    return head_init == HeadInit::kZero || (head_init == HeadInit::kAuto && residual.constant_velocity);
+  }
   float weight_decay = 0;       // AdamW's decoupled decay
   bool flip = false;            // add every training window mirrored left-right (x -> 2 x_last - x;
                                 // w, h unchanged)
@@ -82,11 +101,24 @@ struct CnnTrainOptions {
                                 // (TrainData's *_box); not with the iterative strategy
 };
 
-// One epoch of one network: mean training loss (normalised units, mean of batch losses weighted
-// by batch size), the validation loss in the same units, and the validation forecast error in
-// px^2 (for the iterative strategy: of the rolled-out horizon) with its per-block breakdown.
+// The loss the networks train on: MSE in normalised units, or ADE in pixels (nn::LossSpec).
+nn::LossSpec TrainingLoss(CnnLoss loss, const formats::NormalizationSpec& norm);
+
+// Head weights 0 and bias -output_mean[c] / output_std[c] per coordinate c, so the network's
+// denormalised output (out * output_std + output_mean) is 0 for every input, up to float rounding:
+// with the constant-velocity residual the untrained network forecasts constant velocity itself,
+// and a residual grows only where the data pull it (issue #21: a free bias, the training mean of
+// all 25 steps' residuals, cost step 1 about 0.1 px against constant velocity). The hidden layers
+// keep their random start: after the first update the head's weights are no longer 0 and pass
+// gradients back to them.
+void ZeroResidualHead(const formats::NormalizationSpec& norm, nn::Cnn* net);
+
+// One epoch of one network: mean training loss (the training loss's units: normalised for MSE,
+// pixels for ADE; mean of batch losses weighted by batch size), the validation loss in the same
+// units, and the validation forecast errors, MSE in px^2 and ADE in px (for the iterative
+// strategy: of the rolled-out horizon), with the MSE's per-block breakdown.
 struct EpochRecord {
-  double train_loss = 0, val_loss = 0, val_mse = 0, seconds = 0;
+  double train_loss = 0, val_loss = 0, val_mse = 0, val_ade = 0, seconds = 0;
   std::vector<double> val_block_mse;
 };
 
@@ -97,6 +129,7 @@ struct ProgressInfo {
   size_t batch = 0, batches = 0;   // of this epoch, over all networks still training
   double running_loss = 0;         // this epoch so far
   double last_val_mse = -1;        // of the previous epoch, -1 before the first
+  double last_val_ade = -1;
   double elapsed_seconds = 0, eta_seconds = -1;
   bool epoch_done = false;
 };

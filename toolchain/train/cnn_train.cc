@@ -71,7 +71,8 @@ struct NetJob {
   Matrix in, tgt;          // training samples, normalised
   Matrix val_in, val_tgt;  // validation samples, normalised (one-step ones for iterative)
   std::unique_ptr<nn::Cnn> current, best;
-  double best_val = std::numeric_limits<double>::infinity();
+  double best_val = std::numeric_limits<double>::infinity();  // of the --select metric
+  double best_val_mse = best_val, best_val_ade = best_val;    // both at the best epoch
   int best_epoch = -1;
   uint32_t bad_epochs = 0;
   bool stopped = false;
@@ -105,7 +106,8 @@ class CnnTrainer {
   // Trains j on one epoch's batches; returns the mean training loss.
   double TrainBatches(NetJob& j, const std::vector<size_t>& order, uint32_t epoch, ProgressInfo* info);
   // The validation record of j after an epoch, and early stopping.
-  double Validate(NetJob& j, uint32_t epoch, double train_loss, double t_epoch);
+  EpochRecord Validate(NetJob& j, uint32_t epoch, double train_loss, double t_epoch);
+  const char* SelectName() const { return o_.select == CnnSelect::kAde ? "ade" : "mse"; }
 
   const CnnStrategy strategy_;
   const CnnTrainOptions& o_;
@@ -117,6 +119,7 @@ class CnnTrainer {
   Matrix train_past_;  // the training windows (with flip: and their mirrors)
   Matrix v_box_;
   formats::NormalizationSpec norm_;
+  nn::LossSpec loss_;  // the training loss (TrainingLoss of o_.loss and norm_)
   Matrix in_, tgt_, val_in_, val_tgt_;
   std::vector<NetJob> jobs_;
   Json header_;
@@ -161,7 +164,8 @@ void CnnTrainer::PrepareSamples() {
   }
   const ResidualBase& residual = o_.residual;
   v_box_ = box_ ? data_.val_box : Matrix();
-  norm_ = FitNormalization(o_.relative, s_past, s_future, residual, o_.isotropic_loss, train_box);
+  norm_ = FitNormalization(o_.relative, s_past, s_future, residual, o_.loss != CnnLoss::kPerAxis, train_box);
+  loss_ = TrainingLoss(o_.loss, norm_);
   in_ = NormalizeInputs(norm_, s_past, train_box);
   tgt_ = NormalizeTargets(norm_, s_past, s_future, residual);
   val_in_ = NormalizeInputs(norm_, v_past, v_box_);
@@ -205,6 +209,7 @@ void CnnTrainer::StartHeader(const Json& run_info) {
   header_["inputs"] = box_ ? "xywh" : "xy";
   header_["residual"] = {{"base", o_.residual.constant_velocity ? "constant_velocity" : "none"},
                          {"velocity_span", o_.residual.velocity_span}};
+  header_["select"] = SelectName();
   for (const auto& [k, v] : run_info.items()) header_[k] = v;
 }
 
@@ -217,13 +222,22 @@ void CnnTrainer::Resume(const Json& run_info) {
   if (ck.current.size() != jobs_.size() || ck.best.nets.size() != jobs_.size()) {
     throw std::runtime_error(path_ + ": network count differs; cannot --resume");
   }
+  // Checkpoints from before --select chose on validation MSE.
+  if (ck.header.value("select", std::string("mse")) != SelectName()) {
+    throw std::runtime_error(path_ + ": chose its best epoch on validation " + ck.header.value("select", std::string("mse")) +
+                             ", not " + SelectName() + "; cannot --resume with another --select");
+  }
   const Json& nets = ck.header.at("nets");
+  auto value = [](const Json& n, const char* key) {
+    return !n.contains(key) || n.at(key).is_null() ? std::numeric_limits<double>::infinity() : n.at(key).get<double>();
+  };
   for (size_t i = 0; i < jobs_.size(); ++i) {
     NetJob& j = jobs_[i];
     j.current = std::make_unique<nn::Cnn>(std::move(ck.current[i]));
     j.best = std::make_unique<nn::Cnn>(std::move(ck.best.nets[i]));
-    j.best_val = nets[i].at("best_val_mse").is_null() ? std::numeric_limits<double>::infinity()
-                                                       : nets[i].at("best_val_mse").get<double>();
+    j.best_val_mse = value(nets[i], "best_val_mse");
+    j.best_val_ade = value(nets[i], "best_val_ade");
+    j.best_val = o_.select == CnnSelect::kAde ? j.best_val_ade : j.best_val_mse;
     j.best_epoch = nets[i].at("best_epoch");
     j.bad_epochs = nets[i].at("bad_epochs");
     j.stopped = nets[i].at("stopped");
@@ -240,6 +254,7 @@ void CnnTrainer::Initialise() {
     cfg.input_channels = box_ ? 4 : 2;
     cfg.output_steps = jobs_[i].steps;
     jobs_[i].current = std::make_unique<nn::Cnn>(cfg, MixSeed(o_.seed, 100 * static_cast<uint64_t>(strategy_) + i));
+    if (o_.ZeroHead()) ZeroResidualHead(norm_, jobs_[i].current.get());
     jobs_[i].best = std::make_unique<nn::Cnn>(*jobs_[i].current);
   }
 }
@@ -247,8 +262,8 @@ void CnnTrainer::Initialise() {
 void CnnTrainer::WriteCheckpoint(bool done) {
   Json nets = Json::array();
   for (const auto& j : jobs_) {
-    nets.push_back({{"first_step", j.first_step}, {"output_steps", j.steps}, {"best_val_mse", j.best_val},
-                    {"best_epoch", j.best_epoch}, {"bad_epochs", j.bad_epochs}, {"stopped", j.stopped},
+    nets.push_back({{"first_step", j.first_step}, {"output_steps", j.steps}, {"best_val_mse", j.best_val_mse},
+                    {"best_val_ade", j.best_val_ade}, {"best_epoch", j.best_epoch}, {"bad_epochs", j.bad_epochs}, {"stopped", j.stopped},
                     {"history", j.history}, {"config", CnnConfigToJson(j.current->config())}});
   }
   header_["nets"] = nets;
@@ -314,19 +329,20 @@ void CnnTrainer::Epoch(uint32_t epoch) {
   info.epochs = o_.epochs;
   info.batches = total_batches;
   const double t_epoch = Now();
-  double last_val = -1;
+  EpochRecord last;
   for (size_t ji = 0; ji < jobs_.size(); ++ji) {
     NetJob& j = jobs_[ji];
     if (j.stopped) continue;
     const uint64_t epoch_seed = MixSeed(MixSeed(o_.seed, epoch), 1000 * static_cast<uint64_t>(strategy_) + ji);
     const double train_loss = TrainBatches(j, EpochOrder(j, epoch_seed), epoch, &info);
-    last_val = Validate(j, epoch, train_loss, t_epoch);
+    last = Validate(j, epoch, train_loss, t_epoch);
   }
   epochs_done_ = epoch;
   WriteCheckpoint(false);
   if (progress_) {
     info.epoch_done = true;
-    info.last_val_mse = last_val;
+    info.last_val_mse = last.val_mse;
+    info.last_val_ade = last.val_ade;
     info.elapsed_seconds = Now() - t_loop_;
     const double per_epoch = info.elapsed_seconds / static_cast<double>(epoch - first_epoch_);
     info.eta_seconds = per_epoch * static_cast<double>(o_.epochs - epoch);
@@ -367,7 +383,7 @@ double CnnTrainer::TrainBatches(NetJob& j, const std::vector<size_t>& order, uin
       bx.row(static_cast<Index>(k)) = j.in.row(static_cast<Index>(order[start + k]));
       by.row(static_cast<Index>(k)) = j.tgt.row(static_cast<Index>(order[start + k]));
     }
-    const float loss = j.current->TrainStep(bx, by, adam);
+    const float loss = j.current->TrainStep(bx, by, adam, loss_);
     if (!std::isfinite(loss)) {
       throw std::runtime_error(std::string(StrategyName(strategy_)) + ": training loss is not finite at epoch " +
                                std::to_string(epoch) + " (lower --lr or use --normalize relative)");
@@ -389,26 +405,33 @@ double CnnTrainer::TrainBatches(NetJob& j, const std::vector<size_t>& order, uin
   return loss_sum / static_cast<double>(seen);
 }
 
-double CnnTrainer::Validate(NetJob& j, uint32_t epoch, double train_loss, double t_epoch) {
+EpochRecord CnnTrainer::Validate(NetJob& j, uint32_t epoch, double train_loss, double t_epoch) {
   EpochRecord rec;
   rec.train_loss = train_loss;
-  rec.val_loss = j.current->Loss(j.val_in, j.val_tgt);
+  rec.val_loss = j.current->Loss(j.val_in, j.val_tgt, loss_);
+  // The forecast path of the evaluation (PredictWith, ComputeMetrics), in pixels.
   if (strategy_ == CnnStrategy::kIndependent) {
     const Matrix p = DenormalizeOutputs(norm_, data_.val_past, j.current->Forward(j.val_in), o_.residual, j.first_step);
     const Metrics m = ComputeMetrics(p, Cols(data_.val_future, j.first_step, j.steps), j.steps);
     rec.val_mse = m.mse;
+    rec.val_ade = m.ade;
     rec.val_block_mse = {m.mse};
   } else {
     const Matrix p =
         PredictWith(strategy_, alpha_, horizon_, norm_, o_.residual, {j.current.get()}, {0}, data_.val_past, v_box_);
     const Metrics m = ComputeMetrics(p, data_.val_future, o_.report_block);
     rec.val_mse = m.mse;
+    rec.val_ade = m.ade;
     rec.val_block_mse = m.block_mse;
   }
   rec.seconds = Now() - t_epoch;
   if (!std::isfinite(rec.val_mse)) rec.val_mse = std::numeric_limits<double>::infinity();
-  if (rec.val_mse < j.best_val) {
-    j.best_val = rec.val_mse;
+  if (!std::isfinite(rec.val_ade)) rec.val_ade = std::numeric_limits<double>::infinity();
+  const double score = o_.select == CnnSelect::kAde ? rec.val_ade : rec.val_mse;
+  if (score < j.best_val) {
+    j.best_val = score;
+    j.best_val_mse = rec.val_mse;
+    j.best_val_ade = rec.val_ade;
     j.best_epoch = static_cast<int>(epoch);
     j.bad_epochs = 0;
     *j.best = *j.current;
@@ -417,8 +440,9 @@ double CnnTrainer::Validate(NetJob& j, uint32_t epoch, double train_loss, double
   }
   j.history.push_back({{"epoch", epoch}, {"train_loss", rec.train_loss}, {"val_loss", rec.val_loss},
                        {"val_mse", std::isfinite(rec.val_mse) ? Json(rec.val_mse) : Json(nullptr)},
+                       {"val_ade", std::isfinite(rec.val_ade) ? Json(rec.val_ade) : Json(nullptr)},
                        {"val_block_mse", rec.val_block_mse}});
-  return rec.val_mse;
+  return rec;
 }
 
 }  // namespace

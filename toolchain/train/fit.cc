@@ -27,8 +27,8 @@ class ProgressBar {
     const int width = 24, filled = static_cast<int>(frac * width);
     std::string bar(static_cast<size_t>(filled), '=');
     bar += std::string(static_cast<size_t>(width - filled), ' ');
-    char val[48] = "";
-    if (p.last_val_mse >= 0) std::snprintf(val, sizeof val, " val %.1f px^2", p.last_val_mse);
+    char val[64] = "";
+    if (p.last_val_mse >= 0) std::snprintf(val, sizeof val, " val %.1f px^2 %.2f px", p.last_val_mse, p.last_val_ade);
     char line[256];
     std::snprintf(line, sizeof line, "%-11s epoch %3u/%-3u [%s] loss %.5f%s ETA %s", p.label.c_str(), p.epoch,
                   p.epochs, bar.c_str(), p.running_loss, val, FormatDuration(p.eta_seconds).c_str());
@@ -57,6 +57,7 @@ Json CheckpointHistorySummary(const Json& header) {
   for (const auto& n : header.at("nets")) {
     nets.push_back({{"first_step", n.at("first_step")}, {"output_steps", n.at("output_steps")},
                     {"best_epoch", n.at("best_epoch")}, {"best_val_mse", n.at("best_val_mse")},
+                    {"best_val_ade", n.value("best_val_ade", Json())},
                     {"epochs_run", n.at("history").size()}, {"stopped_early", n.at("stopped")}});
   }
   return nets;
@@ -184,14 +185,15 @@ void FoldFitter::TrainEnsemble(const Job& job, const std::string& path) {
     const std::string mpath = (fs::path(dir_) / (job.name + ".member" + std::to_string(m + 1) + ".ckpt")).string();
     Trained t = TrainOne(job, o, mpath);
     const Matrix val_pred = t.r.best.Predict(job.data->val_past, job.data->val_box);
-    const double val_mse = ComputeMetrics(val_pred, job.data->val_future, block_).mse;
+    const Metrics val = ComputeMetrics(val_pred, job.data->val_future, block_);
     sum += t.pred;
     seconds += t.r.seconds;
-    if (val_mse < best_val) {
-      best_val = val_mse;
+    const double score = job.options.select == CnnSelect::kAde ? val.ade : val.mse;  // --select
+    if (score < best_val) {
+      best_val = score;
       best = m;
     }
-    member_json.push_back({{"member", m + 1}, {"seed", o.seed}, {"val_mse", val_mse},
+    member_json.push_back({{"member", m + 1}, {"seed", o.seed}, {"val_mse", val.mse}, {"val_ade", val.ade},
                            {"test_mse", t.header["test_metrics"]["mse"]}, {"test_ade", t.header["test_metrics"]["ade"]},
                            {"seconds", t.r.seconds}});
     members.push_back(std::move(t));

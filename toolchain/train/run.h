@@ -64,7 +64,9 @@ inline CnnTrainOptions DefaultCnnOptions() {
   o.patience = 6;
   o.residual.constant_velocity = true;
   o.residual.velocity_span = 1;
-  o.isotropic_loss = true;
+  o.loss = CnnLoss::kAde;        // issue #21: trained on the metric it is judged on
+  o.select = CnnSelect::kAde;
+  o.head_init = HeadInit::kAuto;  // zero under the residual: the untrained network is constant velocity
   o.weight_decay = 1e-3f;
   o.flip = true;
   return o;
@@ -77,12 +79,20 @@ enum class InputsMode { kAuto, kXy, kXywh };
 inline constexpr std::pair<const char*, InputsMode> kInputsModeNames[] = {
     {"xy", InputsMode::kXy}, {"xywh", InputsMode::kXywh}, {"auto", InputsMode::kAuto}};
 
-// The names of the CNN options that are switches (--normalize, --residual, --loss), by their
-// value in CnnTrainOptions (relative, residual.constant_velocity, isotropic_loss). run.json
-// records --normalize and --residual by these names, and --loss as "isotropic" or "per_axis".
+// The names of the CNN options that are switches (--normalize, --residual, --loss, --select,
+// --pool), by their value in CnnTrainOptions (relative, residual.constant_velocity, loss, select,
+// cnn.pool, head_init). run.json records them by these names, except --loss per-axis as
+// "per_axis" (its name in run.json before --loss ade; LossJsonName) and --head-init as what auto
+// resolved to ("zero" or "uniform").
 inline constexpr std::pair<const char*, bool> kNormalizeNames[] = {{"relative", true}, {"none", false}};
 inline constexpr std::pair<const char*, bool> kResidualNames[] = {{"cv", true}, {"none", false}};
-inline constexpr std::pair<const char*, bool> kLossNames[] = {{"isotropic", true}, {"per-axis", false}};
+inline constexpr std::pair<const char*, CnnLoss> kLossNames[] = {
+    {"ade", CnnLoss::kAde}, {"isotropic", CnnLoss::kIsotropic}, {"per-axis", CnnLoss::kPerAxis}};
+inline constexpr std::pair<const char*, CnnSelect> kSelectNames[] = {{"ade", CnnSelect::kAde}, {"mse", CnnSelect::kMse}};
+inline constexpr std::pair<const char*, nn::Pool> kPoolNames[] = {{"max", nn::Pool::kMax}, {"flatten", nn::Pool::kFlatten}};
+inline constexpr std::pair<const char*, HeadInit> kHeadInitNames[] = {
+    {"auto", HeadInit::kAuto}, {"zero", HeadInit::kZero}, {"uniform", HeadInit::kUniform}};
+const char* LossJsonName(CnnLoss loss);  // "ade", "isotropic", "per_axis"
 
 struct TrainSettings {
   std::string tracks, out;
@@ -100,7 +110,7 @@ struct TrainSettings {
   uint32_t paper_epochs = 10;
   // Seeds per CNN strategy (--ensemble N): members trained with seeds seed, seed+1, ...; the
   // method cnn_<s> is the mean of the members' forecasts, cnn_<s>_best_member the member with the
-  // lowest validation MSE, which is what cnn_<s>.ckpt holds (a copy) and `export` writes (the
+  // lowest validation ADE (MSE with --select mse), which is what cnn_<s>.ckpt holds (a copy) and `export` writes (the
   // runtime runs one network set per model file); the members in cnn_<s>.member<k>.ckpt,
   // k = 1..N. 1: one network, cnn_<s>.ckpt only.
   uint32_t ensemble = 1;

@@ -59,7 +59,10 @@ void ValidateSettings(const TrainSettings& s) {
     throw std::runtime_error("--blocks must be in [1, beta - alpha = " + std::to_string(horizon) + "]");
   }
   if (s.cnn.cnn.kernel == 0) throw std::runtime_error("--kernel must be at least 1");
-  if (s.cnn.cnn.filters.empty()) throw std::runtime_error("--filters must list at least one layer");
+  if (s.cnn.cnn.filters.empty() && s.cnn.cnn.pool == nn::Pool::kMax) {
+    throw std::runtime_error("--filters none: --pool max needs at least one conv layer (--pool flatten takes none: "
+                             "an MLP on the window)");
+  }
   for (uint32_t f : s.cnn.cnn.filters) {
     if (f == 0) throw std::runtime_error("--filters: a layer with 0 filters");
   }
@@ -75,6 +78,8 @@ void ValidateSettings(const TrainSettings& s) {
 }
 
 const char* InputsName(InputsMode m) { return ChoiceName(kInputsModeNames, m); }
+
+const char* LossJsonName(CnnLoss loss) { return loss == CnnLoss::kPerAxis ? "per_axis" : ChoiceName(kLossNames, loss); }
 
 TrainSettings ResolveInputs(const TrainSettings& s, const std::vector<Window>& windows, std::ostream& out) {
   TrainSettings r = s;
@@ -118,7 +123,10 @@ Json SettingsToJson(const TrainSettings& s) {
           {"threads", s.cnn.threads},
           {"residual", ChoiceName(kResidualNames, s.cnn.residual.constant_velocity)},
           {"velocity_span", s.cnn.residual.velocity_span},
-          {"loss", s.cnn.isotropic_loss ? "isotropic" : "per_axis"},
+          {"loss", LossJsonName(s.cnn.loss)},
+          {"select", ChoiceName(kSelectNames, s.cnn.select)},
+          {"pool", ChoiceName(kPoolNames, s.cnn.cnn.pool)},
+          {"head_init", s.cnn.ZeroHead() ? "zero" : "uniform"},
           {"weight_decay", s.cnn.weight_decay},
           {"flip", s.cnn.flip},
           {"inputs", s.cnn.box_inputs ? "xywh" : "xy"},
@@ -166,6 +174,11 @@ Json Fingerprint(const Json& settings, const std::string& sha) {
   f.erase("paper_row");
   f.erase("paper_epochs");
   f.erase("ensemble");  // --resume refuses ensembles; runs before it had no such field
+  // Runs before these flags had none of the fields and behaved as their value below, so such a
+  // run resumes with them (the checkpoint's own "select" is checked again by the trainer).
+  if (f.value("select", "") == "mse") f.erase("select");
+  if (f.value("pool", "") == "max") f.erase("pool");
+  if (f.value("head_init", "") == "uniform") f.erase("head_init");
   f["tracks_sha256"] = sha;
   return f;
 }
