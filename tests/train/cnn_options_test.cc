@@ -272,7 +272,7 @@ TEST_SUITE("train.cnn_options") {
     fs::remove_all(dir);
   }
 
-  TEST_CASE("run.json names the options; runs from before them keep their --resume fingerprint") {
+  TEST_CASE("run.json names the options, and runs from before them keep their --resume fingerprint") {
     tt::TrainSettings s;
     Json j = tt::SettingsToJson(s);
     CHECK(j.at("loss") == "ade");
