@@ -244,7 +244,7 @@ TEST_SUITE("train.protocol") {
     REQUIRE(rep.at("repeats").size() == 3);
     std::set<nlohmann::json> assignments;
     for (size_t r = 0; r < 3; ++r) {
-      CHECK(rep.at("repeats")[r].at("cnn_seed") == s.split.seed + r);
+      CHECK(rep.at("repeats")[r].at("cnn_seed") == s.split.seed + r * s.ensemble);
       CHECK(rep.at("repeats")[r].at("fold_seed") == s.split.seed + r);
       nlohmann::json a = nlohmann::json::array();
       for (const auto& f : rep.at("repeats")[r].at("folds")) a.push_back(f.at("test_sequences"));

@@ -296,8 +296,44 @@ TEST_SUITE("train.run") {
     const nlohmann::json ev = tt::RunEval(tracks, (dir / "e").string(), (dir / "ev").string(), log, false);
     CHECK(ev.at("methods").contains("cnn_joint"));
     CHECK(ev.at("methods").contains("cnn_joint_best_member"));
+    fs::remove_all(dir);
+  }
+
+  TEST_CASE("an ensemble resumes member by member and ends where an uninterrupted run does") {
+    const fs::path dir = TempDir("ensemble_resume");
+    const std::string tracks = WriteSyntheticTracks(dir);
+    std::ostringstream log;
+    tt::TrainSettings s = TinySettings(tracks, (dir / "a").string());
+    s.strategies = {tt::CnnStrategy::kJoint};
+    s.ensemble = 2;
+    s.plots = false;
+    s.cnn.patience = 100;
+    tt::RunTrain(s, log);
+    // As if killed while member 2 trained: its checkpoint gone, member 1 done.
+    fs::remove(dir / "a" / "cnn_joint.member2.ckpt");
+    s.cnn.epochs = 3;
     s.resume = true;
-    CHECK_THROWS_WITH_AS(tt::ValidateSettings(s), "--resume is not supported with --ensemble > 1", std::runtime_error);
+    const nlohmann::json resumed = tt::RunTrain(s, log);
+    tt::TrainSettings fresh = s;
+    fresh.resume = false;
+    fresh.out = (dir / "b").string();
+    const nlohmann::json straight = tt::RunTrain(fresh, log);
+    // Member 1 trained 2 epochs, then 1 more on resume; member 2 all 3 from scratch: both as the
+    // uninterrupted run's.
+    for (const char* k : {"cnn_joint.member1.ckpt", "cnn_joint.member2.ckpt"}) {
+      const auto h1 = tt::LoadCheckpoint((dir / "a" / k).string()).header.at("nets")[0].at("history");
+      const auto h2 = tt::LoadCheckpoint((dir / "b" / k).string()).header.at("nets")[0].at("history");
+      REQUIRE(h1.size() == 3);
+      REQUIRE(h2.size() == 3);
+      for (size_t e = 0; e < 3; ++e) {
+        CHECK(h1[e].at("val_ade").get<double>() == doctest::Approx(h2[e].at("val_ade").get<double>()).epsilon(1e-6));
+      }
+    }
+    CHECK(resumed.at("methods").at("cnn_joint").at("ade").get<double>() ==
+          doctest::Approx(straight.at("methods").at("cnn_joint").at("ade").get<double>()).epsilon(1e-6));
+    // Another member count is other settings.
+    s.ensemble = 3;
+    CHECK_THROWS_WITH_AS(tt::RunTrain(s, log), doctest::Contains("other data or settings"), std::runtime_error);
     fs::remove_all(dir);
   }
 

@@ -133,7 +133,7 @@ void AddRunFlags(CLI::App* cmd, TrainOptions* o) {
   std::vector<CLI::Option*>& fixed = o->fixed_by_paper;
   cmd->add_flag("--no-paper-row", o->no_paper_row, "do not train the paper's configuration beside the chosen one");
   cmd->add_option("--paper-repeats", ts.paper_repeats,
-                  "with --repeats: train the paper's row in the first N repeats only (about 3 min per fold)")
+                  "with --repeats: train the paper's row in the first N repeats only (0: every repeat)")
       ->capture_default_str();
   cmd->add_option("--paper-epochs", ts.paper_epochs, "epoch cap of the paper's row beside the chosen configuration")
       ->capture_default_str();

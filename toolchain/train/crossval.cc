@@ -191,8 +191,8 @@ RepeatOutcome RunRepeat(const TrainSettings& s, const internal::Protocol& p, uin
   using namespace internal;  // NOLINT: the run's shared pieces
   TrainSettings sr = s;
   sr.split.seed = s.split.seed + r;
-  sr.cnn.seed = s.cnn.seed + r;
-  sr.paper_row = s.paper_row && s.config != "paper" && r < s.paper_repeats;
+  sr.cnn.seed = s.cnn.seed + r * s.ensemble;  // members use seed, seed + 1, ...: no two repeats share one
+  sr.paper_row = r < PaperRepeats(s);
   const auto folds = FoldSequences(p.test_windows, s.folds, sr.split.seed);
   SplitOptions so = sr.split;
   so.alpha = s.alpha;

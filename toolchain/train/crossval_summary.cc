@@ -97,10 +97,10 @@ Json SummaryOverRepeats(const std::vector<CrossValRepeat>& reps, const Matrix& t
     m.update(paired);
     methods[name] = m;
   }
-  return {{"repeats", reps.size()}, {"paper_repeats", s.paper_row && s.config != "paper" ? s.paper_repeats : 0},
+  return {{"repeats", reps.size()}, {"paper_repeats", PaperRepeats(s)},
           {"fold_rule", "per repeat r (0-based): the sequences in a random order of seed + r, cut at the cumulative "
                         "window targets k/K (a sequence goes to the fold its midpoint falls in)"},
-          {"cnn_seeds", "seed + r in repeat r"},
+          {"cnn_seeds", "seed + r * ensemble in repeat r (members: that seed + 0, 1, ...)"},
           {"ratio", "pooled out-of-fold ADE over constant velocity's, one value per repeat; sd over repeats (n - 1)"},
           {"paired", "ADE difference in px, method minus reference on the same windows, 95 % cluster bootstrap over "
                      "sequences, one {mean, lo, hi} per repeat the method has"},

@@ -120,13 +120,15 @@ struct TrainSettings {
   uint32_t folds = 0;      // >= 2: K-fold cross-validation by sequence (RunCrossVal)
   // --repeats R (with --folds): the K-fold cross-validation R times, repeat r (0-based) with the
   // fold assignment and validation draws of seed + r and the CNNs initialised and shuffled with
-  // seed + r (so training variance is inside the spread over repeats); DIR/repeat<r+1>/fold<k>/
+  // seed + r * ensemble (so training variance is inside the spread over repeats, and no ensemble
+  // member of one repeat is a member of another); DIR/repeat<r+1>/fold<k>/
   // when R > 1, DIR/fold<k>/ when R = 1. report.json crossval.summary_over_repeats.
   uint32_t repeats = 1;
   bool paper_row = true;   // also train cnn_joint_paper beside the chosen configuration
-  // --paper-repeats N: the paper's row in the first N repeats only (its ~3 min per fold would
-  // make 5x5 take over an hour); the tables and report.json say how many repeats each row has.
-  uint32_t paper_repeats = 1;
+  // --paper-repeats N: the paper's row in the first N repeats only, 0 = every repeat (the
+  // default: 6-8 s per fold on the AMD EPYC); the tables and report.json say how many repeats
+  // each row has. PaperRepeats(s) resolves it.
+  uint32_t paper_repeats = 0;
   // Epoch cap of the paper's row (cnn_joint_paper) beside the chosen configuration; --config
   // paper itself trains --epochs. The row's 2.4 M-parameter network at batch 3 is most of a run's
   // time (README, toolchain/train): at 30 epochs --folds 5 took about 40 min on 2 cores.
@@ -140,6 +142,12 @@ struct TrainSettings {
   uint32_t bootstrap = 2000;  // resamples for the intervals
   InputsMode inputs = InputsMode::kXy;  // resolved into cnn.box_inputs by ResolveInputs
 };
+
+// Repeats with the paper's row: --paper-repeats, 0 = all of --repeats; 0 without the row.
+inline uint32_t PaperRepeats(const TrainSettings& s) {
+  if (!s.paper_row || s.config == "paper") return 0;
+  return s.paper_repeats == 0 ? s.repeats : s.paper_repeats;
+}
 
 // The defaults (TrainSettings{}) and the paper's configuration (--config paper: the paper's
 // network, raw pixels, random split, stride beta, batch 3, lr 1e-4, none of the options below).

@@ -43,7 +43,6 @@ void ValidateSettings(const TrainSettings& s) {
   }
   if (s.paper_epochs == 0) throw std::runtime_error("--paper-epochs must be at least 1");
   if (s.ensemble == 0 || s.ensemble > 32) throw std::runtime_error("--ensemble must be in [1, 32]");
-  if (s.ensemble > 1 && s.resume) throw std::runtime_error("--resume is not supported with --ensemble > 1");
   if (s.bootstrap < 100) throw std::runtime_error("--bootstrap needs at least 100 resamples");
   if (s.cnn.residual.constant_velocity) {
     if (!s.cnn.relative) throw std::runtime_error("--residual cv needs --normalize relative");
@@ -140,7 +139,7 @@ Json SettingsToJson(const TrainSettings& s) {
           {"inputs_flag", InputsName(s.inputs)},
           {"folds", s.folds},
           {"repeats", s.repeats},
-          {"paper_repeats", s.paper_row ? s.paper_repeats : 0},
+          {"paper_repeats", PaperRepeats(s)},
           {"paper_row", s.paper_row},
           {"paper_epochs", s.paper_epochs},
           {"ensemble", s.ensemble},
@@ -183,7 +182,9 @@ Json Fingerprint(const Json& settings, const std::string& sha) {
   f.erase("paper_row");
   f.erase("paper_epochs");
   f.erase("paper_repeats");
-  f.erase("ensemble");  // --resume refuses ensembles; runs before it had no such field
+  // Every member resumes from its own checkpoint (cnn_<s>.member<k>.ckpt); a run of one member
+  // may have been written before the field existed.
+  if (f.value("ensemble", 1u) == 1u) f.erase("ensemble");
   // Runs before these flags had none of the fields and behaved as their value below, so such a
   // run resumes with them (the checkpoint's own "select" is checked again by the trainer).
   if (f.value("select", "") == "mse") f.erase("select");
