@@ -14,6 +14,7 @@ add_library(trajcast_runtime STATIC
   src/model_check.cc
   src/ops/conv1d.cc
   src/ops/dense.cc
+  src/ops/flatten.cc
   src/ops/global_max_pool.cc
   src/ops/folded_conv_pool.cc
   src/ops/registry.cc

@@ -12,7 +12,9 @@ using trajcast::Status;
 
 static_assert(sizeof(Forecaster) <= TC_FORECASTER_STORAGE_BYTES, "raise TC_FORECASTER_STORAGE_BYTES");
 static_assert(alignof(Forecaster) <= alignof(uint64_t), "tc_forecaster storage is 8-byte aligned");
-static_assert(TC_MAX_HORIZON == trajcast::kMaxHorizon && TC_MAX_ALPHA == trajcast::kMaxAlpha, "limits");
+static_assert(TC_MAX_HORIZON == trajcast::kMaxHorizon && TC_MAX_ALPHA == trajcast::kMaxAlpha &&
+                  TC_MAX_ENSEMBLE_SIZE == trajcast::kMaxEnsembleSize,
+              "limits");
 static_assert(static_cast<int>(Status::kNonFiniteOutput) == TC_NON_FINITE_OUTPUT, "status values");
 static_assert(static_cast<int>(Status::kArenaTooSmall) == TC_ARENA_TOO_SMALL, "status values");
 static_assert(static_cast<int>(Status::kKernelUnavailable) == TC_KERNEL_UNAVAILABLE, "status values");
@@ -47,6 +49,7 @@ void ToC(const trajcast::ModelInfo& m, tc_model_info* info) {
   info->input_channels = m.input_channels;
   info->weights = static_cast<uint32_t>(m.weights);
   info->arena_bytes = m.arena_bytes;
+  info->ensemble_size = m.ensemble_size;
 }
 
 }  // namespace

@@ -16,20 +16,23 @@ using internal::VehicleSlot;
 
 // Runs one network on `batch` vehicles: vehicle b's input ([alpha][C], normalised) at
 // a + b * stride; returns the buffer holding the outputs ([output_steps][2], normalised, same
-// stride). Work comes from the plan: the network's multiply-adds and one call per layer.
+// stride). Work comes from the plan: the network's multiply-adds and one call per layer that runs
+// a kernel (a Flatten runs none).
 const float* RunNetwork(const Plan& plan, const NetworkPlan& net, uint32_t batch, float* a, float* b,
                         size_t stride, Work* work) {
   float* cur = a;
   float* next = b;
   for (uint32_t i = 0; i < net.num_layers; ++i) {
     const internal::Step& step = plan.layers[net.first_layer + i];
-    internal::OpOf(step.op).run(step, batch, cur, next, stride);
+    const internal::OpDef& op = internal::OpOf(step.op);
+    if (op.run == nullptr) continue;  // a view (Flatten): [T][C] already is the [T * C] vector
+    op.run(step, batch, cur, next, stride);
     float* t = cur;
     cur = next;
     next = t;
   }
   work->multiply_adds += net.multiply_adds * batch;
-  work->kernel_calls += net.num_layers * batch;
+  work->kernel_calls += net.kernel_steps * batch;
   work->network_calls += batch;
   return cur;
 }
@@ -66,6 +69,78 @@ void Denormalise(const Plan& plan, const float* net_out, uint32_t steps, uint32_
     const float ahead = static_cast<float>(first_step + s + 1);
     for (uint32_t c = 0; c < 2; ++c) {
       out[2 * s + c] = net_out[2 * s + c] * plan.output_std[c] + plan.output_mean[c] + base[c] + ahead * velocity[c];
+    }
+  }
+}
+
+// The scratch parts of a forecast (plan.h draws the map), for up to plan.batch vehicles.
+struct Scratch {
+  float* a;        // [batch][act]
+  float* b;        // [batch][act]
+  float* windows;  // [batch][win]: [alpha][C] pixels, oldest first
+  float* sums;     // [batch][sum_stride]: an ensemble's running sum of [horizon][2] pixels
+  size_t act, win, sum_stride;
+};
+
+Scratch ScratchOf(const Plan& plan, float* scratch) {
+  Scratch s{};
+  s.act = internal::ActivationStride(plan.activation_floats);
+  s.win = internal::WindowStride(plan.info.alpha, plan.input_channels);
+  s.sum_stride = internal::EnsembleSumStride(plan.info.horizon);
+  s.a = scratch;
+  s.b = scratch + plan.batch * s.act;
+  s.windows = scratch + 2 * plan.batch * s.act;
+  s.sums = s.windows + plan.batch * s.win;  // planned only for ensemble_size > 1
+  return s;
+}
+
+// Unrolls each vehicle's ring into its window: when full, the oldest observation sits at head.
+void UnrollWindows(const Plan& plan, const float* history, const VehicleSlot* slot_base, const VehicleSlot* const* slots,
+                   uint32_t n, const Scratch& s) {
+  const uint32_t alpha = plan.info.alpha, ch = plan.input_channels;
+  for (uint32_t v = 0; v < n; ++v) {
+    const VehicleSlot& slot = *slots[v];
+    const float* ring = history + static_cast<size_t>(&slot - slot_base) * alpha * ch;
+    float* window = s.windows + v * s.win;
+    for (uint32_t t = 0; t < alpha; ++t) {
+      const uint32_t r = slot.head + t < alpha ? slot.head + t : slot.head + t - alpha;
+      for (uint32_t c = 0; c < ch; ++c) window[ch * t + c] = ring[ch * r + c];
+    }
+  }
+}
+
+// Runs ensemble member `member`'s networks (plan.networks[member * N, (member + 1) * N), N =
+// num_networks / ensemble_size) on the n windows and writes vehicle v's [horizon][2] pixels to
+// out[v]. The iterative rollout appends its predictions to the windows.
+void RunMember(const Plan& plan, uint32_t member, uint32_t n, const Scratch& s, float* const* out, Work* work) {
+  const uint32_t alpha = plan.info.alpha, per_member = plan.info.num_networks / plan.info.ensemble_size;
+  const NetworkPlan* nets = plan.networks + member * per_member;
+  float ref[internal::kFoldedBatch][2];
+  if (plan.info.strategy == Strategy::kIterative) {  // 2 input channels (Init refuses box inputs here)
+    for (uint32_t step = 0; step < plan.info.horizon; ++step) {
+      for (uint32_t v = 0; v < n; ++v) Normalise(plan, s.windows + v * s.win, s.a + v * s.act, ref[v]);
+      const float* y = RunNetwork(plan, nets[0], n, s.a, s.b, s.act, work);
+      for (uint32_t v = 0; v < n; ++v) {
+        float* window = s.windows + v * s.win;
+        float* p = out[v] + 2 * step;
+        Denormalise(plan, y + v * s.act, 1, 0, ref[v], window, p);
+        for (uint32_t t = 0; t + 1 < alpha; ++t) {  // drop the oldest, append the prediction
+          window[2 * t] = window[2 * t + 2];
+          window[2 * t + 1] = window[2 * t + 3];
+        }
+        window[2 * (alpha - 1)] = p[0];
+        window[2 * (alpha - 1) + 1] = p[1];
+      }
+    }
+    return;
+  }
+  for (uint32_t k = 0; k < per_member; ++k) {
+    const NetworkPlan& net = nets[k];
+    for (uint32_t v = 0; v < n; ++v) Normalise(plan, s.windows + v * s.win, s.a + v * s.act, ref[v]);
+    const float* y = RunNetwork(plan, net, n, s.a, s.b, s.act, work);
+    for (uint32_t v = 0; v < n; ++v) {
+      Denormalise(plan, y + v * s.act, net.output_steps, net.first_step, ref[v], s.windows + v * s.win,
+                  out[v] + 2 * net.first_step);
     }
   }
 }
@@ -264,56 +339,30 @@ void Forecaster::ForecastSlots(const VehicleSlot* const* slots, uint32_t n, floa
   const internal::ScopedFlushToZero flush;  // subnormals cannot stretch the forecast (fpu.h)
   (void)flush;
   const Plan& plan = *plan_;
-  const uint32_t alpha = info_.alpha;
-  const size_t act = internal::ActivationStride(plan.activation_floats);
-  const uint32_t ch = plan.input_channels;
-  const size_t win = internal::WindowStride(alpha, ch);
-  float* a = scratch_;                          // [batch][act]
-  float* b = scratch_ + plan.batch * act;       // [batch][act]
-  float* windows = scratch_ + 2 * plan.batch * act;  // [batch][win]: [alpha][ch] pixels, oldest first
-
-  // Unroll the rings: when full, the oldest observation sits at head.
-  for (uint32_t v = 0; v < n; ++v) {
-    const VehicleSlot& slot = *slots[v];
-    const float* ring = history_ + static_cast<size_t>(&slot - slots_) * alpha * ch;
-    float* window = windows + v * win;
-    for (uint32_t t = 0; t < alpha; ++t) {
-      const uint32_t r = slot.head + t < alpha ? slot.head + t : slot.head + t - alpha;
-      for (uint32_t c = 0; c < ch; ++c) window[ch * t + c] = ring[ch * r + c];
+  const Scratch s = ScratchOf(plan, scratch_);
+  const uint32_t members = info_.ensemble_size;
+  const size_t block = 2 * static_cast<size_t>(info_.horizon);
+  // Each member forecasts into out; with an ensemble, the sums of members 0, 1, ... in that order
+  // (one float sum per output, the same order every call) then divided by the member count.
+  for (uint32_t m = 0; m < members; ++m) {
+    // Every member starts from the observed window (the rollout changes it).
+    if (m == 0 || info_.strategy == Strategy::kIterative) UnrollWindows(plan, history_, slots_, slots, n, s);
+    RunMember(plan, m, n, s, out, &work_);
+    for (uint32_t v = 0; v < n && members > 1; ++v) {
+      float* sum = s.sums + v * s.sum_stride;
+      for (size_t i = 0; i < block; ++i) sum[i] = m == 0 ? out[v][i] : sum[i] + out[v][i];
     }
   }
-
-  float ref[internal::kFoldedBatch][2];
-  if (info_.strategy == Strategy::kIterative) {  // 2 input channels (Init refuses box inputs here)
-    for (uint32_t step = 0; step < info_.horizon; ++step) {
-      for (uint32_t v = 0; v < n; ++v) Normalise(plan, windows + v * win, a + v * act, ref[v]);
-      const float* y = RunNetwork(plan, plan.networks[0], n, a, b, act, &work_);
-      for (uint32_t v = 0; v < n; ++v) {
-        float* window = windows + v * win;
-        float* p = out[v] + 2 * step;
-        Denormalise(plan, y + v * act, 1, 0, ref[v], window, p);
-        for (uint32_t t = 0; t + 1 < alpha; ++t) {  // drop the oldest, append the prediction
-          window[2 * t] = window[2 * t + 2];
-          window[2 * t + 1] = window[2 * t + 3];
-        }
-        window[2 * (alpha - 1)] = p[0];
-        window[2 * (alpha - 1) + 1] = p[1];
-      }
-    }
-  } else {
-    for (uint32_t k = 0; k < info_.num_networks; ++k) {
-      const NetworkPlan& net = plan.networks[k];
-      for (uint32_t v = 0; v < n; ++v) Normalise(plan, windows + v * win, a + v * act, ref[v]);
-      const float* y = RunNetwork(plan, net, n, a, b, act, &work_);
-      for (uint32_t v = 0; v < n; ++v) {
-        Denormalise(plan, y + v * act, net.output_steps, net.first_step, ref[v], windows + v * win,
-                    out[v] + 2 * net.first_step);
-      }
+  if (members > 1) {
+    const float k = static_cast<float>(members);
+    for (uint32_t v = 0; v < n; ++v) {
+      const float* sum = s.sums + v * s.sum_stride;
+      for (size_t i = 0; i < block; ++i) out[v][i] = sum[i] / k;
     }
   }
   for (uint32_t v = 0; v < n; ++v) {
     statuses[v] = Status::kOk;
-    for (uint32_t i = 0; i < 2 * info_.horizon; ++i) {
+    for (size_t i = 0; i < block; ++i) {
       if (!std::isfinite(out[v][i])) statuses[v] = Status::kNonFiniteOutput;
     }
   }

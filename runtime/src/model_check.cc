@@ -1,7 +1,7 @@
 // Verification of the model as a whole and plan building; each layer is checked and built by its
 // op's unit (ops/). With ops/, the only code that reads the generated schema.
 // Order of checks (the first failure wins): argument, size, alignment, identifier, FlatBuffers
-// verifier, schema version, alpha/beta, strategy tiling, input features, each layer's shapes and
+// verifier, schema version, alpha/beta, ensemble and strategy tiling, input features, each layer's shapes and
 // values (its op's check), normalisation, stored scratch size.
 #include "ops/checks.h"
 #include "plan.h"
@@ -63,10 +63,10 @@ Status InputChannels(const s::Model* m, uint32_t* channels) {
   return Status::kModelBadShape;
 }
 
-// Each strategy's rule for how networks cover horizon steps [0, horizon).
-Status CheckStrategy(const s::Model* m, uint32_t horizon) {
+// Each strategy's rule for how the `n` networks of one ensemble member (the first n of the file)
+// cover horizon steps [0, horizon).
+Status CheckStrategy(const s::Model* m, uint32_t n, uint32_t horizon) {
   const auto* nets = m->networks();
-  const uint32_t n = nets->size();
   switch (m->strategy()) {
     case s::Strategy::Joint:
       if (n != 1 || nets->Get(0)->first_step() != 0 || nets->Get(0)->output_steps() != horizon) {
@@ -80,7 +80,8 @@ Status CheckStrategy(const s::Model* m, uint32_t horizon) {
       return Status::kOk;
     case s::Strategy::Independent: {
       uint32_t next = 0;  // blocks in order, no gaps, no overlaps
-      for (const s::Network* net : *nets) {
+      for (uint32_t i = 0; i < n; ++i) {
+        const s::Network* net = nets->Get(i);
         if (net->output_steps() == 0 || net->first_step() != next) return Status::kModelBadStrategy;
         if (net->output_steps() > horizon - next) return Status::kModelBadStrategy;
         next += net->output_steps();
@@ -92,8 +93,29 @@ Status CheckStrategy(const s::Model* m, uint32_t horizon) {
   }
 }
 
-// Walks one network through its ops' checks: Conv1D* -> GlobalMaxPool1D -> Dense* or
-// FoldedConvPool -> Dense*, input [alpha][channels], output [output_steps][2].
+// Schema 1.6: ensemble_size members (0 or absent = 1, at most kMaxEnsembleSize, else
+// kModelTooLarge), each of networks / members networks (a remainder: kModelBadStrategy); member 0
+// must tile the horizon as the strategy requires and every other member exactly as member 0 does
+// (same first_step and output_steps, network by network; else kModelBadStrategy).
+Status CheckEnsemble(const s::Model* m, uint32_t horizon, uint32_t* members) {
+  const uint32_t k = m->ensemble_size() == 0 ? 1 : m->ensemble_size();
+  if (k > kMaxEnsembleSize) return Status::kModelTooLarge;
+  const auto* nets = m->networks();
+  if (nets->size() % k != 0) return Status::kModelBadStrategy;
+  const uint32_t n = nets->size() / k;
+  TRAJCAST_RETURN_IF_ERROR(CheckStrategy(m, n, horizon));
+  for (uint32_t i = n; i < nets->size(); ++i) {
+    const s::Network* a = nets->Get(i % n);
+    const s::Network* b = nets->Get(i);
+    if (a->first_step() != b->first_step() || a->output_steps() != b->output_steps()) return Status::kModelBadStrategy;
+  }
+  *members = k;
+  return Status::kOk;
+}
+
+// Walks one network through its ops' checks: Conv1D* -> GlobalMaxPool1D -> Dense*,
+// Conv1D* -> Flatten -> Dense+ (1.6) or FoldedConvPool -> Dense*, input [alpha][channels], output
+// [output_steps][2]. A network without Conv1D keeps info.folded (batch_capacity kFoldedBatch).
 Status CheckNetwork(const s::Network* net, LayerShape start, ModelSizes* sizes) {
   const auto* layers = net->layers();
   if (layers == nullptr || layers->size() == 0) return Status::kModelBadShape;
@@ -114,7 +136,8 @@ Status CheckNetwork(const s::Network* net, LayerShape start, ModelSizes* sizes) 
       sizes->info.weights = needs.weights;
     }
   }
-  if (!shape.pooled || shape.width != 2 * net->output_steps()) return Status::kModelBadShape;
+  // Pooled (or flattened, then at least one Dense), ending in the network's [output_steps][2].
+  if (!shape.pooled || shape.needs_dense || shape.width != 2 * net->output_steps()) return Status::kModelBadShape;
   if (largest > sizes->activation_floats) sizes->activation_floats = largest;
   sizes->num_layers += layers->size();
   return Status::kOk;
@@ -161,7 +184,8 @@ Status CheckModel(const uint8_t* model, size_t model_size, ModelSizes* sizes) {
   const auto* nets = m->networks();
   if (nets == nullptr || nets->size() == 0) return Status::kModelBadStrategy;
   if (nets->size() > kMaxNetworks) return Status::kModelTooLarge;
-  TRAJCAST_RETURN_IF_ERROR(CheckStrategy(m, m->beta() - alpha));
+  uint32_t members = 1;
+  TRAJCAST_RETURN_IF_ERROR(CheckEnsemble(m, m->beta() - alpha, &members));
 
   ModelSizes out{};
   ModelInfo& info = out.info;
@@ -169,13 +193,14 @@ Status CheckModel(const uint8_t* model, size_t model_size, ModelSizes* sizes) {
   info.beta = m->beta();
   info.horizon = m->beta() - alpha;
   info.strategy = static_cast<Strategy>(m->strategy());
-  info.num_networks = nets->size();
+  info.num_networks = nets->size();  // every member's
+  info.ensemble_size = members;
   info.folded = true;  // until a Conv1D turns up
   info.weights = WeightType::kFloat32;
   TRAJCAST_RETURN_IF_ERROR(InputChannels(m, &info.input_channels));
   // The rollout appends predicted positions only: it has no box for the steps it adds.
   if (info.input_channels != 2 && m->strategy() == s::Strategy::Iterative) return Status::kModelBadStrategy;
-  const LayerShape start{alpha, info.input_channels, info.input_channels, false};
+  const LayerShape start{alpha, info.input_channels, info.input_channels, false, false};
   for (const s::Network* net : *nets) TRAJCAST_RETURN_IF_ERROR(CheckNetwork(net, start, &out));
   TRAJCAST_RETURN_IF_ERROR(CheckNormalization(m->normalization(), alpha, info.input_channels));
   PlanScratch(&out);
@@ -206,13 +231,14 @@ void BuildPlan(const uint8_t* model, const ModelSizes& sizes, Plan* plan, Networ
   uint32_t layer_index = 0;
   for (uint32_t n = 0; n < sizes.info.num_networks; ++n) {
     const s::Network* net = m->networks()->Get(n);
-    networks[n] = NetworkPlan{net->first_step(), net->output_steps(), layer_index, net->layers()->size(), 0};
-    LayerShape shape{sizes.info.alpha, channels, channels, false};
+    networks[n] = NetworkPlan{net->first_step(), net->output_steps(), layer_index, net->layers()->size(), 0, 0};
+    LayerShape shape{sizes.info.alpha, channels, channels, false, false};
     for (const s::Layer* layer : *net->layers()) {
       Step& step = layers[layer_index++];
       step = Step{};
       OpOfLayer(*layer)->build(*layer, &shape, &step);
       networks[n].multiply_adds += step.multiply_adds;
+      if (OpOf(step.op).run != nullptr) ++networks[n].kernel_steps;
     }
   }
   plan->networks = networks;

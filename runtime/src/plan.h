@@ -8,9 +8,12 @@
 //   [Plan][NetworkPlan x networks][Step x layers][VehicleSlot x max_vehicles]
 //   [history: max_vehicles x alpha x C floats][scratch: scratch_arena_bytes]
 // scratch = [activation A x batch][activation B x batch][window (alpha x C floats) x batch]
+//           ([ensemble sum (horizon x 2 floats) x batch], only when ensemble_size > 1, schema 1.6)
+//   activation: the largest op output, or the input window (a Flatten is a view, no buffer of its own)
 //   C = input channels: 2 = (x, y), or 4 = (x, y, w, h) with box inputs.
-//   batch = 1 for layer-by-layer models, kFoldedBatch when every network is folded (ForecastAll
-//   then runs up to that many vehicles per call).
+//   batch = 1 for layer-by-layer models, kFoldedBatch when no network has a Conv1D (FoldedConvPool,
+//   or an MLP: Flatten -> Dense+ on the window; ForecastAll then runs up to that many vehicles per
+//   call).
 #ifndef TRAJCAST_RUNTIME_PLAN_H_
 #define TRAJCAST_RUNTIME_PLAN_H_
 
@@ -33,6 +36,7 @@ struct NetworkPlan {
   uint32_t first_layer;  // index into Plan::layers
   uint32_t num_layers;
   uint64_t multiply_adds;  // per vehicle: the sum of its layers'
+  uint32_t kernel_steps;   // its layers that run a kernel (all but views: Flatten)
 };
 
 struct Plan {
@@ -81,6 +85,8 @@ void PlanScratch(ModelSizes* sizes);
 // Floats between one vehicle's activation buffer and the next (16-byte aligned).
 size_t ActivationStride(size_t activation_floats);
 size_t WindowStride(uint32_t alpha, uint32_t channels);
+// Floats between one vehicle's ensemble sum ([horizon][2]) and the next (16-byte aligned).
+size_t EnsembleSumStride(uint32_t horizon);
 
 // Bytes of every arena part, in map order.
 struct ArenaLayout {

@@ -11,12 +11,17 @@ size_t WindowStride(uint32_t alpha, uint32_t channels) {
   return AlignUp(static_cast<size_t>(alpha) * channels * sizeof(float)) / sizeof(float);
 }
 
+size_t EnsembleSumStride(uint32_t horizon) { return AlignUp(size_t{2} * horizon * sizeof(float)) / sizeof(float); }
+
 void PlanScratch(ModelSizes* sizes) {
   ModelInfo& info = sizes->info;
   info.batch_capacity = info.folded ? kFoldedBatch : 1;
-  info.scratch_arena_bytes = info.batch_capacity *
-                             (2 * ActivationStride(sizes->activation_floats) + WindowStride(info.alpha, info.input_channels)) *
-                             sizeof(float);
+  // An ensemble (schema 1.6) adds its running sum; a single member's plan is the one of 1.0-1.5.
+  const size_t sums = info.ensemble_size > 1 ? EnsembleSumStride(info.horizon) : 0;
+  info.scratch_arena_bytes =
+      info.batch_capacity *
+      (2 * ActivationStride(sizes->activation_floats) + WindowStride(info.alpha, info.input_channels) + sums) *
+      sizeof(float);
 }
 
 ArenaLayout LayoutFor(const ModelSizes& sizes, uint32_t max_vehicles) {
@@ -36,6 +41,7 @@ Status BindKernels(const KernelSet& set, Plan* plan, Step* layers) {
   const KernelSet& scalar = reference::Kernels();
   for (uint32_t i = 0; i < plan->num_layers; ++i) {
     Step& step = layers[i];
+    if (OpOf(step.op).run == nullptr) continue;  // a view (Flatten): no kernel
     const KernelEntry* e = nullptr;
     if (OpOf(step.op).fits_vectors(step, set.vector_floats)) e = FindKernel(set, step.op, step.weights, step.layout);
     if (e == nullptr) e = FindKernel(scalar, step.op, step.weights, step.layout);

@@ -29,7 +29,7 @@ inline std::vector<KernelPath> KernelPaths() {
 inline void FillRandom(formats::NetworkSpec& net, uint32_t seed, double scale = 1.0) {
   std::mt19937 rng(seed);
   for (formats::LayerSpec& l : net.layers) {
-    if (l.kind == formats::LayerKind::kGlobalMaxPool1D) continue;
+    if (l.kind == formats::LayerKind::kGlobalMaxPool1D || l.kind == formats::LayerKind::kFlatten) continue;
     const size_t fan_in = l.kind == formats::LayerKind::kConv1D ? size_t{l.in} * l.kernel_size : l.in;
     const size_t count = l.kind == formats::LayerKind::kConv1D ? size_t{l.out} * l.kernel_size * l.in
                                                                : size_t{l.out} * l.in;
@@ -54,6 +54,8 @@ struct SmallModelOptions {
   uint32_t seed = 1;
   bool relative = true;
   bool box_inputs = false;  // schema 1.3: 4 input channels (x, y, w, h)
+  // Schema 1.6: kFlatten ends the convs with a Flatten (filters may then be empty: an MLP).
+  formats::LayerKind pool = formats::LayerKind::kGlobalMaxPool1D;
 };
 
 // A complete model spec for a strategy, with random weights and non-trivial normalisation.
@@ -67,7 +69,8 @@ inline formats::ModelSpec SmallModel(const SmallModelOptions& o) {
     formats::NetworkSpec n;
     n.first_step = first;
     n.output_steps = steps;
-    n.layers = formats::CnnLayerShapes(o.filters, o.kernel, o.dense, steps, o.activation, o.box_inputs ? 4 : 2);
+    n.layers = formats::CnnLayerShapes(o.filters, o.kernel, o.dense, steps, o.activation, o.box_inputs ? 4 : 2, o.pool,
+                                       o.alpha);
     FillRandom(n, seed);
     return n;
   };
@@ -186,6 +189,11 @@ inline std::vector<double> RefNetwork(const formats::NetworkSpec& n, std::vector
   tensors.reserve(2 * n.layers.size());
   std::vector<RefLayer> layers;
   for (const formats::LayerSpec& l : n.layers) {
+    if (l.kind == formats::LayerKind::kFlatten) {  // schema 1.6: [T][C] row-major is the [T * C] vector
+      x = RefRun(layers, std::move(x), steps);
+      layers.clear();
+      continue;
+    }
     if (l.kind == formats::LayerKind::kFoldedConvPool) {  // the schema's formula, not a layer chain
       x = RefRun(layers, std::move(x), steps);
       layers.clear();
@@ -233,7 +241,34 @@ inline std::vector<double> RefDense(const formats::LayerSpec& l, const std::vect
 // read when the spec has box inputs (schema 1.3: the network sees (x, y, w, h) per step, the box
 // channels standardised by input_mean/std[2..3], never relative).
 inline std::vector<double> RefForecast(const formats::ModelSpec& spec, const std::vector<double>& past,
-                                       const std::vector<double>& box = {}) {
+                                       const std::vector<double>& box = {});
+
+// Schema 1.6: member m of an ensemble spec as a model of its own (networks [m*N, (m+1)*N)).
+inline formats::ModelSpec EnsembleMember(const formats::ModelSpec& spec, uint32_t m) {
+  formats::ModelSpec one = spec;
+  const size_t k = spec.ensemble_size == 0 ? 1 : spec.ensemble_size, n = spec.networks.size() / k;
+  one.ensemble_size = 1;
+  one.networks.assign(spec.networks.begin() + long(m * n), spec.networks.begin() + long((m + 1) * n));
+  return one;
+}
+
+// Schema 1.6: an ensemble's forecast, the mean of its members' (each RefForecast) in double.
+inline std::vector<double> RefEnsembleForecast(const formats::ModelSpec& spec, const std::vector<double>& past,
+                                               const std::vector<double>& box = {}) {
+  const uint32_t k = spec.ensemble_size == 0 ? 1 : spec.ensemble_size;
+  std::vector<double> mean;
+  for (uint32_t m = 0; m < k; ++m) {
+    const std::vector<double> one = RefForecast(EnsembleMember(spec, m), past, box);
+    if (mean.empty()) mean.assign(one.size(), 0.0);
+    for (size_t i = 0; i < one.size(); ++i) mean[i] += one[i] / k;
+  }
+  return mean;
+}
+
+// One member's forecast (an ensemble spec: RefEnsembleForecast).
+inline std::vector<double> RefForecast(const formats::ModelSpec& spec, const std::vector<double>& past,
+                                       const std::vector<double>& box) {
+  if (spec.ensemble_size > 1) return RefEnsembleForecast(spec, past, box);
   const auto& nz = spec.normalization;
   const size_t alpha = spec.alpha, horizon = spec.beta - spec.alpha;
   const size_t ch = spec.input_features.size() == 4 ? 4 : 2;

@@ -47,7 +47,7 @@ enum class WeightType : uint8_t { kFloat32 = 0, kFloat16 = 1, kInt8 = 2 };
 // Version of the model schema this runtime reads (schemas/trajcast_model.fbs; what each minor
 // version added, and what an older runtime does with a newer file: schemas/README.md).
 inline constexpr uint16_t kSchemaMajor = 1;
-inline constexpr uint16_t kSchemaMinor = 5;
+inline constexpr uint16_t kSchemaMinor = 6;
 
 // Limits checked at Init; they bound every loop.
 inline constexpr uint32_t kMaxAlpha = 256;
@@ -55,7 +55,10 @@ inline constexpr uint32_t kMaxHorizon = 256;
 inline constexpr uint32_t kMaxChannels = 8192;
 inline constexpr uint32_t kMaxKernelSize = 64;
 inline constexpr uint32_t kMaxLayersPerNetwork = 64;
-inline constexpr uint32_t kMaxNetworks = 64;
+inline constexpr uint32_t kMaxNetworks = 64;  // in the file: every ensemble member's together
+// Members of an ensemble (schema 1.6, Model.ensemble_size); the trainer's --ensemble limit. Each
+// member costs one forecast's work, so K members take K times the time of one.
+inline constexpr uint32_t kMaxEnsembleSize = 32;
 inline constexpr uint32_t kMaxVehicles = 4096;
 inline constexpr size_t kArenaAlignment = 16;
 inline constexpr size_t kModelAlignment = 8;  // FlatBuffers aligns the uint64 fields to 8
@@ -65,13 +68,16 @@ struct ModelInfo {
   uint32_t beta = 0;     // alpha + horizon
   uint32_t horizon = 0;  // forecast steps; output is 2 * horizon floats
   Strategy strategy = Strategy::kJoint;
-  uint32_t num_networks = 0;
+  uint32_t num_networks = 0;         // in the file: ensemble_size members x num_networks / ensemble_size
   uint64_t scratch_arena_bytes = 0;  // per-model part of the arena
   bool folded = false;               // every network is in the folded form (FoldedConvPool)
   uint32_t batch_capacity = 1;       // vehicles ForecastAll runs together per network call
   uint32_t input_channels = 2;       // per observed step: 2 = (x, y), 4 = (x, y, w, h) (ObserveBox)
   WeightType weights = WeightType::kFloat32;  // the least precise weights of any network
   size_t arena_bytes = 0;  // the arena Init needs for the max_vehicles given to Verify or Init
+  // Schema 1.6: members whose forecasts (pixels) are averaged, 1 for a single network set. Each
+  // member runs num_networks / ensemble_size networks; the work per forecast is that times K.
+  uint32_t ensemble_size = 1;
 };
 
 // Work done by the last Forecast (all vehicles for ForecastAll), taken from the plan Init made

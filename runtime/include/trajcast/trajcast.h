@@ -93,6 +93,8 @@ typedef enum tc_strategy {
 /* Largest horizon (beta - alpha) and window (alpha) the runtime accepts. */
 #define TC_MAX_HORIZON 256
 #define TC_MAX_ALPHA 256
+/* Most members of an ensemble model (schema 1.6, tc_model_info.ensemble_size). */
+#define TC_MAX_ENSEMBLE_SIZE 32
 
 /* Opaque, caller-owned storage for one forecaster. */
 #define TC_FORECASTER_STORAGE_BYTES 512
@@ -115,6 +117,8 @@ typedef struct tc_model_info {
   uint32_t input_channels;  /* 2: (x, y); 4: (x, y, box w, h), observe with tc_observe_box */
   uint32_t weights;         /* a tc_weight_type: the least precise weights of any network */
   uint64_t arena_bytes;     /* arena tc_init needs for the max_vehicles given to tc_verify or tc_init */
+  uint32_t ensemble_size;   /* schema 1.6: members averaged per forecast (1: no ensemble); each runs
+                               num_networks / ensemble_size networks */
 } tc_model_info;
 
 /* Work done by the last forecast; it depends on the model only, never on the values. */

@@ -73,6 +73,12 @@ struct GlobalMaxPoolParams {
   uint32_t channels;  // C
 };
 
+// Flatten (schema 1.6): [T][C] -> [T * C] in place; no kernel (ops/flatten.h).
+struct FlattenParams {
+  uint32_t steps;     // T
+  uint32_t channels;  // C
+};
+
 // input [T][Cin] -> output [T][Cout].
 using Conv1DFn = void (*)(const Conv1DParams& p, const float* input, float* output);
 // input [batch][in] (stride in_stride) -> output [batch][out] (stride out_stride).
@@ -85,7 +91,8 @@ using FoldedFn = void (*)(const FoldedParams& p, uint32_t batch, const float* in
                           float* output, size_t out_stride);
 
 // The ops the runtime runs (each one unit in ops/: its params above, checks, prepare step, kernel).
-enum class OpKind : uint8_t { kConv1D, kDense, kGlobalMaxPool1D, kFoldedConvPool };
+// kFlatten has no kernel (a view of its input, ops/flatten.h): no set lists it.
+enum class OpKind : uint8_t { kConv1D, kDense, kGlobalMaxPool1D, kFoldedConvPool, kFlatten };
 
 // A kernel function of any op; the member in use is the one of the entry's (or step's) op.
 union KernelFn {

@@ -31,6 +31,7 @@ Status Check(const s::Layer& layer, LayerShape* shape, OpNeeds* needs) {
   TRAJCAST_RETURN_IF_ERROR(CheckDenseWeights(d, static_cast<uint64_t>(d->out_features()) * d->in_features()));
   *needs = PrepareDense(d->in_features(), d->out_features(), static_cast<WeightType>(d->weight_type()));
   shape->width = d->out_features();
+  shape->needs_dense = false;
   return Status::kOk;
 }
 

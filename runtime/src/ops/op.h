@@ -32,7 +32,8 @@ struct LayerShape {
   uint32_t steps;           // alpha: positions of the input window
   uint32_t input_channels;  // of the window
   uint32_t width;           // channels before the time axis is pooled away, features after
-  bool pooled;              // GlobalMaxPool1D or FoldedConvPool has run
+  bool pooled;              // GlobalMaxPool1D, FoldedConvPool or Flatten has run
+  bool needs_dense;         // Flatten has run and no Dense yet: the network may not end here
 };
 
 // One step of a network's plan: exactly one op's params (pointers into the model bytes) and the
@@ -47,6 +48,7 @@ struct Step {
     DenseParams dense;
     GlobalMaxPoolParams global_max_pool;
     FoldedParams folded;
+    FlattenParams flatten;
   } params;
   KernelFn kernel;
 };
@@ -63,7 +65,8 @@ struct OpDef {
   // narrow for the vectors runs the scalar kernel instead.
   bool (*fits_vectors)(const Step& step, uint32_t vector_floats);
   // Runs the step on `batch` vehicles, vehicle b's input at in + b * stride, output at
-  // out + b * stride.
+  // out + b * stride. Null for a view (Flatten): the op's output is its input buffer, no kernel is
+  // bound and no kernel call counted.
   void (*run)(const Step& step, uint32_t batch, const float* in, float* out, size_t stride);
 };
 

@@ -2,6 +2,7 @@
 #include "ops/checks.h"
 #include "ops/conv1d.h"
 #include "ops/dense.h"
+#include "ops/flatten.h"
 #include "ops/folded_conv_pool.h"
 #include "ops/global_max_pool.h"
 
@@ -13,6 +14,7 @@ const OpDef* OpOfLayer(const schema::Layer& layer) {
     case s::LayerOp::GlobalMaxPool1D: return &GlobalMaxPoolOp();
     case s::LayerOp::Dense: return &DenseOp();
     case s::LayerOp::FoldedConvPool: return &FoldedConvPoolOp();
+    case s::LayerOp::Flatten: return &FlattenOp();
     default: return nullptr;  // NONE, or a member from a newer schema
   }
 }
@@ -22,6 +24,7 @@ const OpDef& OpOf(OpKind kind) {
     case OpKind::kConv1D: return Conv1DOp();
     case OpKind::kDense: return DenseOp();
     case OpKind::kGlobalMaxPool1D: return GlobalMaxPoolOp();
+    case OpKind::kFlatten: return FlattenOp();
     case OpKind::kFoldedConvPool: break;
   }
   return FoldedConvPoolOp();
