@@ -135,10 +135,13 @@ void MutateLayerList(Rng& r, fs::ModelT& m) {
     case 0: if (n) ls.erase(ls.begin() + r.Below(n)); break;
     case 1: if (n && n < 70) ls.insert(ls.begin() + r.Below(n + 1), std::make_unique<fs::LayerT>(*ls[r.Below(n)])); break;
     case 2: if (n > 1) std::swap(ls[r.Below(n)], ls[r.Below(n)]); break;
-    case 3: {  // a pool, or a folded op (where it belongs or not)
+    case 3: {  // a pool, a Flatten (1.6) or a folded op (where it belongs or not)
       auto op = std::make_unique<fs::LayerT>();
-      if (r.OneIn(2)) {
+      const uint32_t kind = r.Below(3);
+      if (kind == 0) {
         op->op.Set(fs::GlobalMaxPool1DT());
+      } else if (kind == 1) {
+        op->op.Set(fs::FlattenT());
       } else {
         op->op.Set(SmallFolded(r, m.alpha));
       }
@@ -212,7 +215,8 @@ void MutateVectorLength(Rng& r, fs::ModelT& m) {
 void MutateLayerKind(Rng& r, fs::ModelT& m) {
   fs::LayerT* l = PickLayer(r, m);
   if (!l) return;
-  switch (r.Below(5)) {
+  switch (r.Below(6)) {
+    case 5: l->op.Set(fs::FlattenT()); break;  // schema 1.6
     case 4: l->op.Set(SmallFolded(r, m.alpha)); break;
     case 0: l->op.Reset(); break;  // NONE
     case 1:  // (the type without its table is a packing twist, kTableAbsent)
@@ -289,9 +293,31 @@ void MoveBlockBoundary(Rng& r, fs::ModelT& m) {
   b.output_steps -= d;
 }
 
+// Schema 1.6 ensemble_size: an odd count (0, a non-divisor, above the cap, raw), or a valid
+// ensemble made by repeating the network list as more members (then mutated further).
+void MutateEnsemble(Rng& r, fs::ModelT& m) {
+  const uint32_t n = static_cast<uint32_t>(m.networks.size());
+  switch (r.Below(3)) {
+    case 0: {
+      const uint32_t v[] = {0, 1, 2, 3, n, n + 1, trajcast::kMaxEnsembleSize + 1, static_cast<uint32_t>(r.Raw())};
+      m.ensemble_size = v[r.Below(8)];
+      break;
+    }
+    case 1:
+    case 2: {
+      const uint32_t members = m.ensemble_size == 0 ? 1 : m.ensemble_size;
+      if (n == 0 || n % members != 0 || n > 16) break;
+      const uint32_t per = n / members;
+      for (uint32_t i = 0; i < per; ++i) m.networks.push_back(std::make_unique<fs::NetworkT>(*m.networks[i]));
+      m.ensemble_size = members + 1;
+      break;
+    }
+  }
+}
+
 // One mutation of the model, its kind drawn first.
 void MutateOnce(Rng& r, fs::ModelT& m) {
-  const uint32_t which = r.Below(21);
+  const uint32_t which = r.Below(22);
   switch (which) {
     case 0: case 1: case 2: case 3: case 4: case 5: MutateHeader(r, m, which); break;
     case 6: MutateNetworkList(r, m); break;
@@ -311,6 +337,7 @@ void MutateOnce(Rng& r, fs::ModelT& m) {
     case 18:
     case 19: MutateFolded(r, m); break;
     case 20: MutateDenseWeights(r, m); break;
+    case 21: MutateEnsemble(r, m); break;
   }
 }
 

@@ -77,7 +77,7 @@ class Packer {
     }
     const auto features = Vec(m.input_features);  // packed last: earlier twist indices keep their meaning
     const auto model = fs::CreateModel(b_, m.schema_major, m.schema_minor, m.alpha, m.beta, m.strategy, nets_vec,
-                                       norm, m.scratch_arena_bytes, prov, features);
+                                       norm, m.scratch_arena_bytes, prov, features, m.ensemble_size);
     fs::FinishModelBuffer(b_, model);
     return std::vector<uint8_t>(b_.GetBufferPointer(), b_.GetBufferPointer() + b_.GetSize());
   }
@@ -174,6 +174,9 @@ class Packer {
         break;
       case fs::LayerOp::FoldedConvPool:
         if (const fs::FoldedConvPoolT* f = l.op.AsFoldedConvPool()) value = Folded(*f).Union();
+        break;
+      case fs::LayerOp::Flatten:  // schema 1.6
+        if (l.op.AsFlatten()) value = fs::CreateFlatten(b_).Union();
         break;
       default:
         break;  // NONE or a type this copy of the schema does not know: no table
@@ -285,6 +288,8 @@ struct Walker {
             Vec(d->weights_f16());
           } else if (const auto* g = l->op_as_GlobalMaxPool1D()) {
             Table(g);
+          } else if (const auto* fl = l->op_as_Flatten()) {
+            Table(fl);
           } else if (const auto* f = l->op_as_FoldedConvPool()) {
             Table(f);
             Vec(f->kernel_of_step());
