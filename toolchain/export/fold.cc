@@ -26,6 +26,17 @@ std::vector<uint16_t> ToHalves(const std::vector<T>& weights, const char* kind) 
   return out;
 }
 
+// With fp16 or int8 folded weights (and reduced_dense), every Dense of a folded network in binary16.
+void ReduceDense(const FoldOptions& options, std::vector<formats::LayerSpec>* layers) {
+  if (!options.reduced_dense || options.weights == formats::WeightType::kFloat32) return;
+  for (formats::LayerSpec& l : *layers) {
+    if (l.kind != formats::LayerKind::kDense || l.weight_type != formats::WeightType::kFloat32) continue;
+    l.weight_type = formats::WeightType::kFloat16;
+    l.weights_f16 = ToHalves(l.weights, "dense");
+    l.weights.clear();
+  }
+}
+
 using formats::Activation;
 using formats::LayerKind;
 using formats::LayerSpec;
@@ -196,6 +207,136 @@ Folded FoldConvs(const NetworkSpec& net, uint32_t steps, const FoldOptions& o) {
   return f;
 }
 
+// Conv1D+ (all linear) -> GlobalMaxPool1D -> Dense*: the FoldedConvPool form.
+bool CanFoldPool(const NetworkSpec& net) {
+  size_t i = 0;
+  while (i < net.layers.size() && net.layers[i].kind == LayerKind::kConv1D) {
+    if (net.layers[i].activation != Activation::kLinear) return false;
+    ++i;
+  }
+  if (i == 0 || i >= net.layers.size() || net.layers[i].kind != LayerKind::kGlobalMaxPool1D) return false;
+  for (++i; i < net.layers.size(); ++i) {
+    if (net.layers[i].kind != LayerKind::kDense) return false;
+  }
+  return true;
+}
+
+// Conv1D* -> Flatten -> Dense+ (schema 1.6), every layer linear: one affine map of the window.
+bool CanFoldFlatten(const NetworkSpec& net) {
+  size_t i = 0;
+  while (i < net.layers.size() && net.layers[i].kind == LayerKind::kConv1D) {
+    if (net.layers[i].activation != Activation::kLinear) return false;
+    ++i;
+  }
+  if (i >= net.layers.size() || net.layers[i].kind != LayerKind::kFlatten || i + 1 == net.layers.size()) return false;
+  for (++i; i < net.layers.size(); ++i) {
+    if (net.layers[i].kind != LayerKind::kDense || net.layers[i].activation != Activation::kLinear) return false;
+  }
+  return true;
+}
+
+// The network in double on x ([T][J] flattened), biases included or not: with them off the
+// network is its linear part alone, so the map is composed exactly in double, never by differences.
+std::vector<double> RunLinear(const NetworkSpec& net, std::vector<double> x, size_t T, size_t J, bool bias) {
+  size_t ch = J;
+  for (const LayerSpec& l : net.layers) {
+    if (l.kind == LayerKind::kConv1D) {
+      std::vector<double> y(T * l.out, 0.0);
+      const int64_t pad = (int64_t{l.kernel_size} - 1) / 2;
+      for (size_t t = 0; t < T; ++t)
+        for (size_t o = 0; o < l.out; ++o) {
+          double a = bias ? double(l.bias[o]) : 0.0;
+          for (size_t k = 0; k < l.kernel_size; ++k) {
+            const int64_t u = int64_t(t) + int64_t(k) - pad;
+            if (u < 0 || u >= int64_t(T)) continue;
+            for (size_t i = 0; i < ch; ++i)
+              a += double(l.weights[formats::ConvWeightIndex(l.weight_layout, l.kernel_size, ch, o, k, i)]) *
+                   x[size_t(u) * ch + i];
+          }
+          y[t * l.out + o] = a;
+        }
+      x = std::move(y);
+      ch = l.out;
+    } else if (l.kind == LayerKind::kDense) {
+      std::vector<double> y(l.out, 0.0);
+      for (size_t o = 0; o < l.out; ++o) {
+        double a = bias ? double(l.bias[o]) : 0.0;
+        for (size_t i = 0; i < l.in; ++i) a += double(l.weights[o * l.in + i]) * x[i];
+        y[o] = a;
+      }
+      x = std::move(y);
+    }  // Flatten: [T][C] row-major already is the [T * C] vector
+  }
+  return x;
+}
+
+// The affine map y = M x + c of a CanFoldFlatten network, in double: M [out][T * J] row-major.
+struct Affine {
+  size_t in = 0, out = 0;
+  std::vector<double> M, c;
+};
+
+Affine AffineOf(const NetworkSpec& net, size_t T, size_t J) {
+  Affine a;
+  a.in = T * J;
+  a.c = RunLinear(net, std::vector<double>(a.in, 0.0), T, J, true);
+  a.out = a.c.size();
+  a.M.assign(a.out * a.in, 0.0);
+  for (size_t j = 0; j < a.in; ++j) {  // column j: the linear part on the unit vector e_j
+    std::vector<double> e(a.in, 0.0);
+    e[j] = 1.0;
+    const std::vector<double> col = RunLinear(net, std::move(e), T, J, false);
+    for (size_t o = 0; o < a.out; ++o) a.M[o * a.in + j] = col[o];
+  }
+  return a;
+}
+
+// Flatten -> one Dense (T * J -> out), the map rounded once to float.
+std::vector<LayerSpec> FlattenDense(const Affine& a) {
+  LayerSpec flatten;
+  flatten.kind = LayerKind::kFlatten;
+  LayerSpec dense;
+  dense.kind = LayerKind::kDense;
+  dense.in = uint32_t(a.in);
+  dense.out = uint32_t(a.out);
+  dense.weights.assign(a.M.begin(), a.M.end());
+  dense.bias.assign(a.c.begin(), a.c.end());
+  return {flatten, dense};
+}
+
+size_t InputChannels(const formats::ModelSpec& spec) { return spec.input_features.size() == 4 ? 4 : 2; }
+
+// An ensemble (schema 1.6) of joint or independent members whose networks all CanFoldFlatten is one
+// network set: the mean of the members' positions is the shared denormalisation of the mean of
+// their affine maps (the iterative rollout is not: each member feeds back its own predictions).
+bool CollapsesEnsemble(const formats::ModelSpec& spec) {
+  if (spec.ensemble_size <= 1 || spec.strategy == Strategy::kIterative) return false;
+  if (spec.networks.size() % spec.ensemble_size != 0) return false;
+  for (const NetworkSpec& n : spec.networks) {
+    if (!CanFoldFlatten(n)) return false;
+  }
+  return true;
+}
+
+// Network j of the collapsed set: the exact average, in double, of every member's network j.
+NetworkSpec AverageMembers(const formats::ModelSpec& spec, size_t j) {
+  const size_t K = spec.ensemble_size, N = spec.networks.size() / K, T = spec.alpha, J = InputChannels(spec);
+  Affine mean;
+  for (size_t m = 0; m < K; ++m) {
+    const Affine a = AffineOf(spec.networks[m * N + j], T, J);
+    if (m == 0) {
+      mean = a;
+      std::fill(mean.M.begin(), mean.M.end(), 0.0);
+      std::fill(mean.c.begin(), mean.c.end(), 0.0);
+    }
+    for (size_t i = 0; i < a.M.size(); ++i) mean.M[i] += a.M[i] / double(K);
+    for (size_t i = 0; i < a.c.size(); ++i) mean.c[i] += a.c[i] / double(K);
+  }
+  NetworkSpec net = spec.networks[j];
+  net.layers = FlattenDense(mean);
+  return net;
+}
+
 // Int8 storage only: the input channels balanced first, exactly. The folded weights of input
 // channel i scale with 1 / input_std[i], so inputs normalised by very different stds (x and y on
 // KITTI: 24 and 5 px) give one channel's weights several times the other's, and one int8 scale per
@@ -212,7 +353,7 @@ formats::ModelSpec BalanceInputChannels(const formats::ModelSpec& spec) {
   fp32.weights = formats::WeightType::kFloat32;
   fp32.layout = formats::WeightLayout::kPlain;
   for (const NetworkSpec& net : spec.networks) {
-    if (!CanFold(net)) continue;
+    if (!CanFoldPool(net)) continue;
     const LayerSpec f = FoldConvs(net, spec.alpha, fp32).conv;
     if (f.in != J) return spec;
     const size_t K = f.bias.size() / f.out;
@@ -255,18 +396,7 @@ formats::ModelSpec BalanceInputChannels(const formats::ModelSpec& spec) {
 
 }  // namespace
 
-bool CanFold(const NetworkSpec& net) {
-  size_t i = 0;
-  while (i < net.layers.size() && net.layers[i].kind == LayerKind::kConv1D) {
-    if (net.layers[i].activation != Activation::kLinear) return false;
-    ++i;
-  }
-  if (i == 0 || i >= net.layers.size() || net.layers[i].kind != LayerKind::kGlobalMaxPool1D) return false;
-  for (++i; i < net.layers.size(); ++i) {
-    if (net.layers[i].kind != LayerKind::kDense) return false;
-  }
-  return true;
-}
+bool CanFold(const NetworkSpec& net) { return CanFoldPool(net) || CanFoldFlatten(net); }
 
 bool CanFold(const formats::ModelSpec& spec) {
   if (spec.networks.empty()) return false;
@@ -280,8 +410,19 @@ formats::ModelSpec FoldModel(const formats::ModelSpec& spec_in, const FoldOption
   const formats::ModelSpec spec = options.weights == formats::WeightType::kInt8 ? BalanceInputChannels(spec_in) : spec_in;
   formats::ModelSpec out = spec;
   out.schema_minor = kSchemaMinor;
+  if (CollapsesEnsemble(spec)) {  // K members -> one, ensemble_size 1
+    out.networks.clear();
+    for (size_t j = 0; j < spec.networks.size() / spec.ensemble_size; ++j) out.networks.push_back(AverageMembers(spec, j));
+    out.ensemble_size = 1;
+  }
+  const bool collapsed = out.ensemble_size != spec.ensemble_size;
   for (NetworkSpec& net : out.networks) {
-    if (!CanFold(net)) continue;
+    if (CanFoldFlatten(net)) {  // one Dense of the window (already, after a collapse)
+      if (!collapsed) net.layers = FlattenDense(AffineOf(net, spec.alpha, InputChannels(spec)));
+      ReduceDense(options, &net.layers);
+      continue;
+    }
+    if (!CanFoldPool(net)) continue;  // copied unchanged
     Folded f = FoldConvs(net, spec.alpha, options);
     std::vector<LayerSpec> layers{std::move(f.conv)};
     bool linear = true;
@@ -320,14 +461,7 @@ formats::ModelSpec FoldModel(const formats::ModelSpec& spec_in, const FoldOption
       dense.bias.assign(c.begin(), c.end());
       layers.push_back(std::move(dense));
     }
-    if (options.reduced_dense && options.weights != formats::WeightType::kFloat32) {
-      for (LayerSpec& l : layers) {
-        if (l.kind != LayerKind::kDense) continue;
-        l.weight_type = formats::WeightType::kFloat16;
-        l.weights_f16 = ToHalves(l.weights, "dense");
-        l.weights.clear();
-      }
-    }
+    ReduceDense(options, &layers);
     net.layers = std::move(layers);
   }
   return out;

@@ -34,13 +34,20 @@ struct FoldOptions {
   bool reduced_dense = true;
 };
 
-// Whether a network's conv chain folds exactly: Conv1D+ (all linear) -> GlobalMaxPool1D -> Dense*.
+// Whether a network folds exactly: Conv1D+ (all linear) -> GlobalMaxPool1D -> Dense*, or (schema
+// 1.6) Conv1D* -> Flatten -> Dense+ with every layer linear (one affine map of the window).
 bool CanFold(const formats::NetworkSpec& net);
 // Whether every network of the model folds.
 bool CanFold(const formats::ModelSpec& spec);
 
 // The model with every network that CanFold replaced by FoldedConvPool -> Dense (or the original
-// Dense chain when it has a ReLU or fold_dense is false); other networks are copied unchanged.
+// Dense chain when it has a ReLU or fold_dense is false), or, for the linear Flatten form, by
+// Flatten -> ONE Dense [2 * output_steps][alpha * C] (the whole stack's matrix, computed in double
+// and rounded once; binary16 with reduced_dense and fp16/int8 weights); other networks are copied
+// unchanged. An ensemble (ensemble_size K > 1, joint or independent) whose networks are all of the
+// linear Flatten form collapses to one network set (ensemble_size 1): network j is the exact
+// average in double of the members' network j matrices, rounded once (the iterative rollout is
+// not linear in the members, so its ensembles are kept). Input channels: C = 2, or 4 with boxes.
 // schema_minor becomes kSchemaMinor. Throws std::runtime_error when a Float16 weight (kernel or, with
 // reduced_dense, dense) overflows.
 formats::ModelSpec FoldModel(const formats::ModelSpec& spec, const FoldOptions& options = {});
