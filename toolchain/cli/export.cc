@@ -34,6 +34,7 @@ void RunExport(ExportOptions o) {
               "%.3g px (limit %.3g px), arena %zu bytes for 1 vehicle: OK\n",
               o.out.c_str(), r.bytes.size(), r.round_trip.windows, r.round_trip.max_abs_error, o.tolerance,
               r.round_trip.arena_bytes);
+  for (const std::string& note : r.notes) std::printf("%s\n", note.c_str());
 }
 
 }  // namespace
@@ -54,6 +55,10 @@ void SetupExportCommand(CLI::App& app) {
                   "folded weights precision: fp32, fp16 (half the bytes), or int8 (a quarter, one scale per kernel "
                   "and channel; schema 1.4); with fp16 and int8 the dense layers are stored in fp16 (schema 1.5)",
                   true);
+  cmd->add_flag_callback(
+      "--member-best", [opt] { opt->form.best_member = true; },
+      "with a run trained with --ensemble K: write only the best-validation member (method cnn_<s>_best_member); "
+      "by default all K members are written as one ensemble model (schema 1.6) whose forecast is their mean");
   AddChoiceOption(cmd, "--weights-layout", &opt->form.layout, kLayoutNames, "weights layout",
                   "folded and Conv1D weights order: blocked16 (16-channel blocks, what the SIMD kernels stream; plain when the "
                   "width is not a multiple of 16), or plain (what a schema 1.1 runtime reads)",

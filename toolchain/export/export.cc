@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <filesystem>
 #include <iomanip>
 #include <memory>
 #include <ostream>
@@ -52,6 +53,16 @@ void Check(Status s, const char* what) {
 
 RoundTrip CheckWithRuntime(const std::vector<uint8_t>& model, const CnnForecaster& forecaster, const Matrix& past,
                            const Matrix& box) {
+  const bool with_box = forecaster.box_inputs();
+  if (with_box && (box.rows() != past.rows() || box.cols() != past.cols())) {
+    throw std::runtime_error("the round trip of a box-input model needs the test windows' box sizes");
+  }
+  return CompareWithRuntime(model, forecaster.Predict(past, box), forecaster.alpha, forecaster.horizon(), with_box,
+                            past, box);
+}
+
+RoundTrip CompareWithRuntime(const std::vector<uint8_t>& model, const Matrix& expected, uint32_t alpha,
+                             uint32_t horizon, bool with_box, const Matrix& past, const Matrix& box) {
   AlignedBuffer m(model.size());
   std::memcpy(m.data(), model.data(), model.size());
   size_t arena_bytes = 0;
@@ -59,13 +70,11 @@ RoundTrip CheckWithRuntime(const std::vector<uint8_t>& model, const CnnForecaste
   AlignedBuffer arena(arena_bytes);
   Forecaster fc;
   Check(fc.Init(m.data(), m.size(), arena.data(), arena.size(), 1), "Init");
-  const uint32_t alpha = forecaster.alpha, horizon = forecaster.horizon();
   if (fc.info().alpha != alpha || fc.info().horizon != horizon) {
     throw std::runtime_error("runtime reads alpha/horizon " + std::to_string(fc.info().alpha) + "/" +
                              std::to_string(fc.info().horizon) + ", the checkpoint has " + std::to_string(alpha) +
                              "/" + std::to_string(horizon));
   }
-  const bool with_box = forecaster.box_inputs();
   if (fc.info().input_channels != (with_box ? 4u : 2u)) {
     throw std::runtime_error("runtime reads " + std::to_string(fc.info().input_channels) +
                              " input channels, the checkpoint has " + (with_box ? "4" : "2"));
@@ -73,7 +82,6 @@ RoundTrip CheckWithRuntime(const std::vector<uint8_t>& model, const CnnForecaste
   if (with_box && (box.rows() != past.rows() || box.cols() != past.cols())) {
     throw std::runtime_error("the round trip of a box-input model needs the test windows' box sizes");
   }
-  const Matrix expected = forecaster.Predict(past, box);
   RoundTrip rt;
   rt.arena_bytes = arena_bytes;
   std::vector<float> out(2 * static_cast<size_t>(horizon));
@@ -101,37 +109,120 @@ ExportResult ExportCheckpoint(const std::string& checkpoint, const std::string& 
   return ExportCheckpoint(checkpoint, out, tolerance, ExportForm{});
 }
 
+namespace {
+
+// <stem>.member<k>.ckpt beside <stem>.ckpt, k = 1, 2, ... (what train --ensemble K writes).
+std::vector<std::string> MemberCheckpoints(const std::string& checkpoint) {
+  const std::string ext = ".ckpt";
+  std::string stem = checkpoint;
+  if (stem.size() > ext.size() && stem.compare(stem.size() - ext.size(), ext.size(), ext) == 0) {
+    stem.resize(stem.size() - ext.size());
+  }
+  std::vector<std::string> members;
+  for (uint32_t k = 1;; ++k) {
+    const std::string m = stem + ".member" + std::to_string(k) + ext;
+    if (!std::filesystem::exists(m)) break;
+    members.push_back(m);
+  }
+  return members;
+}
+
+bool SameNormalization(const formats::NormalizationSpec& a, const formats::NormalizationSpec& b) {
+  return a.relative_to_last == b.relative_to_last && a.input_mean == b.input_mean && a.input_std == b.input_std &&
+         a.output_mean == b.output_mean && a.output_std == b.output_std && a.residual_base == b.residual_base &&
+         a.velocity_span == b.velocity_span;
+}
+
+// The members as one ensemble spec (schema 1.6): member k's networks after member k-1's. They
+// must agree on everything but the weights (else the file could not share one normalisation).
+formats::ModelSpec EnsembleSpec(const std::vector<CnnCheckpoint>& members) {
+  const formats::ModelSpec first = members[0].best.ToModelSpec();
+  formats::ModelSpec spec = first;
+  for (size_t k = 1; k < members.size(); ++k) {
+    const formats::ModelSpec m = members[k].best.ToModelSpec();
+    bool same = m.alpha == first.alpha && m.beta == first.beta && m.strategy == first.strategy &&
+                m.input_features == first.input_features && SameNormalization(m.normalization, first.normalization) &&
+                m.networks.size() == first.networks.size();
+    for (size_t j = 0; same && j < m.networks.size(); ++j) {
+      same = m.networks[j].first_step == first.networks[j].first_step &&
+             m.networks[j].output_steps == first.networks[j].output_steps;
+    }
+    if (!same) {
+      throw std::runtime_error("ensemble member " + std::to_string(k + 1) +
+                               " differs from member 1 in shape or normalisation; export one with --member best");
+    }
+    spec.networks.insert(spec.networks.end(), m.networks.begin(), m.networks.end());
+  }
+  spec.ensemble_size = static_cast<uint32_t>(members.size());
+  return spec;
+}
+
+void FillProvenance(const Json& h, bool with_metrics, formats::ProvenanceSpec* p) {
+  p->tool_version = kToolVersion;
+  p->created_utc = UtcNow();
+  p->training_data_sha256 = h.value("tracks_sha256", std::string());
+  p->settings_json = h.value("settings", Json::object()).dump();
+  if (with_metrics && h.contains("test_metrics")) {
+    const Json& m = h.at("test_metrics");
+    for (const char* k : {"mse", "ade", "fde", "median_displacement", "p90_displacement"}) {
+      if (m.contains(k)) p->metrics.emplace_back(std::string("test_") + k, m.at(k).get<double>());
+    }
+    if (m.contains("windows")) p->metrics.emplace_back("test_windows", m.at("windows").get<double>());
+    std::sort(p->metrics.begin(), p->metrics.end());
+  }
+}
+
+bool HasLinearFlatten(const formats::ModelSpec& spec) {
+  for (const auto& n : spec.networks) {
+    bool flatten = false;
+    for (const auto& l : n.layers) flatten = flatten || l.kind == formats::LayerKind::kFlatten;
+    if (flatten && exporter::CanFold(n)) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+// long: one pass from checkpoint(s) to a checked file, each step a few lines
 ExportResult ExportCheckpoint(const std::string& checkpoint, const std::string& out, double tolerance,
                               const ExportForm& form) {
   const CnnCheckpoint ck = LoadCheckpoint(checkpoint);
-  formats::ModelSpec spec = ck.best.ToModelSpec();
-  const Json& h = ck.header;
-  spec.provenance.tool_version = kToolVersion;
-  spec.provenance.created_utc = UtcNow();
-  spec.provenance.training_data_sha256 = h.value("tracks_sha256", std::string());
-  spec.provenance.method = std::string("cnn_") + formats::StrategyName(ck.best.strategy);
-  spec.provenance.settings_json = h.value("settings", Json::object()).dump();
-  if (h.contains("test_metrics")) {
-    const Json& m = h.at("test_metrics");
-    for (const char* k : {"mse", "ade", "fde", "median_displacement", "p90_displacement"}) {
-      if (m.contains(k)) spec.provenance.metrics.emplace_back(std::string("test_") + k, m.at(k).get<double>());
-    }
-    if (m.contains("windows")) spec.provenance.metrics.emplace_back("test_windows", m.at("windows").get<double>());
-    std::sort(spec.provenance.metrics.begin(), spec.provenance.metrics.end());
-  }
+  const std::vector<std::string> member_paths = MemberCheckpoints(checkpoint);
+  const bool ensemble = !form.best_member && member_paths.size() > 1;
+  std::vector<CnnCheckpoint> members;
+  for (size_t k = 0; ensemble && k < member_paths.size(); ++k) members.push_back(LoadCheckpoint(member_paths[k]));
+  formats::ModelSpec spec = ensemble ? EnsembleSpec(members) : ck.best.ToModelSpec();
+  const std::string method = std::string("cnn_") + formats::StrategyName(ck.best.strategy);
+  FillProvenance(ck.header, !ensemble, &spec.provenance);
+  spec.provenance.method = member_paths.empty() || ensemble ? method : method + "_best_member";
+  ExportResult r;
+  r.members = spec.ensemble_size;
   if (form.fold && exporter::CanFold(spec)) {
     exporter::FoldOptions fo;
     fo.weights = form.weights;
     fo.layout = form.layout;
+    r.flatten_folded = HasLinearFlatten(spec);
     spec = exporter::FoldModel(spec, fo);
+    r.collapsed = spec.ensemble_size < r.members;
   } else if (form.weights != formats::WeightType::kFloat32) {
     throw std::runtime_error(checkpoint + ": reduced-precision weights need the folded form (a linear model, no --no-fold)");
   }
+  if (r.flatten_folded) {
+    const uint32_t channels = spec.input_features.size() == 4 ? 4 : 2;
+    r.notes.push_back("linear stack folded to one matrix per network: Flatten -> Dense " +
+                      std::to_string(spec.alpha * channels) + " -> 2 x steps, computed in double and rounded once");
+  }
+  if (r.collapsed) {
+    r.notes.push_back("ensemble of " + std::to_string(r.members) +
+                      " linear members collapsed to one network (the exact mean of their matrices; ensemble_size 1)");
+  } else if (r.members > 1) {
+    r.notes.push_back("ensemble of " + std::to_string(r.members) +
+                      " members (schema 1.6): the runtime forecasts their mean; method " + spec.provenance.method);
+  }
   exporter::PackConvLayers(&spec, form.layout);  // the layers that stay (ReLU models, --no-fold)
-  ExportResult r;
   r.bytes = formats::BuildModelFile(spec);
-  if (!h.contains("test_past")) throw std::runtime_error(checkpoint + ": holds no test windows to check the export on");
-  const Json& tp = h.at("test_past");
+  if (!ck.header.contains("test_past")) throw std::runtime_error(checkpoint + ": holds no test windows to check the export on");
+  const Json& tp = ck.header.at("test_past");
   const std::vector<float> data = tp.at("data");
   const Eigen::Index rows = tp.at("rows"), cols = tp.at("cols");
   if (static_cast<Eigen::Index>(data.size()) != rows * cols || cols != 2 * static_cast<Eigen::Index>(ck.best.alpha)) {
@@ -140,12 +231,19 @@ ExportResult ExportCheckpoint(const std::string& checkpoint, const std::string& 
   const Matrix past = Eigen::Map<const Matrix>(data.data(), rows, cols);
   Matrix box;
   if (ck.best.box_inputs()) {  // the test windows' box sizes, stored beside them by train
-    if (!h.contains("test_box")) throw std::runtime_error(checkpoint + ": holds no test box sizes to check the export on");
-    const std::vector<float> bd = h.at("test_box").at("data");
+    if (!ck.header.contains("test_box")) throw std::runtime_error(checkpoint + ": holds no test box sizes to check the export on");
+    const std::vector<float> bd = ck.header.at("test_box").at("data");
     if (static_cast<Eigen::Index>(bd.size()) != rows * cols) throw std::runtime_error(checkpoint + ": test box sizes have the wrong shape");
     box = Eigen::Map<const Matrix>(bd.data(), rows, cols);
   }
-  r.round_trip = CheckWithRuntime(r.bytes, ck.best, past, box);
+  if (ensemble) {  // against the mean of the members' toolchain forecasts
+    Matrix mean = members[0].best.Predict(past, box);
+    for (size_t k = 1; k < members.size(); ++k) mean += members[k].best.Predict(past, box);
+    mean /= static_cast<float>(members.size());
+    r.round_trip = CompareWithRuntime(r.bytes, mean, ck.best.alpha, ck.best.horizon(), ck.best.box_inputs(), past, box);
+  } else {
+    r.round_trip = CheckWithRuntime(r.bytes, ck.best, past, box);
+  }
   if (!(r.round_trip.max_abs_error <= tolerance)) {
     std::ostringstream msg;
     msg << "export round trip failed: runtime and Eigen forecasts differ by up to " << r.round_trip.max_abs_error
@@ -190,9 +288,20 @@ void InspectHeader(const formats::ModelSpec& spec, size_t bytes, std::ostream& o
   for (const auto& net : spec.networks) {
     folded = folded && !net.layers.empty() && net.layers[0].kind == formats::LayerKind::kFoldedConvPool;
   }
-  out << "form: " << (folded ? "folded (exact fold of the linear conv stack and dense chain, schema 1.1)"
-                             : "layers (layer by layer)")
+  bool one_matrix = !spec.networks.empty();  // Flatten -> one linear Dense (schema 1.6)
+  for (const auto& net : spec.networks) {
+    one_matrix = one_matrix && net.layers.size() == 2 && net.layers[0].kind == formats::LayerKind::kFlatten &&
+                 net.layers[1].activation == formats::Activation::kLinear;
+  }
+  out << "form: "
+      << (folded       ? "folded (exact fold of the linear conv stack and dense chain, schema 1.1)"
+          : one_matrix ? "linear stack folded to one matrix of the window per network (Flatten -> Dense, schema 1.6)"
+                       : "layers (layer by layer)")
       << "\n";
+  if (spec.ensemble_size > 1) {
+    out << "ensemble: " << spec.ensemble_size << " members of " << spec.networks.size() / spec.ensemble_size
+        << " network(s) each, the forecast is their mean (schema 1.6)\n";
+  }
   if (n.residual_base == formats::ResidualBase::kConstantVelocity) {
     out << "residual base: constant velocity over the last " << n.velocity_span << " step(s)\n";
   }

@@ -25,12 +25,23 @@ struct RoundTrip {
 RoundTrip CheckWithRuntime(const std::vector<uint8_t>& model, const train::CnnForecaster& forecaster,
                            const train::Matrix& past, const train::Matrix& box = train::Matrix());
 
+// CheckWithRuntime against given expected forecasts ([n][2*horizon] px): an ensemble's round trip
+// compares with the mean of its members' toolchain forecasts.
+RoundTrip CompareWithRuntime(const std::vector<uint8_t>& model, const train::Matrix& expected, uint32_t alpha,
+                             uint32_t horizon, bool box_inputs, const train::Matrix& past,
+                             const train::Matrix& box = train::Matrix());
+
 struct ExportResult {
   std::vector<uint8_t> bytes;
   RoundTrip round_trip;
+  uint32_t members = 1;          // ensemble members exported (the file's ensemble_size, before a collapse)
+  bool collapsed = false;        // an all-linear ensemble written as one network set (fold.h)
+  bool flatten_folded = false;   // a linear Conv1D* -> Flatten -> Dense* stack stored as one matrix
+  std::vector<std::string> notes;  // one line each, for the CLI to print
 };
 
 // Builds the model file from a checkpoint (best networks, normalisation, strategy, provenance
+// (test metrics: a single member's only; an ensemble's are in the run's report.json)
 // from its header: data hash, settings, test metrics), checks it against the runtime on the test
 // windows stored in the checkpoint, and writes it atomically only when the maximum error is within
 // `tolerance` px (else throws, and nothing is written).
@@ -45,6 +56,11 @@ struct ExportForm {
   // Weight order of the folded kernels and of the Conv1D layers kept: Blocked16 when the width
   // allows (what the SIMD kernels stream), or Plain (what a runtime of schema 1.1 reads).
   formats::WeightLayout layout = formats::WeightLayout::kBlocked16;
+  // A run trained with --ensemble K has <stem>.member1..K.ckpt beside <stem>.ckpt (the best
+  // member's copy): by default all K are written as one ensemble model (schema 1.6, method
+  // cnn_<s>, round trip against the mean of the members' forecasts); best_member writes the
+  // checkpoint given alone (method cnn_<s>_best_member).
+  bool best_member = false;
 };
 ExportResult ExportCheckpoint(const std::string& checkpoint, const std::string& out, double tolerance,
                               const ExportForm& form);
