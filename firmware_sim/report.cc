@@ -143,6 +143,7 @@ json ReportJson(const SimResult& r, const Feed& feed, const ReportInputs& in) {
                 {"horizon", r.model.horizon},
                 {"strategy", formats::StrategyName(r.model.strategy)},
                 {"networks", r.model.num_networks},
+                {"ensemble_size", r.model.ensemble_size},
                 {"method", in.model_method},
                 {"tool_version", in.model_tool_version},
                 {"created_utc", in.model_created_utc}};

@@ -1,7 +1,7 @@
 # The firmware simulator's tests (built whenever firmware_sim is).
 if(TARGET trajcast_firmware_sim)
   trajcast_add_test_suite(firmware_sim_tests
-    SOURCES rules_test.cc faults_test.cc memory_work_test.cc cli_test.cc batch_test.cc box_test.cc
+    SOURCES rules_test.cc faults_test.cc memory_work_test.cc cli_test.cc batch_test.cc box_test.cc ensemble_test.cc
     LIBS trajcast_firmware_sim trajcast_formats trajcast_fold trajcast_runtime trajcast_alloc_counter
     LABELS firmware_sim)
   target_compile_definitions(firmware_sim_tests PRIVATE FIRMWARE_SIM_EXE="$<TARGET_FILE:firmware_sim>")
