@@ -22,7 +22,10 @@
 //  - A vehicle is ready once it has alpha consecutive observations.
 //  - Remove(id) and EvictStale(frame, max_age) free slots; the caller decides when.
 //
-// Forecast output: [horizon][2] floats, (x, y) per future step, in the pixels of the input.
+// Forecast output: [horizon][2] floats, (x, y) per future step, in the pixels of the input. For an
+// ensemble model (schema 1.6, info().ensemble_size K > 1) every forecast call runs the K members
+// and writes the mean of their [horizon][2] pixels (summed in member order, divided by K); the
+// running sum lives in the arena's scratch, so nothing else changes for the caller.
 #ifndef TRAJCAST_FORECASTER_H_
 #define TRAJCAST_FORECASTER_H_
 
