@@ -24,7 +24,7 @@ void WriteStalls(std::ostream& js, const Stalls& s) {
 }
 
 void WriteRow(std::ostream& js, const Row& r) {
-  js << "    {\"kernel\": " << r.kernel << ", \"activation\": " << JsonString(r.act) << ", \"vehicles\": " << r.vehicles
+  js << "    {\"model\": " << JsonString(r.model) << ", \"kernel\": " << r.kernel << ", \"activation\": " << JsonString(r.act) << ", \"vehicles\": " << r.vehicles
      << ", \"cache\": " << JsonString(r.cache) << ", \"key\": " << JsonString(r.key)
      << ", \"name\": " << JsonString(r.name) << ", \"status\": " << JsonString(r.status);
   if (r.status == "ok")

@@ -3,11 +3,14 @@
 // peers and builds this.
 //
 //   runtime_bench [--seconds S] [--rounds R] [--min-iters N] [--kernels 3,5] [--acts linear,relu]
+//                 [--models paper,default,flatten]
 //                 [--vehicles 1,16] [--caches warm,cold] [--evict-mb 64] [--only KEY,KEY]
 //                 [--clock wall|cpu] [--paths scalar,avx2,avx512] [--json PATH] [--pin CPU|none]
 //                 [--mlock]
 //
-// Per case (kernel x activation x vehicles x cache) every row is prepared once (untimed), checked
+// --models: the paper's CNN (every peer; the targets read these rows), the network `trajcast train`
+// writes by default and its Flatten variant (schema 1.6; trajcast rows only), model.h.
+// Per case (model x kernel x activation x vehicles x cache) every row is prepared once (untimed), checked
 // against the float64 reference, again after timing (a failure is printed and makes the exit status 1), then timed:
 // R rounds, each giving every row S/R seconds of Runs in turn, so that load from other processes
 // on a shared machine hits all rows alike. Warm: Runs back to back (the first of each round is
@@ -55,6 +58,8 @@ struct Options {
   int min_iters = 5;
   std::vector<uint32_t> kernels{3, 5};
   std::vector<std::string> acts{"linear", "relu"};
+  // paper: every peer; default, flatten (schema 1.6, trajcast only): the trained default's size.
+  std::vector<std::string> models{"paper", "default", "flatten"};
   std::vector<uint32_t> vehicles{1, 16};
   std::vector<std::string> caches{"warm", "cold"};
   size_t evict_mb = 64;
@@ -93,6 +98,7 @@ Options Parse(int argc, char** argv) {
     else if (a == "--min-iters") o.min_iters = std::max(1, std::stoi(value()));
     else if (a == "--kernels") o.kernels = SplitU(value());
     else if (a == "--acts") o.acts = Split(value());
+    else if (a == "--models") o.models = Split(value());
     else if (a == "--vehicles") o.vehicles = SplitU(value());
     else if (a == "--caches") o.caches = Split(value());
     else if (a == "--evict-mb") o.evict_mb = std::stoul(value());
@@ -254,6 +260,8 @@ void Check(const Case& c, Live& l, const char* when, bool* any_check_failed) {
 std::vector<Live> PrepareRows(const std::vector<PeerEntry>& entries, const Case& c, bool* any_check_failed) {
   std::vector<Live> live;
   for (const PeerEntry& e : entries) {
+    // Only trajcast runs Flatten (schema 1.6); the peers build the pooled network.
+    if (c.m->flatten && e.key.rfind("trajcast.", 0) != 0) continue;
     Live l{&e, nullptr, {}, "ok", "", 0, 0, true, {}, {}};
     if (!e.make) {
       l.status = "absent";
@@ -326,6 +334,7 @@ void AppendRows(const Options& opt, const Case& c, const std::string& cache, std
   const size_t first = rows->size();
   for (Live& l : live) {
     Row row;
+    row.model = c.m->family;
     row.kernel = c.kernel;
     row.act = c.act_name;
     row.vehicles = c.batch;
@@ -383,10 +392,12 @@ void PrintCase(const Case& c, const std::string& cache, const std::vector<Row>& 
 }
 
 // Every case of one model (kernel x activation): each vehicle count, each cache mode.
-void RunModel(const Options& opt, const std::vector<PeerEntry>& entries, uint32_t kernel, const std::string& act_name,
-              Evictor& evictor, std::vector<Row>* rows, bool* any_check_failed) {
+void RunModel(const Options& opt, const std::vector<PeerEntry>& entries, const std::string& family, uint32_t kernel,
+              const std::string& act_name, Evictor& evictor, std::vector<Row>* rows, bool* any_check_failed) {
   const Act act = act_name == "relu" ? Act::kRelu : Act::kLinear;
-  const Model m = PaperModel(kernel, act, kWeightSeed);
+  if (family != "paper" && family != "default" && family != "flatten") throw std::runtime_error("--models paper,default,flatten");
+  const Model m = family == "paper" ? PaperModel(kernel, act, kWeightSeed)
+                                    : DefaultModel(kernel, act, kWeightSeed, family == "flatten");
   const uint32_t max_batch = *std::max_element(opt.vehicles.begin(), opt.vehicles.end());
   const std::vector<float> inputs = RandomInputs(m, max_batch, kInputSeed);
   const std::vector<double> ref = ReferenceForward(m, inputs, max_batch);
@@ -420,8 +431,10 @@ int Main(int argc, char** argv) {
   Evictor evictor(opt.evict_mb);
   std::vector<Row> rows;
   bool any_check_failed = false;
-  for (uint32_t kernel : opt.kernels)
-    for (const std::string& act_name : opt.acts) RunModel(opt, entries, kernel, act_name, evictor, &rows, &any_check_failed);
+  for (const std::string& family : opt.models)
+    for (uint32_t kernel : opt.kernels)
+      for (const std::string& act_name : opt.acts)
+        RunModel(opt, entries, family, kernel, act_name, evictor, &rows, &any_check_failed);
 
   const Stalls stalls_after = MeasureStalls(1.0);
   const std::vector<Target> targets = EvaluateTargets(rows, opt.kernels, stalls_after);

@@ -7,7 +7,8 @@
 namespace trajcast::bench {
 
 std::string Model::name() const {
-  return "k" + std::to_string(kernel) + (act == Act::kRelu ? " relu" : " linear");
+  return (family == "paper" ? std::string() : family + " ") + "k" + std::to_string(kernel) +
+         (act == Act::kRelu ? " relu" : " linear");
 }
 
 uint64_t Model::MultiplyAdds() const {
@@ -17,15 +18,19 @@ uint64_t Model::MultiplyAdds() const {
   return n;
 }
 
-Model PaperModel(uint32_t kernel, Act act, uint64_t seed) {
+namespace {
+
+Model BuildModel(const std::vector<uint32_t>& filters, std::vector<uint32_t> sizes, uint32_t kernel, Act act,
+                 uint64_t seed, bool flatten) {
   Model m;
   m.kernel = kernel;
   m.act = act;
+  m.flatten = flatten;
   std::mt19937_64 rng(seed);
   std::normal_distribution<float> normal(0.0f, 1.0f);
   const double gain = act == Act::kRelu ? 2.0 : 1.0;
   uint32_t channels = 2;
-  for (uint32_t f : {24u, 32u, 64u, 128u, 256u, 512u, 1024u}) {
+  for (uint32_t f : filters) {
     ConvLayer c;
     c.in = channels;
     c.out = f;
@@ -38,7 +43,8 @@ Model PaperModel(uint32_t kernel, Act act, uint64_t seed) {
     channels = f;
     m.convs.push_back(std::move(c));
   }
-  std::vector<uint32_t> sizes{256, 128, 64, m.outputs()};
+  sizes.push_back(m.outputs());
+  if (flatten) channels *= m.alpha;
   for (size_t i = 0; i < sizes.size(); ++i) {
     DenseLayer d;
     d.in = channels;
@@ -52,6 +58,18 @@ Model PaperModel(uint32_t kernel, Act act, uint64_t seed) {
     channels = d.out;
     m.dense.push_back(std::move(d));
   }
+  return m;
+}
+
+}  // namespace
+
+Model PaperModel(uint32_t kernel, Act act, uint64_t seed) {
+  return BuildModel({24, 32, 64, 128, 256, 512, 1024}, {256, 128, 64}, kernel, act, seed, false);
+}
+
+Model DefaultModel(uint32_t kernel, Act act, uint64_t seed, bool flatten) {
+  Model m = BuildModel({32, 64, 64}, {64}, kernel, act, seed, flatten);
+  m.family = flatten ? "flatten" : "default";
   return m;
 }
 
@@ -93,6 +111,7 @@ std::vector<double> ReferenceForward(const Model& m, const std::vector<float>& i
     std::vector<double> h(cin, -INFINITY);  // global max pool over time
     for (int t = 0; t < T; ++t)
       for (uint32_t ch = 0; ch < cin; ++ch) h[ch] = std::max(h[ch], a[size_t(t) * cin + ch]);
+    if (m.flatten) h = a;  // Flatten: [T][C] as T * C features
     for (const DenseLayer& d : m.dense) {
       std::vector<double> g(d.out);
       for (uint32_t o = 0; o < d.out; ++o) {

@@ -31,6 +31,11 @@ struct DenseLayer {
 };
 
 struct Model {
+  // "paper" (PaperModel), "default" (the network `trajcast train` writes by default) or "flatten"
+  // (that network with Flatten instead of the pool, schema 1.6): rows of other families than
+  // "paper" are not read by the targets.
+  std::string family = "paper";
+  bool flatten = false;   // Flatten instead of the global max pool: the first dense takes alpha x C
   uint32_t alpha = 25;    // input steps
   uint32_t horizon = 25;  // head: 2 * horizon outputs
   uint32_t kernel = 3;
@@ -49,6 +54,11 @@ struct Model {
 // normal with std sqrt(gain / fan_in), gain 2 for ReLU and 1 for linear, so that activations
 // stay O(1) through the eleven layers; biases normal with std 0.05.
 Model PaperModel(uint32_t kernel, Act act, uint64_t seed);
+
+// The network `trajcast train` writes by default (conv 32-64-64, dense 64, head 2 x 25; weights as
+// PaperModel's), with the global max pool (family "default") or, flatten, a Flatten (schema 1.6,
+// family "flatten": the first dense takes 25 x 64 features).
+Model DefaultModel(uint32_t kernel, Act act, uint64_t seed, bool flatten);
 
 // Inputs for `vehicles` vehicles, [vehicle][alpha][2], standard normal, fixed seed.
 std::vector<float> RandomInputs(const Model& m, uint32_t vehicles, uint64_t seed);

@@ -15,6 +15,7 @@ namespace trajcast::bench {
 
 // One row of the table: one implementation in one case (kernel x activation x vehicles x cache).
 struct Row {
+  std::string model = "paper";  // Model::family
   uint32_t kernel = 0;
   std::string act;
   uint32_t vehicles = 0;

@@ -16,7 +16,8 @@ namespace {
 const Row* FindRow(const std::vector<Row>& rows, uint32_t k, const char* act, uint32_t veh, const char* cache,
                    const char* key) {
   for (const Row& r : rows)
-    if (r.kernel == k && r.act == act && r.vehicles == veh && r.cache == cache && r.key == key && r.status == "ok")
+    if (r.model == "paper" && r.kernel == k && r.act == act && r.vehicles == veh && r.cache == cache && r.key == key &&
+        r.status == "ok")
       return &r;
   return nullptr;
 }
@@ -75,7 +76,8 @@ Target ReluTarget(const std::vector<Row>& rows, uint32_t k) {
 Target JitterTarget(const std::vector<Row>& rows, uint32_t k, const Stalls& stalls_after) {
   const Row* worst = nullptr;
   for (const Row& r : rows)
-    if (r.kernel == k && r.cache == "warm" && r.status == "ok" && r.key.rfind("trajcast.", 0) == 0 &&
+    if (r.model == "paper" && r.kernel == k && r.cache == "warm" && r.status == "ok" &&
+        r.key.rfind("trajcast.", 0) == 0 &&
         (!worst || r.stats.p99 / r.stats.median > worst->stats.p99 / worst->stats.median))
       worst = &r;
   Target t{"warm p99 <= 1.5 x median, every trajcast row", k, "", "N/A"};

@@ -2,7 +2,10 @@
 // by formats::BuildModelFile from the same weights as every peer.
 //
 // Rows: one per model form (layer by layer fp32; folded fp32; folded fp16; folded int8) and, at
-// batch 16, one per call pattern: ForecastAll over 16 ready vehicles, or 16 single Forecast calls.
+// batch 16, one per call pattern: ForecastAll over 16 ready vehicles, or 16 single Forecast calls;
+// and (schema 1.6) an ensemble of five members of the case's network (EnsembleSpec), ForecastAll.
+// On the "flatten" model family every form runs Conv1D* -> Flatten -> Dense (folded when linear:
+// one matrix of the window).
 // Normalisation is the identity (mean 0, std 1, not relative to the last point), so the
 // forecast equals the network's head output, index 2 * step + coordinate.
 #include <cstdlib>
@@ -19,7 +22,7 @@
 namespace trajcast::bench {
 namespace {
 
-enum class Form { kLayers, kFolded, kFoldedFp16, kFoldedInt8 };
+enum class Form { kLayers, kFolded, kFoldedFp16, kFoldedInt8, kEnsemble5 };
 enum class Calls { kForecastAll, kSingles };
 
 formats::ModelSpec Spec(const Model& m) {
@@ -42,7 +45,7 @@ formats::ModelSpec Spec(const Model& m) {
     net.layers.push_back(std::move(l));
   }
   LayerSpec pool;
-  pool.kind = LayerKind::kGlobalMaxPool1D;
+  pool.kind = m.flatten ? LayerKind::kFlatten : LayerKind::kGlobalMaxPool1D;  // Flatten: schema 1.6
   net.layers.push_back(pool);
   for (const DenseLayer& d : m.dense) {
     LayerSpec l;
@@ -64,6 +67,24 @@ formats::ModelSpec Spec(const Model& m) {
   return spec;
 }
 
+// Schema 1.6: five members of the case's network, member k's (linear) head scaled by
+// 0.6 + 0.2 k, so their mean is the case's network exactly (up to float rounding) and the row
+// checks against the same reference; each member's weights are stored separately, as five trained
+// members' would be. As `trajcast export` writes it: each member folded when linear.
+formats::ModelSpec EnsembleSpec(const Model& m) {
+  formats::ModelSpec one = Spec(m), e = one;
+  e.networks.clear();
+  for (int k = 0; k < 5; ++k) {
+    formats::NetworkSpec net = one.networks[0];
+    const float f = 0.6f + 0.2f * float(k);
+    for (float& w : net.layers.back().weights) w *= f;
+    for (float& b : net.layers.back().bias) b *= f;
+    e.networks.push_back(std::move(net));
+  }
+  e.ensemble_size = 5;
+  return e;
+}
+
 // ---- The model bytes of each form, as `trajcast export` writes them: the layers as trained (the
 // convs blocked by 16, PackConvLayers), or the exporter's exact folding (toolchain/export/fold.h,
 // FoldModel) with fp32, fp16 or int8 folded kernels (blocked by 16).
@@ -74,6 +95,15 @@ std::string ModelBytes(const Model& m, Form form, std::vector<uint8_t>* bytes) {
         formats::ModelSpec spec = Spec(m);
 #ifdef TRAJCAST_BENCH_HAVE_FOLD
         exporter::PackConvLayers(&spec);  // what `trajcast export` writes: convs blocked by 16 where they can be
+#endif
+        *bytes = formats::BuildModelFile(spec);
+        return "";
+      }
+      case Form::kEnsemble5: {
+        formats::ModelSpec spec = EnsembleSpec(m);
+#ifdef TRAJCAST_BENCH_HAVE_FOLD
+        if (exporter::CanFold(spec)) spec = exporter::FoldModel(spec);
+        exporter::PackConvLayers(&spec);
 #endif
         *bytes = formats::BuildModelFile(spec);
         return "";
@@ -107,6 +137,7 @@ const char* FormName(Form f) {
     case Form::kFolded: return "folded fp32";
     case Form::kFoldedFp16: return "folded fp16";
     case Form::kFoldedInt8: return "folded int8";
+    case Form::kEnsemble5: return "ensemble x5";
   }
   return "?";
 }
@@ -134,7 +165,7 @@ class TrajcastPeer : public Peer {
   bool reduced_precision() const override { return form_ == Form::kFoldedFp16 || form_ == Form::kFoldedInt8; }
   bool Applies(const Model& m, uint32_t batch) const override {
     if (calls_ == Calls::kSingles && batch == 1) return false;  // same as the ForecastAll row
-    if (form_ != Form::kLayers && m.act == Act::kRelu) return false;  // ReLU does not fold
+    if (form_ != Form::kLayers && form_ != Form::kEnsemble5 && m.act == Act::kRelu) return false;  // ReLU does not fold
     return true;
   }
 
@@ -223,7 +254,8 @@ std::vector<PeerEntry> TrajcastPeers(const std::vector<std::string>& forced_path
                              Entry("trajcast.fp16.all", Form::kFoldedFp16, Calls::kForecastAll),
                              Entry("trajcast.fp16.single", Form::kFoldedFp16, Calls::kSingles),
                              Entry("trajcast.int8.all", Form::kFoldedInt8, Calls::kForecastAll),
-                             Entry("trajcast.int8.single", Form::kFoldedInt8, Calls::kSingles)};
+                             Entry("trajcast.int8.single", Form::kFoldedInt8, Calls::kSingles),
+                             Entry("trajcast.ensemble5.all", Form::kEnsemble5, Calls::kForecastAll)};
   for (const std::string& name : forced_paths) {
     KernelPath path = KernelPath::kAuto;
     for (KernelPath p : {KernelPath::kScalar, KernelPath::kAvx2, KernelPath::kAvx512, KernelPath::kNeon})
