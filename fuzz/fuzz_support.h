@@ -87,6 +87,39 @@ class ByteReader {
   const uint8_t* end_;
 };
 
+// Schema 1.6: Conv1D -> Flatten -> Dense (ReLU, iterative), an MLP on the window (joint), and an
+// ensemble of three independent members (appended last: earlier seeds keep their index).
+inline void AddSchema16Seeds(std::vector<formats::ModelSpec>* out) {
+  using testing::SmallModel;
+  using testing::SmallModelOptions;
+  std::vector<formats::ModelSpec>& specs = *out;
+  for (bool mlp : {false, true}) {
+    SmallModelOptions f;
+    f.strategy = mlp ? Strategy::kJoint : Strategy::kIterative;
+    f.alpha = 4;
+    f.beta = 7;
+    f.filters = mlp ? std::vector<uint32_t>{} : std::vector<uint32_t>{3};
+    f.dense = {4};
+    f.pool = formats::LayerKind::kFlatten;
+    f.seed = mlp ? 41u : 42u;
+    specs.push_back(SmallModel(f));
+  }
+  formats::ModelSpec ensemble = specs[2];  // the independent ReLU model, then two more seeds
+  for (uint32_t seed : {43u, 44u}) {
+    SmallModelOptions e;
+    e.strategy = Strategy::kIndependent;
+    e.alpha = 4;
+    e.beta = 7;
+    e.filters = {3};
+    e.dense = {4};
+    e.seed = seed;
+    const formats::ModelSpec member = SmallModel(e);
+    ensemble.networks.insert(ensemble.networks.end(), member.networks.begin(), member.networks.end());
+  }
+  ensemble.ensemble_size = 3;
+  specs.push_back(ensemble);
+}
+
 // The valid models every model target starts from: each strategy, ReLU and linear, conv stacks
 // with kernels smaller and larger than the window, and a conv-free pool -> dense net.
 inline std::vector<formats::ModelSpec> SeedModelSpecs() {
@@ -145,33 +178,7 @@ inline std::vector<formats::ModelSpec> SeedModelSpecs() {
       specs.push_back(exporter::FoldModel(specs[i], fold));
     }
   }
-  // Schema 1.6: Conv1D -> Flatten -> Dense (ReLU, iterative), an MLP on the window (joint), and an
-  // ensemble of three independent members (appended last: earlier seeds keep their index).
-  for (bool mlp : {false, true}) {
-    SmallModelOptions f;
-    f.strategy = mlp ? Strategy::kJoint : Strategy::kIterative;
-    f.alpha = 4;
-    f.beta = 7;
-    f.filters = mlp ? std::vector<uint32_t>{} : std::vector<uint32_t>{3};
-    f.dense = {4};
-    f.pool = formats::LayerKind::kFlatten;
-    f.seed = mlp ? 41u : 42u;
-    specs.push_back(SmallModel(f));
-  }
-  formats::ModelSpec ensemble = specs[2];  // the independent ReLU model, then two more seeds
-  for (uint32_t seed : {43u, 44u}) {
-    SmallModelOptions e;
-    e.strategy = Strategy::kIndependent;
-    e.alpha = 4;
-    e.beta = 7;
-    e.filters = {3};
-    e.dense = {4};
-    e.seed = seed;
-    const formats::ModelSpec member = SmallModel(e);
-    ensemble.networks.insert(ensemble.networks.end(), member.networks.begin(), member.networks.end());
-  }
-  ensemble.ensemble_size = 3;
-  specs.push_back(ensemble);
+  AddSchema16Seeds(&specs);
   return specs;
 }
 
