@@ -71,7 +71,8 @@ if(TRAJCAST_CROSS STREQUAL "aarch64")
   add_executable(runtime_tests_aarch64 ${root}/tests/support/doctest_main.cc ${root}/host/alloc_counter.cc
                  ${t}/kernels_test.cc ${t}/kernels_folded_test.cc ${t}/kernel_table_test.cc ${t}/model_check_test.cc ${t}/forecaster_test.cc
                  ${t}/subnormal_test.cc ${t}/no_alloc_test.cc
-                 ${t}/c_api_test.cc ${t}/folded_test.cc ${t}/batch_test.cc ${t}/c_api_smoke.c)
+                 ${t}/c_api_test.cc ${t}/folded_test.cc ${t}/batch_test.cc ${t}/flatten_test.cc ${t}/ensemble_test.cc
+                 ${t}/flatten_fold_test.cc ${t}/c_api_smoke.c)
   target_include_directories(runtime_tests_aarch64 PRIVATE ${root} ${root}/runtime/src)
   target_link_libraries(runtime_tests_aarch64 PRIVATE trajcast_runtime trajcast_runtime_planning trajcast_formats
                         trajcast_fold)

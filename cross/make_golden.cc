@@ -49,6 +49,25 @@ std::vector<Named> Models() {
   o.dense = {64, 32};
   o.seed = 13;
   m.push_back({"paper-shaped joint relu, narrower", SmallModel(o)});
+  // Schema 1.6: Conv1D -> Flatten -> Dense, an MLP on the window, an ensemble of three members.
+  o = SmallModelOptions{};
+  o.pool = trajcast::formats::LayerKind::kFlatten;
+  o.seed = 15;
+  m.push_back({"conv flatten dense relu (1.6)", SmallModel(o)});
+  o.filters = {};
+  o.strategy = Strategy::kIndependent;
+  o.seed = 17;
+  m.push_back({"mlp independent relu (1.6)", SmallModel(o)});
+  o = SmallModelOptions{};
+  o.strategy = Strategy::kIterative;
+  trajcast::formats::ModelSpec ensemble = SmallModel(o);
+  for (uint32_t seed : {19u, 21u}) {
+    o.seed = seed;
+    const trajcast::formats::ModelSpec member = SmallModel(o);
+    ensemble.networks.insert(ensemble.networks.end(), member.networks.begin(), member.networks.end());
+  }
+  ensemble.ensemble_size = 3;
+  m.push_back({"ensemble of 3 iterative relu (1.6)", ensemble});
   return m;
 }
 
