@@ -49,7 +49,7 @@ TEST_SUITE("firmware_sim.ensemble") {
     CHECK(three.arena_used_bytes == three.arena_required_bytes);
   }
 
-  TEST_CASE("an ensemble of two members is neither member; a Flatten MLP replays") {
+  TEST_CASE("an ensemble of two members is neither member, and a Flatten MLP replays") {
     const Feed feed = TwoTracks();
     const SimResult a = Run(SmallModelBytes(1), feed, RuleOptions());
     const SimResult b = Run(SmallModelBytes(2), feed, RuleOptions());

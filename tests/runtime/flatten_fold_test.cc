@@ -103,7 +103,7 @@ TEST_SUITE("runtime.flatten_fold") {
     }
   }
 
-  TEST_CASE("a ReLU flatten network does not fold; fp16 folds store the one matrix in binary16") {
+  TEST_CASE("a ReLU flatten network does not fold, and fp16 folds store the one matrix in binary16") {
     SmallModelOptions o;
     o.pool = LayerKind::kFlatten;
     const ModelSpec relu = SmallModel(o);
