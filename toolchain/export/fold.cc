@@ -1,5 +1,7 @@
 #include "toolchain/export/fold.h"
 
+#include "toolchain/export/fold_linear.h"
+
 #include <algorithm>
 #include <cmath>
 #include <cstring>
@@ -10,6 +12,12 @@
 
 namespace trajcast::exporter {
 namespace {
+
+using internal::AverageMembers;
+using internal::CanFoldFlatten;
+using internal::CollapsesEnsemble;
+using internal::FlattenDense;
+using internal::InputChannels;
 
 // Binary16 bits of each weight (rounded to float first, as the fp32 file would hold it); a weight
 // that overflows to infinity is refused, naming the kind ("folded", "dense").
@@ -24,6 +32,17 @@ std::vector<uint16_t> ToHalves(const std::vector<T>& weights, const char* kind) 
     out.push_back(h);
   }
   return out;
+}
+
+// With fp16 or int8 folded weights (and reduced_dense), every Dense of a folded network in binary16.
+void ReduceDense(const FoldOptions& options, std::vector<formats::LayerSpec>* layers) {
+  if (!options.reduced_dense || options.weights == formats::WeightType::kFloat32) return;
+  for (formats::LayerSpec& l : *layers) {
+    if (l.kind != formats::LayerKind::kDense || l.weight_type != formats::WeightType::kFloat32) continue;
+    l.weight_type = formats::WeightType::kFloat16;
+    l.weights_f16 = ToHalves(l.weights, "dense");
+    l.weights.clear();
+  }
 }
 
 using formats::Activation;
@@ -196,6 +215,20 @@ Folded FoldConvs(const NetworkSpec& net, uint32_t steps, const FoldOptions& o) {
   return f;
 }
 
+// Conv1D+ (all linear) -> GlobalMaxPool1D -> Dense*: the FoldedConvPool form.
+bool CanFoldPool(const NetworkSpec& net) {
+  size_t i = 0;
+  while (i < net.layers.size() && net.layers[i].kind == LayerKind::kConv1D) {
+    if (net.layers[i].activation != Activation::kLinear) return false;
+    ++i;
+  }
+  if (i == 0 || i >= net.layers.size() || net.layers[i].kind != LayerKind::kGlobalMaxPool1D) return false;
+  for (++i; i < net.layers.size(); ++i) {
+    if (net.layers[i].kind != LayerKind::kDense) return false;
+  }
+  return true;
+}
+
 // Int8 storage only: the input channels balanced first, exactly. The folded weights of input
 // channel i scale with 1 / input_std[i], so inputs normalised by very different stds (x and y on
 // KITTI: 24 and 5 px) give one channel's weights several times the other's, and one int8 scale per
@@ -212,7 +245,7 @@ formats::ModelSpec BalanceInputChannels(const formats::ModelSpec& spec) {
   fp32.weights = formats::WeightType::kFloat32;
   fp32.layout = formats::WeightLayout::kPlain;
   for (const NetworkSpec& net : spec.networks) {
-    if (!CanFold(net)) continue;
+    if (!CanFoldPool(net)) continue;
     const LayerSpec f = FoldConvs(net, spec.alpha, fp32).conv;
     if (f.in != J) return spec;
     const size_t K = f.bias.size() / f.out;
@@ -255,18 +288,7 @@ formats::ModelSpec BalanceInputChannels(const formats::ModelSpec& spec) {
 
 }  // namespace
 
-bool CanFold(const NetworkSpec& net) {
-  size_t i = 0;
-  while (i < net.layers.size() && net.layers[i].kind == LayerKind::kConv1D) {
-    if (net.layers[i].activation != Activation::kLinear) return false;
-    ++i;
-  }
-  if (i == 0 || i >= net.layers.size() || net.layers[i].kind != LayerKind::kGlobalMaxPool1D) return false;
-  for (++i; i < net.layers.size(); ++i) {
-    if (net.layers[i].kind != LayerKind::kDense) return false;
-  }
-  return true;
-}
+bool CanFold(const NetworkSpec& net) { return CanFoldPool(net) || CanFoldFlatten(net); }
 
 bool CanFold(const formats::ModelSpec& spec) {
   if (spec.networks.empty()) return false;
@@ -280,8 +302,19 @@ formats::ModelSpec FoldModel(const formats::ModelSpec& spec_in, const FoldOption
   const formats::ModelSpec spec = options.weights == formats::WeightType::kInt8 ? BalanceInputChannels(spec_in) : spec_in;
   formats::ModelSpec out = spec;
   out.schema_minor = kSchemaMinor;
+  if (CollapsesEnsemble(spec)) {  // K members -> one, ensemble_size 1
+    out.networks.clear();
+    for (size_t j = 0; j < spec.networks.size() / spec.ensemble_size; ++j) out.networks.push_back(AverageMembers(spec, j));
+    out.ensemble_size = 1;
+  }
+  const bool collapsed = out.ensemble_size != spec.ensemble_size;
   for (NetworkSpec& net : out.networks) {
-    if (!CanFold(net)) continue;
+    if (CanFoldFlatten(net)) {  // one Dense of the window (already, after a collapse)
+      if (!collapsed) net.layers = FlattenDense(internal::AffineOf(net, spec.alpha, InputChannels(spec)));
+      ReduceDense(options, &net.layers);
+      continue;
+    }
+    if (!CanFoldPool(net)) continue;  // copied unchanged
     Folded f = FoldConvs(net, spec.alpha, options);
     std::vector<LayerSpec> layers{std::move(f.conv)};
     bool linear = true;
@@ -320,14 +353,7 @@ formats::ModelSpec FoldModel(const formats::ModelSpec& spec_in, const FoldOption
       dense.bias.assign(c.begin(), c.end());
       layers.push_back(std::move(dense));
     }
-    if (options.reduced_dense && options.weights != formats::WeightType::kFloat32) {
-      for (LayerSpec& l : layers) {
-        if (l.kind != LayerKind::kDense) continue;
-        l.weight_type = formats::WeightType::kFloat16;
-        l.weights_f16 = ToHalves(l.weights, "dense");
-        l.weights.clear();
-      }
-    }
+    ReduceDense(options, &layers);
     net.layers = std::move(layers);
   }
   return out;
