@@ -62,7 +62,7 @@ std::string Train(const fs::path& dir, tt::CnnStrategy strategy, bool linear) {
   s.stride = 25;
   s.strategies = {strategy};
   s.cnn.residual.constant_velocity = false;
-  s.cnn.isotropic_loss = false;
+  s.cnn.loss = tt::CnnLoss::kPerAxis;
   s.cnn.weight_decay = 0;
   s.cnn.cnn.activation = linear ? trajcast::nn::Activation::kLinear : trajcast::nn::Activation::kRelu;
   s.cnn.flip = false;
@@ -70,6 +70,7 @@ std::string Train(const fs::path& dir, tt::CnnStrategy strategy, bool linear) {
   s.bootstrap = 100;
   s.cnn.cnn.filters = {4, 6};
   s.cnn.cnn.dense = {8};
+  s.cnn.cnn.pool = trajcast::nn::Pool::kMax;  // the pooled CNN: its linear form folds to FoldedConvPool
   s.cnn.epochs = 2;
   s.cnn.batch = 8;
   s.cnn.lr = 1e-3f;

@@ -20,7 +20,7 @@ cd "$WORK" || exit 1
 # Small and deterministic: one thread, a tiny CNN, no early stop, no paper row, no plots.
 EPOCHS=200  # about 10 ms each here: enough for the kills to land between checkpoints
 ARGS=(--tracks tracks.csv --strategy joint --epochs $EPOCHS --patience 100 --filters 8,8 --dense 16
-      --threads 1 --no-paper-row --no-plots)
+      --threads 1 --no-paper-row --no-plots --ensemble 1)  # one checkpoint to poll (ensembles: train_tests)
 
 train() { "$T" train "${ARGS[@]}" "$@" > /dev/null 2>&1; }
 export_model() { "$T" export --checkpoint "$1/cnn_joint.ckpt" --out "$2" > /dev/null 2>&1; }

@@ -67,6 +67,8 @@ tt::TrainSettings Tiny(const std::string& tracks, const std::string& out) {
   s.bootstrap = 200;
   s.cnn.cnn.filters = {4, 6};
   s.cnn.cnn.dense = {8};
+  s.cnn.cnn.pool = trajcast::nn::Pool::kMax;  // the export test below folds the pooled form
+  s.ensemble = 1;
   s.cnn.epochs = 2;
   s.cnn.batch = 8;
   s.cnn.threads = 1;

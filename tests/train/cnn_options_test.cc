@@ -277,8 +277,12 @@ TEST_SUITE("train.cnn_options") {
     Json j = tt::SettingsToJson(s);
     CHECK(j.at("loss") == "ade");
     CHECK(j.at("select") == "ade");
-    CHECK(j.at("pool") == "max");
+    CHECK(j.at("pool") == "flatten");
     CHECK(j.at("head_init") == "zero");
+    CHECK(j.at("ensemble") == 5);
+    // A run from before these options: per-axis MSE, select MSE, uniform head, max pool, one member.
+    s.cnn.cnn.pool = nn::Pool::kMax;
+    s.ensemble = 1;
     s.cnn.loss = tt::CnnLoss::kPerAxis;
     s.cnn.select = tt::CnnSelect::kMse;
     s.cnn.head_init = tt::HeadInit::kUniform;
@@ -289,6 +293,7 @@ TEST_SUITE("train.cnn_options") {
     CHECK(!f.contains("select"));
     CHECK(!f.contains("pool"));
     CHECK(!f.contains("head_init"));
+    CHECK(!f.contains("ensemble"));
     s.cnn.cnn.pool = nn::Pool::kFlatten;
     CHECK(tt::internal::Fingerprint(tt::SettingsToJson(s), "sha").at("pool") == "flatten");
     s.cnn.residual.constant_velocity = false;
@@ -331,7 +336,7 @@ TEST_SUITE("train.cnn_options.cli") {
         {"--pool avg", "unknown pool 'avg' (max, flatten)"},
         {"--head-init normal", "unknown head init 'normal' (auto, zero, uniform)"},
         {"--filters 8,x", "--filters: 'x' is not a filter count (a comma list of integers, or none)"},
-        {"--filters none", "--filters none: --pool max needs at least one conv layer"},
+        {"--pool max --filters none", "--filters none: --pool max needs at least one conv layer"},
         {"--filters 8,0", "--filters: a layer with 0 filters"},
         {"--config paper --loss ade", "--loss: is fixed by --config paper"},
         {"--config paper --pool flatten", "--pool: is fixed by --config paper"},

@@ -87,6 +87,7 @@ tt::TrainSettings Tiny(const std::string& tracks, const std::string& out) {
   s.bootstrap = 200;
   s.cnn.cnn.filters = {4};
   s.cnn.cnn.dense = {8};
+  s.ensemble = 1;  // the repeats, not the members, are under test
   s.cnn.epochs = 1;
   s.cnn.batch = 16;
   s.cnn.threads = 1;

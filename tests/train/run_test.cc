@@ -73,6 +73,8 @@ tt::TrainSettings TinySettings(const std::string& tracks, const std::string& out
   s.bootstrap = 200;
   s.cnn.cnn.filters = {4, 6};
   s.cnn.cnn.dense = {8};
+  s.cnn.cnn.pool = trajcast::nn::Pool::kMax;  // the tests below export the folded pooled form
+  s.ensemble = 1;                              // one network per strategy; the ensemble tests set more
   s.cnn.epochs = 2;
   s.cnn.batch = 8;
   s.cnn.lr = 1e-3f;

@@ -138,8 +138,8 @@ void AddRunFlags(CLI::App* cmd, TrainOptions* o) {
   cmd->add_option("--paper-epochs", ts.paper_epochs, "epoch cap of the paper's row beside the chosen configuration")
       ->capture_default_str();
   fixed.push_back(cmd->add_option("--ensemble", ts.ensemble,
-                                  "seeds per CNN strategy; cnn_<s> averages their forecasts, export writes "
-                                  "the best-validation member (cnn_<s>_best_member)")
+                                  "seeds per CNN strategy; cnn_<s> averages their forecasts and export writes all of "
+                                  "them (the runtime averages them); cnn_<s>_best_member is the best-validation one")
                       ->capture_default_str());
   fixed.push_back(AddChoiceOption(cmd, "--residual", &ts.cnn.residual.constant_velocity, train::kResidualNames,
                                   "residual base", "cv (forecast the residual on constant velocity) or none"));

@@ -72,6 +72,7 @@ inline CnnTrainOptions DefaultCnnOptions() {
   CnnTrainOptions o;
   o.cnn.filters = {32, 64, 64};
   o.cnn.dense = {64};
+  o.cnn.pool = nn::Pool::kFlatten;  // issue #21: the position in time of a conv feature matters
   o.cnn.activation = nn::Activation::kRelu;
   o.batch = 16;
   o.lr = 1e-3f;
@@ -133,12 +134,13 @@ struct TrainSettings {
   // paper itself trains --epochs. The row's 2.4 M-parameter network at batch 3 is most of a run's
   // time (README, toolchain/train): at 30 epochs --folds 5 took about 40 min on 2 cores.
   uint32_t paper_epochs = 10;
-  // Seeds per CNN strategy (--ensemble N): members trained with seeds seed, seed+1, ...; the
-  // method cnn_<s> is the mean of the members' forecasts, cnn_<s>_best_member the member with the
-  // lowest validation ADE (MSE with --select mse), which is what cnn_<s>.ckpt holds (a copy) and `export` writes (the
-  // runtime runs one network set per model file); the members in cnn_<s>.member<k>.ckpt,
-  // k = 1..N. 1: one network, cnn_<s>.ckpt only.
-  uint32_t ensemble = 1;
+  // Seeds per CNN strategy (--ensemble N, default 5): members trained with seeds seed, seed+1,
+  // ...; the method cnn_<s> is the mean of the members' forecasts (what `export` writes: one model
+  // file with the N members, which the runtime averages), cnn_<s>_best_member the member with the
+  // lowest validation ADE (MSE with --select mse), of which cnn_<s>.ckpt is a copy (`export
+  // --member-best` writes it alone); the members in cnn_<s>.member<k>.ckpt, k = 1..N. 1: one
+  // network, cnn_<s>.ckpt only.
+  uint32_t ensemble = 5;
   uint32_t bootstrap = 2000;  // resamples for the intervals
   InputsMode inputs = InputsMode::kXy;  // resolved into cnn.box_inputs by ResolveInputs
 };

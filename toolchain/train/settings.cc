@@ -167,6 +167,7 @@ TrainSettings PaperSettings(TrainSettings s) {
   s.inputs = InputsMode::kXy;
   s.split.mode = SplitMode::kRandom;
   s.stride = s.beta;
+  s.ensemble = 1;  // the paper trains one network
   return s;
 }
 
