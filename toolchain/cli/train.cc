@@ -1,7 +1,7 @@
 // trajcast train --tracks tracks.csv --out DIR [--strategy joint|independent|iterative|all] ...
 //
 // Defaults (train/run.h DefaultCnnOptions, chosen by 5-fold cross-validation on KITTI): joint
-// strategy, a small ReLU CNN (filters 32,64,64, dense 64) forecasting the residual on constant
+// strategy, a small ReLU CNN (filters 16,32,32, flatten, dense 32; an ensemble of 5) forecasting the residual on constant
 // velocity, trained on the ADE in pixels and early-stopped on validation ADE, AdamW (lr 1e-3, weight decay 1e-3, batch 16), left-right flip
 // augmentation, training windows at stride 5, test windows at stride beta, split by sequence;
 // --folds K cross-validates.

@@ -70,8 +70,10 @@ constexpr uint32_t kDefaultTrainStride = 5;
 // Defaults chosen by 5-fold cross-validation on the KITTI tracks (README, toolchain/train).
 inline CnnTrainOptions DefaultCnnOptions() {
   CnnTrainOptions o;
-  o.cnn.filters = {32, 64, 64};
-  o.cnn.dense = {64};
+  // Small enough that the 5-member ensemble fits a 2 MB-flash Cortex-M7 (about 160 k float32
+  // parameters in all); 32,64,64 + dense 64 was no better (issue #21, toolchain/train/README.md).
+  o.cnn.filters = {16, 32, 32};
+  o.cnn.dense = {32};
   o.cnn.pool = nn::Pool::kFlatten;  // issue #21: the position in time of a conv feature matters
   o.cnn.activation = nn::Activation::kRelu;
   o.batch = 16;
