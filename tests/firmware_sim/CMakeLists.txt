@@ -26,6 +26,17 @@ if(TARGET trajcast AND TARGET trajcast_firmware_sim)
   set_tests_properties(firmware_sim.trajcast_simulate_runs_the_same_simulator PROPERTIES LABELS firmware_sim)
 endif()
 
+# The exported default model replayed on a run's test windows gives the trainer's ADE/FDE
+# (scripts/test-windows; trainer_ade_match.sh).
+if(TARGET trajcast AND TARGET firmware_sim)
+  find_program(TRAJCAST_PYTHON3 python3 REQUIRED)
+  add_test(NAME firmware_sim.replays_the_trainers_test_windows_with_its_ade
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/trainer_ade_match.sh $<TARGET_FILE:trajcast> $<TARGET_FILE:firmware_sim>
+                   ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/trainer_ade_work)
+  set_tests_properties(firmware_sim.replays_the_trainers_test_windows_with_its_ade PROPERTIES
+                       LABELS "firmware_sim;train" TIMEOUT 600)
+endif()
+
 # firmware_sim under valgrind memcheck on a short replay (valgrind_replay.sh; label valgrind,
 # skipped when valgrind is missing). Not in sanitizer builds: ASan and valgrind do not mix.
 # valgrind_positive_control must fail under the same memcheck options (the check can fire).
