@@ -415,10 +415,13 @@ void Builder::RepeatSummary(Section* s, const TrainRun& r, const Json& sum) {
                       Num(m, {"median_window_ade_ratio"}, 3), list(m, "paired_vs_kalman"),
                       list(m, "paired_vs_linear_regression"), list(m, "paired_vs_ridge_cv_residual")});
   }
+  const std::string paper_repeats = Num(sum, {"paper_repeats"}, 0);
+  const std::string paper = paper_repeats == "0" || paper_repeats == "—" ? "no paper's row"
+                                                                         : "the paper's row in the first " + paper_repeats;
   s->Add(std::move(t), "Run " + r.label + ", summary over " + Num(sum, {"repeats"}, 0) +
-                           " repeat(s) of the cross-validation (folds redrawn, CNN seeds seed + r; the paper's row in the "
-                           "first " + Num(sum, {"paper_repeats"}, 0) + "): the pooled ADE over constant velocity's, mean "
-                           "and sd over repeats; paired ADE differences, one 95 % cluster-bootstrap interval per repeat.");
+                           " repeat(s) of the cross-validation (folds redrawn, CNN seeds seed + r x ensemble; " + paper +
+                           "): the pooled ADE over constant velocity's, mean and sd over repeats; paired ADE "
+                           "differences, one 95 % cluster-bootstrap interval per repeat.");
   const Json* ps = At(r.report, {"per_sequence"});
   if (ps && ps->contains("sequences") && ps->contains("methods")) {
     Table q{{"sequence", "windows"}, {}};

@@ -185,7 +185,7 @@ std::string FoldDir(const TrainSettings& s, uint32_t r, uint32_t k) {
   return (d / ("fold" + std::to_string(k + 1))).string();
 }
 
-// Repeat r: the folds of seed + r, the CNNs of seed + r, every fold fitted and scored.
+// Repeat r: the folds of seed + r, the CNNs of seed + r x ensemble, every fold fitted and scored.
 RepeatOutcome RunRepeat(const TrainSettings& s, const internal::Protocol& p, uint32_t r, const Json& settings,
                         std::ostream& out) {
   using namespace internal;  // NOLINT: the run's shared pieces

@@ -202,7 +202,7 @@ void PrintRepeatSummary(const Json& summary, const Json& per_sequence, std::ostr
   const size_t repeats = summary.at("repeats").get<size_t>();
   const uint32_t paper = summary.at("paper_repeats").get<uint32_t>();
   out << "\nOver " << repeats << (repeats == 1 ? " repeat" : " repeats")
-      << " (folds redrawn and CNN seeds seed + r per repeat; "
+      << " (folds redrawn and CNN seeds seed + r x ensemble per repeat; "
       << (paper == 0 ? std::string("no paper's row") : "the paper's row in the first " + std::to_string(paper))
       << "): pooled ADE / constant velocity, mean ± sd (repeats); median per-window ADE ratio\n";
   char buf[256];
