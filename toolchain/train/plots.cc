@@ -167,7 +167,9 @@ void PlotPerHorizon(const std::string& dir, const Json& per_horizon, std::vector
     const auto ade = methods.at(name).at("ade").get<std::vector<double>>();
     std::vector<double> x(ade.size());
     for (size_t k = 0; k < x.size(); ++k) x[k] = static_cast<double>(k + 1);
-    plot::Series sr = Line(name, x, ade, colour >= plot::kPaletteSize ? plot::Style::kLinePoints : plot::Style::kLine);
+    // More methods than palette colours: the ones that wrap around are dashed (a colour shared
+    // with a solid line), as in error_vs_horizon.png.
+    plot::Series sr = Line(name, x, ade, colour >= plot::kPaletteSize ? plot::Style::kDashed : plot::Style::kLinePoints);
     sr.color = plot::PaletteColor(colour++);
     c.series.push_back(sr);
   }
