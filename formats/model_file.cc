@@ -119,9 +119,15 @@ fb::Offset<s::Layer> SerializeLayer(fb::FlatBufferBuilder& b, const LayerSpec& l
         w32 = b.CreateVector(l.weights);
       }
       auto bias = b.CreateVector(l.bias);
+      fb::Offset<fb::Vector<uint32_t>> first_tap, first_row;  // schema 1.7, trimmed kernels only
+      if (!l.kernel_first_row.empty()) {
+        first_tap = b.CreateVector(l.kernel_first_tap);
+        first_row = b.CreateVector(l.kernel_first_row);
+      }
       auto op = s::CreateFoldedConvPool(b, l.steps, l.in, l.out, l.window, l.window_left, steps,
                                         static_cast<s::WeightType>(l.weight_type), w32, w16, bias,
-                                        static_cast<s::WeightLayout>(l.weight_layout), w8, scales);
+                                        static_cast<s::WeightLayout>(l.weight_layout), w8, scales, first_tap,
+                                        first_row);
       return s::CreateLayer(b, s::LayerOp::FoldedConvPool, op.Union());
     }
   }
@@ -270,6 +276,14 @@ LayerSpec ParseFolded(const s::FoldedConvPool* f) {
   ls.weight_scales = Floats(f->kernel_scales());
   ls.bias = Floats(f->bias());
   ls.weight_layout = static_cast<WeightLayout>(f->weight_layout());
+  if ((f->kernel_first_tap() != nullptr) != (f->kernel_first_row() != nullptr)) {
+    throw std::runtime_error("model file's FoldedConvPool has only one of kernel_first_tap and kernel_first_row "
+                             "(trimmed kernels need both)");
+  }
+  if (f->kernel_first_tap()) {
+    ls.kernel_first_tap.assign(f->kernel_first_tap()->begin(), f->kernel_first_tap()->end());
+    ls.kernel_first_row.assign(f->kernel_first_row()->begin(), f->kernel_first_row()->end());
+  }
   return ls;
 }
 

@@ -57,6 +57,11 @@ struct LayerSpec {
   // Conv1D [out / 16][kernel][in][16], FoldedConvPool [out / 16][num_kernels][window][in][16]
   // (out % 16 == 0), see ConvWeightIndex and FoldedWeightIndex.
   WeightLayout weight_layout = WeightLayout::kPlain;
+  // FoldedConvPool, schema 1.7 (both empty: untrimmed): kernel k stores only the taps from
+  // kernel_first_tap[k] on, as rows [kernel_first_row[k], kernel_first_row[k + 1]) (a row = one tap
+  // and input channel). See FoldedWeightIndex below and TrimFoldedKernels (toolchain/export/fold.h).
+  std::vector<uint32_t> kernel_first_tap;  // [num_kernels]
+  std::vector<uint32_t> kernel_first_row;  // [num_kernels + 1]
 };
 
 // Index in a Conv1D's weights of output channel o, tap k, input channel i, in either layout.
@@ -76,6 +81,26 @@ inline size_t FoldedWeightIndex(WeightLayout layout, size_t num_kernels, size_t 
     return (((c / 4) * num_kernels + k) * pairs + r / 2) * 8 + ((c % 4) / 2) * 4 + (r % 2) * 2 + c % 2;
   }
   return ((c / 16) * num_kernels * window * in + row) * 16 + c % 16;
+}
+
+// The same for a FoldedConvPool layer as stored, trimmed (schema 1.7) or not: tap d must be one the
+// kernel stores (FoldedStoresTap).
+inline size_t FoldedWeightIndex(const LayerSpec& l, size_t k, size_t d, size_t i, size_t c) {
+  const size_t num_kernels = l.bias.size() / l.out;
+  if (l.kernel_first_row.empty()) return FoldedWeightIndex(l.weight_layout, num_kernels, l.window, l.in, l.out, k, d, i, c);
+  const size_t rows = l.kernel_first_row.back(), row = l.kernel_first_row[k] + (d - l.kernel_first_tap[k]) * l.in + i;
+  if (l.weight_layout == WeightLayout::kPlain) return row * l.out + c;
+  if (l.weight_layout == WeightLayout::kTapPairs4) {
+    return ((c / 4) * (rows / 2) + row / 2) * 8 + ((c % 4) / 2) * 4 + (row % 2) * 2 + c % 2;
+  }
+  return ((c / 16) * rows + row) * 16 + c % 16;
+}
+
+// Whether kernel k of a FoldedConvPool layer stores tap d (always, untrimmed).
+inline bool FoldedStoresTap(const LayerSpec& l, size_t k, size_t d) {
+  if (l.kernel_first_row.empty()) return d < l.window;
+  const size_t taps = (l.kernel_first_row[k + 1] - l.kernel_first_row[k]) / l.in;
+  return d >= l.kernel_first_tap[k] && d < l.kernel_first_tap[k] + taps;
 }
 
 struct NetworkSpec {

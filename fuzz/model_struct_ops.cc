@@ -144,6 +144,28 @@ void Reshape(Rng& r, fs::NetworkT& n) {
   }
 }
 
+// Schema 1.7 trimmed kernels: the untrimmed layout spelled out (first taps 0, rows k x window x
+// in_channels: valid), then perhaps one entry off by one, a vector short, or one of the two alone.
+void MutateFoldedTrim(Rng& r, fs::FoldedConvPoolT* f) {
+  const uint32_t kernels = f->out_channels ? static_cast<uint32_t>(f->bias.size() / f->out_channels) : 0;
+  if (kernels > 4096) return;
+  if (f->kernel_first_row.empty() || r.OneIn(3)) {
+    f->kernel_first_tap.assign(kernels, 0);
+    f->kernel_first_row.resize(kernels + 1);
+    for (uint32_t k = 0; k <= kernels; ++k) f->kernel_first_row[k] = k * f->window * f->in_channels;
+  }
+  auto& taps = f->kernel_first_tap;
+  auto& rows = f->kernel_first_row;
+  switch (r.Below(6)) {
+    case 0: break;
+    case 1: if (!taps.empty()) taps[r.Below(static_cast<uint32_t>(taps.size()))] += 1; break;
+    case 2: if (!rows.empty()) rows[r.Below(static_cast<uint32_t>(rows.size()))] += r.OneIn(2) ? 1 : f->in_channels; break;
+    case 3: if (!rows.empty()) rows.pop_back(); break;
+    case 4: taps.clear(); break;
+    case 5: if (rows.size() > 1) rows[rows.size() - 1] = LimitValue(r, rows.back()); break;
+  }
+}
+
 fs::FoldedConvPoolT SmallFolded(Rng& r, uint32_t alpha) {
   fs::FoldedConvPoolT f;
   f.steps = alpha;
@@ -164,7 +186,7 @@ fs::FoldedConvPoolT SmallFolded(Rng& r, uint32_t alpha) {
 void MutateFolded(Rng& r, fs::ModelT& m) {
   fs::FoldedConvPoolT* f = PickFolded(r, m);
   if (!f) return;
-  switch (r.Below(10)) {
+  switch (r.Below(11)) {
     case 0: f->steps = r.OneIn(2) ? m.alpha + (r.OneIn(2) ? 1 : -1) : LimitValue(r, f->steps); break;
     case 1: f->window = LimitValue(r, f->window); break;
     case 2: {
@@ -209,6 +231,7 @@ void MutateFolded(Rng& r, fs::ModelT& m) {
     }
     case 8: *f = SmallFolded(r, r.OneIn(4) ? LimitValue(r, m.alpha) % 300 : m.alpha); break;
     case 9: MutateFoldedInt8(r, f); break;
+    case 10: MutateFoldedTrim(r, f); break;
   }
 }
 

@@ -196,6 +196,8 @@ class Packer {
     // Packed only when present, so files without them keep every later vector's twist index.
     const auto kernels_i8 = f.kernels_i8.empty() ? fb::Offset<fb::Vector<int8_t>>() : Vec(f.kernels_i8);
     const auto kernel_scales = f.kernel_scales.empty() ? fb::Offset<fb::Vector<float>>() : Vec(f.kernel_scales);
+    const auto first_tap = f.kernel_first_tap.empty() ? fb::Offset<fb::Vector<uint32_t>>() : Vec(f.kernel_first_tap);
+    const auto first_row = f.kernel_first_row.empty() ? fb::Offset<fb::Vector<uint32_t>>() : Vec(f.kernel_first_row);
     fs::FoldedConvPoolBuilder fb(b_);
     fb.add_steps(f.steps);
     fb.add_in_channels(f.in_channels);
@@ -212,6 +214,8 @@ class Packer {
     fb.add_weight_layout(f.weight_layout);
     fb.add_kernels_i8(kernels_i8);
     fb.add_kernel_scales(kernel_scales);
+    fb.add_kernel_first_tap(first_tap);  // schema 1.7
+    fb.add_kernel_first_row(first_row);
     return fb.Finish();
   }
 
@@ -298,6 +302,8 @@ struct Walker {
             Vec(f->bias());
             Vec(f->kernels_i8());
             Vec(f->kernel_scales());
+            Vec(f->kernel_first_tap());
+            Vec(f->kernel_first_row());
           }
         }
       }

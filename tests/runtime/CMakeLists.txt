@@ -1,5 +1,5 @@
 trajcast_add_test_suite(runtime_tests
-  SOURCES kernels_test.cc kernels_folded_test.cc kernel_table_test.cc subnormal_test.cc model_check_test.cc forecaster_test.cc no_alloc_test.cc c_api_test.cc folded_test.cc batch_test.cc box_inputs_test.cc
+  SOURCES kernels_test.cc kernels_folded_test.cc kernel_table_test.cc subnormal_test.cc trimmed_taps_test.cc model_check_test.cc forecaster_test.cc no_alloc_test.cc c_api_test.cc folded_test.cc batch_test.cc box_inputs_test.cc
           flatten_test.cc ensemble_test.cc flatten_fold_test.cc
           c_api_smoke.c
   LIBS trajcast_runtime trajcast_runtime_planning trajcast_formats trajcast_fold trajcast_alloc_counter

@@ -120,11 +120,16 @@ TEST_SUITE("runtime.folded") {
       // Work: 25 positions x valid taps x 2 x 1024 for the fold plus the 1024 x 50 dense.
       CHECK(rig.f.last_work().multiply_adds == (25u * 15 - 2 * 28) * 2 * 1024 + 1024u * 50);
       CHECK(rig.f.last_work().kernel_calls == 2u);
-      // Bytes read: every stored kernel [num_kernels][R][Cin][C] and its bias, then the dense layer.
+      // Bytes read: every stored kernel row (schema 1.7: each edge kernel without the taps that fall
+      // outside the sequence: 7 + 7 kernels of 8 .. 14 taps and the interior one of 15, 2 input
+      // channels each), the kernels' biases and tap ranges, then the dense layer.
       const auto& fold = folded.networks[0].layers[0];
       const uint64_t kernels = fold.bias.size() / 1024;
-      CHECK(kernels >= 2u);
-      CHECK(rig.f.last_work().weight_bytes == (kernels * fold.window * 2 * 1024 + kernels * 1024 + 1024u * 50 + 50) * 4);
+      CHECK(kernels == 15u);
+      REQUIRE(fold.kernel_first_row.size() == kernels + 1);
+      CHECK(fold.kernel_first_row.back() == (2 * (8 + 9 + 10 + 11 + 12 + 13 + 14) + 15) * 2);
+      CHECK(rig.f.last_work().weight_bytes ==
+            (fold.kernel_first_row.back() * 1024 + kernels * 1024 + 1024u * 50 + 50) * 4 + (2 * kernels + 1) * 4);
     }
   }
 
@@ -342,7 +347,7 @@ TEST_SUITE("runtime.folded") {
     const auto& f = q.networks[0].layers[0];
     CHECK(f.weights.empty());
     CHECK(f.weights_f16.empty());
-    REQUIRE(f.weights_i8.size() == size_t(15) * 15 * 2 * 1024);
+    REQUIRE(f.weights_i8.size() == size_t(338) * 1024);  // the trimmed rows (schema 1.7) x 1024 channels
     REQUIRE(f.weight_scales.size() == f.bias.size());
     CHECK(*std::min_element(f.weights_i8.begin(), f.weights_i8.end()) >= -127);
     // Every (kernel, channel) uses its full range: the largest |q| of each column is 127.
@@ -351,9 +356,8 @@ TEST_SUITE("runtime.folded") {
       for (size_t c = 0; c < 1024; ++c) {
         int m = 0;
         for (size_t d = 0; d < 15; ++d)
-          for (size_t i = 0; i < 2; ++i)
-            m = std::max(m, std::abs(int(f.weights_i8[trajcast::formats::FoldedWeightIndex(f.weight_layout, 15, 15, 2, 1024,
-                                                                                           k, d, i, c)])));
+          for (size_t i = 0; i < 2 && trajcast::formats::FoldedStoresTap(f, k, d); ++i)
+            m = std::max(m, std::abs(int(f.weights_i8[trajcast::formats::FoldedWeightIndex(f, k, d, i, c)])));
         full += m == 127;
       }
     CHECK(full == size_t(15) * 1024);
@@ -476,13 +480,14 @@ TEST_SUITE("runtime.folded") {
     const auto& fb = blocked.networks[0].layers[0];
     REQUIRE(fb.weight_layout == WeightLayout::kBlocked16);
     REQUIRE(f.weight_scales == fb.weight_scales);
+    REQUIRE(f.kernel_first_row == fb.kernel_first_row);
     size_t same = 0;
     for (size_t k = 0; k < 15; ++k)
       for (size_t d = 0; d < 15; ++d)
-        for (size_t i = 0; i < 2; ++i)
+        for (size_t i = 0; i < 2 && trajcast::formats::FoldedStoresTap(f, k, d); ++i)
           for (size_t c = 0; c < 1024; ++c)
-            same += f.weights_i8[trajcast::formats::FoldedWeightIndex(f.weight_layout, 15, 15, 2, 1024, k, d, i, c)] ==
-                    fb.weights_i8[trajcast::formats::FoldedWeightIndex(fb.weight_layout, 15, 15, 2, 1024, k, d, i, c)];
+            same += f.weights_i8[trajcast::formats::FoldedWeightIndex(f, k, d, i, c)] ==
+                    fb.weights_i8[trajcast::formats::FoldedWeightIndex(fb, k, d, i, c)];
     CHECK(same == f.weights_i8.size());
     // The file reads back as written.
     const ModelSpec back = trajcast::formats::ParseModelFile(BuildModelFile(q));

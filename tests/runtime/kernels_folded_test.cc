@@ -102,7 +102,8 @@ struct Weights {
                             precision == 16 ? stored16.data() : nullptr,
                             precision == 8 ? stored8.data() : nullptr,
                             precision == 8 ? scales.data() : nullptr,
-                            bias.data(), g.nk, blocked ? in::WeightLayout::kBlocked16 : in::WeightLayout::kPlain};
+                            bias.data(), g.nk, blocked ? in::WeightLayout::kBlocked16 : in::WeightLayout::kPlain,
+                            nullptr, nullptr, g.nk * g.window * g.cin};
   }
 };
 
@@ -141,6 +142,29 @@ std::vector<float> CheckBatchesAgree(in::FoldedFn fn, in::FoldedFn fn_blocked, c
   CHECK(std::memcmp(y6.data(), y3.data(), 3 * cout * sizeof(float)) == 0);
   return y3;
 }
+
+// The weights of one geometry (fp32 or int8, in `layout`) stored trimmed by the exporter's own
+// TrimFoldedKernels; Into points a FoldedParams at them.
+struct Trimmed {
+  trajcast::formats::LayerSpec spec;
+  Trimmed(const Geometry& g, FL layout, const std::vector<float>* w, const std::vector<int8_t>* q) {
+    spec.kind = trajcast::formats::LayerKind::kFoldedConvPool;
+    spec.steps = g.steps, spec.in = g.cin, spec.out = g.cout, spec.window = g.window, spec.window_left = g.left;
+    spec.kernel_of_step.assign(g.kos, g.kos + g.steps);
+    spec.bias.assign(size_t{g.nk} * g.cout, 0.0f);
+    spec.weight_layout = layout;
+    if (w) spec.weights = *w;
+    if (q) spec.weights_i8 = *q;
+    trajcast::exporter::TrimFoldedKernels(&spec);
+  }
+  void Into(in::FoldedParams* p) const {
+    if (p->kernels) p->kernels = spec.weights.data();
+    if (p->kernels_i8) p->kernels_i8 = spec.weights_i8.data();
+    p->first_tap = spec.kernel_first_tap.data();
+    p->first_row = spec.kernel_first_row.data();
+    p->rows = spec.kernel_first_row.back();
+  }
+};
 
 }  // namespace
 
@@ -217,7 +241,8 @@ TEST_SUITE("runtime.kernels") {
           CAPTURE(set->name);
           CAPTURE(int8);
           in::FoldedParams plain{g.steps, g.cin,   g.cout,  g.window,    g.left, g.kos, w.data(),
-                                 nullptr, nullptr, nullptr, bias.data(), g.nk,   in::WeightLayout::kPlain};
+                                 nullptr, nullptr, nullptr, bias.data(), g.nk,   in::WeightLayout::kPlain,
+                                 nullptr, nullptr, g.nk * g.window * g.cin};
           in::FoldedParams blk = plain;
           blk.kernels = blocked.data();
           blk.layout = in::WeightLayout::kBlocked16;
@@ -232,6 +257,18 @@ TEST_SUITE("runtime.kernels") {
               CheckBatchesAgree(FoldedVariant(*set, wt, false), FoldedVariant(*set, wt, true), plain, blk, x, stride);
           const int8_t* qp = int8 ? q.data() : nullptr;
           CHECK(WorstError(g, w.data(), qp, scales.data(), bias.data(), x.data(), stride, y3.data(), 3) < kTol);
+          // Trimmed kernels (schema 1.7): the same bits, plain and blocked.
+          const Trimmed tp(g, FL::kPlain, int8 ? nullptr : &w, int8 ? &q : nullptr);
+          const Trimmed tb(g, FL::kBlocked16, int8 ? nullptr : &blocked, int8 ? &q_blocked : nullptr);
+          CHECK(tp.spec.kernel_first_row.back() <= g.nk * g.window * g.cin);
+          for (const bool blocked_layout : {false, true}) {
+            const Trimmed& tr = blocked_layout ? tb : tp;
+            in::FoldedParams pt = blocked_layout ? blk : plain;
+            tr.Into(&pt);
+            std::vector<float> yt(3 * size_t{g.cout});
+            FoldedVariant(*set, wt, blocked_layout)(pt, 3, x.data(), stride, yt.data(), g.cout);
+            CHECK(std::memcmp(yt.data(), y3.data(), yt.size() * sizeof(float)) == 0);
+          }
         }
       }
     }

@@ -194,10 +194,7 @@ inline std::vector<double> RefFolded(const formats::LayerSpec& l, const std::vec
         const long u = t - left + d;
         if (u < 0 || u >= T) continue;
         for (size_t i = 0; i < l.in; ++i) {
-          acc += weight(formats::FoldedWeightIndex(l.weight_layout, l.bias.size() / l.out, size_t(R), l.in, l.out, k,
-                                                   size_t(d), i, c),
-                        k, c) *
-                 x[size_t(u) * l.in + i];
+          acc += weight(formats::FoldedWeightIndex(l, k, size_t(d), i, c), k, c) * x[size_t(u) * l.in + i];
         }
       }
       y[c] = std::max(y[c], acc);

@@ -96,7 +96,7 @@ void CheckExports(const fs::path& dir, const std::string& out, const nlohmann::j
   std::ostringstream text_int8;
   CHECK(ex::InspectModel(tf::ReadFileBytes(model + ".int8"), text_int8));
   CHECK(text_int8.str().find("int8 weights") != std::string::npos);
-  CHECK(text_int8.str().find("schema 1.6") != std::string::npos);
+  CHECK(text_int8.str().find("schema 1.7") != std::string::npos);
   CHECK(text_int8.str().find(", fp16 weights, linear") != std::string::npos);  // its dense head
   MESSAGE(std::string(s) << ": layer form " << rl.round_trip.max_abs_error << " px, fp16 fold "
                          << rh.round_trip.max_abs_error << " px, int8 fold " << r8.round_trip.max_abs_error << " px");

@@ -390,6 +390,10 @@ void InspectLayer(const formats::LayerSpec& l, std::ostream& out) {
           << (l.weight_layout == formats::WeightLayout::kBlocked16   ? "blocked by 16 channels"
               : l.weight_layout == formats::WeightLayout::kTapPairs4 ? "tap pairs in 4-channel blocks (Cortex-M7 order)"
                                                                      : "plain layout");
+      if (!l.kernel_first_row.empty() && l.in > 0 && l.out > 0) {  // schema 1.7
+        out << ", trimmed: " << l.kernel_first_row.back() / l.in << " of " << l.bias.size() / l.out * l.window
+            << " kernel taps stored";
+      }
       break;
   }
   if (l.kind != formats::LayerKind::kGlobalMaxPool1D && l.kind != formats::LayerKind::kFoldedConvPool &&

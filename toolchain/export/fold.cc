@@ -201,6 +201,49 @@ void QuantiseInt8(const std::vector<double>& w, size_t K, size_t R, size_t J, si
         }
 }
 
+// The untrimmed weights `from` (layout of l, every kernel `window` taps) moved into l's trimmed rows.
+template <typename T>
+std::vector<T> TrimmedCopy(const LayerSpec& l, const std::vector<T>& from) {
+  if (from.empty()) return from;
+  const size_t K = l.bias.size() / l.out;
+  std::vector<T> to(size_t(l.kernel_first_row.back()) * l.out);
+  for (size_t k = 0; k < K; ++k)
+    for (size_t d = 0; d < l.window; ++d) {
+      if (!formats::FoldedStoresTap(l, k, d)) continue;
+      for (size_t i = 0; i < l.in; ++i)
+        for (size_t c = 0; c < l.out; ++c)
+          to[formats::FoldedWeightIndex(l, k, d, i, c)] =
+              from[formats::FoldedWeightIndex(l.weight_layout, K, l.window, l.in, l.out, k, d, i, c)];
+    }
+  return to;
+}
+
+}  // namespace
+
+void TrimFoldedKernels(LayerSpec* l) {
+  if (l->kind != LayerKind::kFoldedConvPool || !l->kernel_first_row.empty()) return;
+  const size_t K = l->bias.size() / l->out;
+  const int64_t T = l->steps, R = l->window, left = l->window_left;
+  std::vector<int64_t> lo(K, R), hi(K, 0);
+  for (int64_t t = 0; t < T; ++t) {  // the taps of position t inside [0, T)
+    const size_t k = l->kernel_of_step.at(size_t(t));
+    lo[k] = std::min(lo[k], std::max<int64_t>(0, left - t));
+    hi[k] = std::max(hi[k], std::min<int64_t>(R, T - t + left));
+  }
+  l->kernel_first_tap.assign(K, 0);
+  l->kernel_first_row.assign(K + 1, 0);
+  for (size_t k = 0; k < K; ++k) {
+    const int64_t taps = hi[k] > lo[k] ? hi[k] - lo[k] : 0;
+    l->kernel_first_tap[k] = uint32_t(taps > 0 ? lo[k] : 0);
+    l->kernel_first_row[k + 1] = l->kernel_first_row[k] + uint32_t(taps) * l->in;
+  }
+  l->weights = TrimmedCopy(*l, l->weights);
+  l->weights_f16 = TrimmedCopy(*l, l->weights_f16);
+  l->weights_i8 = TrimmedCopy(*l, l->weights_i8);
+}
+
+namespace {
+
 Folded FoldConvs(const NetworkSpec& net, uint32_t steps, const FoldOptions& o) {
   const ConvStack stack = ConvWindow(net);
   const int64_t T = steps, R = stack.left + stack.right + 1;
@@ -244,6 +287,7 @@ Folded FoldConvs(const NetworkSpec& net, uint32_t steps, const FoldOptions& o) {
   } else {
     fc.weights.assign(w.begin(), w.end());
   }
+  if (o.trim_taps) TrimFoldedKernels(&fc);
   f.first_dense = stack.layers + 1;  // after the pool
   return f;
 }
@@ -277,6 +321,7 @@ formats::ModelSpec BalanceInputChannels(const formats::ModelSpec& spec) {
   FoldOptions fp32;
   fp32.weights = formats::WeightType::kFloat32;
   fp32.layout = formats::WeightLayout::kPlain;
+  fp32.trim_taps = false;  // indexed below as [K][window][J][C]
   for (const NetworkSpec& net : spec.networks) {
     if (!CanFoldPool(net)) continue;
     const LayerSpec f = FoldConvs(net, spec.alpha, fp32).conv;

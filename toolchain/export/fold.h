@@ -35,6 +35,10 @@ struct FoldOptions {
   // half the bytes of the folded paper model's 1024 x 50 head, which a forecast reads from L2
   // after the kernels have streamed through it (int8 with Int8 kernels in the TapPairs4 order).
   bool reduced_dense = true;
+  // Store each folded kernel without the taps none of its positions reads (schema 1.7,
+  // TrimFoldedKernels): the edge kernels' taps that fall outside the sequence, 25 % of the folded
+  // paper model. False writes every kernel's whole window (what a 1.6 runtime reads).
+  bool trim_taps = true;
 };
 
 // Whether a network folds exactly: Conv1D+ (all linear) -> GlobalMaxPool1D -> Dense*, or (schema
@@ -59,6 +63,12 @@ formats::ModelSpec FoldModel(const formats::ModelSpec& spec, const FoldOptions& 
 // ([out/16][kernel][in][16], what the runtime's outer-product conv kernels stream) where
 // out % 16 == 0, the rest left plain; Plain turns blocked layers back. Same numbers, other order.
 void PackConvLayers(formats::ModelSpec* spec, formats::WeightLayout layout = formats::WeightLayout::kBlocked16);
+
+// A FoldedConvPool layer stored untrimmed, rewritten so that each kernel keeps only the taps
+// [first, end) its positions read inside the sequence (the hull over its positions): sets
+// kernel_first_tap / kernel_first_row and moves the weights (whichever vector the type uses) into
+// the trimmed rows, same layout, same values. A layer already trimmed is left as it is.
+void TrimFoldedKernels(formats::LayerSpec* folded);
 
 // IEEE 754 binary16 bits of f, rounded to nearest even (overflow gives infinity).
 uint16_t FloatToHalf(float f);

@@ -51,7 +51,7 @@ enum class WeightType : uint8_t { kFloat32 = 0, kFloat16 = 1, kInt8 = 2 };
 // Version of the model schema this runtime reads (schemas/trajcast_model.fbs; what each minor
 // version added, and what an older runtime does with a newer file: schemas/README.md).
 inline constexpr uint16_t kSchemaMajor = 1;
-inline constexpr uint16_t kSchemaMinor = 6;
+inline constexpr uint16_t kSchemaMinor = 7;
 
 // Limits checked at Init; they bound every loop.
 inline constexpr uint32_t kMaxAlpha = 256;

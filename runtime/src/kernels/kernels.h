@@ -31,10 +31,9 @@ enum class WeightLayout : uint8_t { kPlain = 0, kBlocked16 = 1, kTapPairs4 = 2 }
 inline constexpr uint32_t kLayoutBlock = 16;
 inline constexpr uint32_t kTapPairsBlock = 4;  // channels per block of kTapPairs4
 
-// Index of channel c of row r = d * Cin + i of kernel k in a kTapPairs4 tensor.
-constexpr size_t TapPairs4Index(size_t num_kernels, size_t rows_per_kernel, size_t k, size_t r, size_t c) {
-  return (((c / kTapPairsBlock) * num_kernels + k) * (rows_per_kernel / 2) + r / 2) * 8 + ((c % 4) / 2) * 4 +
-         (r % 2) * 2 + c % 2;
+// Index of channel c of stored row `row` (FoldedRow + i) in a kTapPairs4 tensor of `rows` rows.
+constexpr size_t TapPairs4Index(size_t rows, size_t row, size_t c) {
+  return ((c / kTapPairsBlock) * (rows / 2) + row / 2) * 8 + ((c % 4) / 2) * 4 + (row % 2) * 2 + c % 2;
 }
 
 struct Conv1DParams {
@@ -80,7 +79,21 @@ struct FoldedParams {
   const float* bias;               // [num_kernels][C]
   uint32_t num_kernels;            // bias has num_kernels x C floats
   WeightLayout layout;             // the order of kernels / kernels_f16 / kernels_i8
+  // Trimmed kernels (schema 1.7), else both null: kernel k stores the taps from first_tap[k] on,
+  // from row first_row[k] (a row = one tap and input channel). `rows` is the rows stored, R x Cin x
+  // num_kernels untrimmed; the layouts above read "[num_kernels][R][Cin]" as these rows
+  // (Plain [rows][C], Blocked16 [C / 16][rows][16], TapPairs4 [C / 4][rows / 2][2][2][2]).
+  const uint32_t* first_tap;       // [num_kernels]
+  const uint32_t* first_row;       // [num_kernels + 1]
+  uint32_t rows;
 };
+
+// The row of tap d, input channel 0, of kernel k; d is a tap some position of k reads inside the
+// sequence (the file is verified to store those).
+inline size_t FoldedRow(const FoldedParams& p, size_t k, size_t d) {
+  if (p.first_row == nullptr) return (k * p.window + d) * p.in_channels;
+  return p.first_row[k] + (d - p.first_tap[k]) * p.in_channels;
+}
 
 struct GlobalMaxPoolParams {
   uint32_t steps;     // T >= 1

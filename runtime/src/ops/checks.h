@@ -61,6 +61,7 @@ inline Status CheckActivation(s::Activation a) {
 
 inline const float* DataOrNull(const FloatVector* v) { return v != nullptr ? v->data() : nullptr; }
 inline const uint16_t* DataOrNull(const HalfVector* v) { return v != nullptr ? v->data() : nullptr; }
+inline const uint32_t* DataOrNull(const ::flatbuffers::Vector<uint32_t>* v) { return v != nullptr ? v->data() : nullptr; }
 
 }  // namespace trajcast::internal
 

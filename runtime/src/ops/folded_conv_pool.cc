@@ -38,6 +38,37 @@ Status CheckKernels(const s::FoldedConvPool* f, uint64_t count) {
   }
 }
 
+// Schema 1.7: the trimmed kernels' tap ranges hold every tap each position reads inside the
+// sequence, and the rows add up. Sets *rows to the rows stored (num_kernels x R x Cin untrimmed).
+Status CheckTrimmedTaps(const s::FoldedConvPool* f, uint32_t num_kernels, uint64_t* rows) {
+  const auto* first_tap = f->kernel_first_tap();
+  const auto* first_row = f->kernel_first_row();
+  const uint64_t cin = f->in_channels(), window = f->window();
+  *rows = uint64_t{num_kernels} * window * cin;
+  if (first_tap == nullptr && first_row == nullptr) return Status::kOk;
+  if (first_tap == nullptr || first_row == nullptr) return Status::kModelBadShape;
+  if (first_tap->size() != num_kernels || first_row->size() != uint64_t{num_kernels} + 1 || first_row->Get(0) != 0) {
+    return Status::kModelBadShape;
+  }
+  for (uint32_t k = 0; k < num_kernels; ++k) {
+    const uint64_t begin = first_row->Get(k), end = first_row->Get(k + 1);
+    if (end < begin || (end - begin) % cin != 0 || first_tap->Get(k) + (end - begin) / cin > window) {
+      return Status::kModelBadShape;
+    }
+  }
+  const int64_t steps = f->steps(), left = f->window_left();
+  for (int64_t t = 0; t < steps; ++t) {  // each position's taps inside [0, steps) are stored
+    const uint32_t k = f->kernel_of_step()->Get(static_cast<uint32_t>(t));
+    const int64_t d_begin = left - t > 0 ? left - t : 0;
+    const int64_t d_end = steps - t + left < int64_t(window) ? steps - t + left : int64_t(window);
+    const int64_t stored_begin = first_tap->Get(k);
+    const int64_t stored_end = stored_begin + int64_t(first_row->Get(k + 1) - first_row->Get(k)) / int64_t(cin);
+    if (d_end > d_begin && (d_begin < stored_begin || d_end > stored_end)) return Status::kModelBadShape;
+  }
+  *rows = first_row->Get(num_kernels);
+  return Status::kOk;
+}
+
 // Shapes, index ranges, weight counts and finiteness; only as the first op of a network.
 Status Check(const s::Layer& layer, LayerShape* shape, OpNeeds* needs) {
   const s::FoldedConvPool* f = layer.op_as_FoldedConvPool();
@@ -61,8 +92,9 @@ Status Check(const s::Layer& layer, LayerShape* shape, OpNeeds* needs) {
     TRAJCAST_RETURN_IF_ERROR(CheckLayout(f->weight_layout(), f->out_channels()));
   }
   if (!AllFinite(bias)) return Status::kModelNonFinite;
-  TRAJCAST_RETURN_IF_ERROR(
-      CheckKernels(f, uint64_t{num_kernels} * f->window() * f->in_channels() * f->out_channels()));
+  uint64_t rows = 0;
+  TRAJCAST_RETURN_IF_ERROR(CheckTrimmedTaps(f, num_kernels, &rows));
+  TRAJCAST_RETURN_IF_ERROR(CheckKernels(f, rows * f->out_channels()));
   *needs = PrepareFolded(shape->steps, f->in_channels(), f->out_channels(), f->window(), f->window_left(),
                          static_cast<WeightType>(f->weight_type()));
   shape->pooled = true;
@@ -78,7 +110,8 @@ void Build(const s::Layer& layer, LayerShape* shape, Step* step) {
   step->multiply_adds =
       PrepareFolded(shape->steps, f->in_channels(), f->out_channels(), f->window(), f->window_left()).multiply_adds;
   step->weight_bytes = BytesOf(f->kernels()) + BytesOf(f->kernels_f16()) + BytesOf(f->kernels_i8()) +
-                       BytesOf(f->kernel_scales()) + BytesOf(f->bias());
+                       BytesOf(f->kernel_scales()) + BytesOf(f->bias()) + BytesOf(f->kernel_first_tap()) +
+                       BytesOf(f->kernel_first_row());
   FoldedParams& p = step->params.folded;
   p.steps = shape->steps;
   p.in_channels = f->in_channels();
@@ -93,6 +126,9 @@ void Build(const s::Layer& layer, LayerShape* shape, Step* step) {
   p.bias = f->bias()->data();
   p.num_kernels = f->bias()->size() / f->out_channels();
   p.layout = step->layout;
+  p.first_tap = DataOrNull(f->kernel_first_tap());
+  p.first_row = DataOrNull(f->kernel_first_row());
+  p.rows = p.first_row != nullptr ? p.first_row[p.num_kernels] : p.num_kernels * f->window() * f->in_channels();
   shape->pooled = true;
   shape->width = f->out_channels();
 }

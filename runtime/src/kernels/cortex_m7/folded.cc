@@ -126,7 +126,7 @@ void FoldedBlocked(const FoldedParams& p, const W* weights, uint32_t batch, cons
                    float* output, size_t out_stride) {
   const auto steps = static_cast<int32_t>(p.steps), window = static_cast<int32_t>(p.window), left = static_cast<int32_t>(p.window_left);
   const size_t cin = p.in_channels, channels = p.out_channels;
-  const size_t block = size_t{p.num_kernels} * p.window * cin * kLayoutBlock;
+  const size_t block = size_t{p.rows} * kLayoutBlock;
   for (uint32_t b = 0; b < batch; ++b) {
     const float* x = input + b * in_stride;
     float* y = output + b * out_stride;
@@ -137,7 +137,7 @@ void FoldedBlocked(const FoldedParams& p, const W* weights, uint32_t batch, cons
         const size_t k = p.kernel_of_step[t];
         const int32_t d0 = FirstTap(t, left), d1 = EndTap(t, steps, window, left);
         const auto rows = static_cast<uint32_t>(static_cast<size_t>(d1 - d0) * cin);
-        const W* w = wb + (k * static_cast<size_t>(window) + static_cast<size_t>(d0)) * cin * kLayoutBlock;
+        const W* w = wb + FoldedRow(p, k, static_cast<size_t>(d0)) * kLayoutBlock;
         const float* xr = x + static_cast<size_t>(t - left + d0) * cin;
         if constexpr (sizeof(W) == 4) {
           Block16F32(p.bias + k * channels + c0, w, xr, rows, y + c0);
@@ -1114,8 +1114,8 @@ void FoldedI8Pairs(const FoldedParams& p, uint32_t batch, const float* input, si
     return;
   }
   const auto steps = static_cast<int32_t>(p.steps), window = static_cast<int32_t>(p.window), left = static_cast<int32_t>(p.window_left);
-  const size_t channels = p.out_channels, pairs_per_kernel = size_t{p.window} * cin / 2;
-  const size_t block_bytes = size_t{p.num_kernels} * pairs_per_kernel * 8;  // one 4-channel block
+  const size_t channels = p.out_channels;
+  const size_t block_bytes = size_t{p.rows} / 2 * 8;  // one 4-channel block: rows in pairs, 8 bytes each
   alignas(8) int16_t xq[kMaxWindowInputs];
   const int16_t* group_x[kMaxAlpha / 3 + 1];
   for (uint32_t b = 0; b < batch; ++b) {
@@ -1131,7 +1131,7 @@ void FoldedI8Pairs(const FoldedParams& p, uint32_t batch, const float* input, si
              EndTap(end, steps, window, left) == d1)
         ++end;
       const auto pairs = static_cast<uint32_t>(static_cast<size_t>(d1 - d0) * cin / 2);
-      const int8_t* wk = p.kernels_i8 + (k * pairs_per_kernel + static_cast<size_t>(d0) * cin / 2) * 8;
+      const int8_t* wk = p.kernels_i8 + FoldedRow(p, k, static_cast<size_t>(d0)) / 2 * 8;
       const float* scale = p.scales + k * channels;
       const float* bias = p.bias + k * channels;
       // Interior runs (Cin 2): groups of three positions, a last group of two; one position left

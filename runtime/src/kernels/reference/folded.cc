@@ -21,7 +21,7 @@ void Folded(const FoldedParams& p, const W* weights, uint32_t batch, const float
   const size_t cin = p.in_channels, channels = p.out_channels;
   const bool plain = L == WeightLayout::kPlain;
   const size_t stride = plain ? channels : kLayoutBlock;
-  const size_t block = size_t{p.num_kernels} * p.window * cin * kLayoutBlock;
+  const size_t block = size_t{p.rows} * kLayoutBlock;
   for (uint32_t b = 0; b < batch; ++b) {
     const float* x = input + b * in_stride;
     float* y = output + b * out_stride;
@@ -37,7 +37,7 @@ void Folded(const FoldedParams& p, const W* weights, uint32_t batch, const float
         for (int64_t d = d_begin; d < d_end; ++d) {
           const float* xr = x + static_cast<size_t>(t - left + d) * cin;
           for (size_t i = 0; i < cin; ++i) {
-            const size_t row = (k * static_cast<size_t>(window) + static_cast<size_t>(d)) * cin + i;
+            const size_t row = FoldedRow(p, k, static_cast<size_t>(d)) + i;
             const float xs = xr[i];
             for (size_t g = 0; g < cb; g += kLayoutBlock) {
               const size_t c = c0 + g;
@@ -63,7 +63,7 @@ void Folded(const FoldedParams& p, const W* weights, uint32_t batch, const float
 void FoldedI8TapPairs(const FoldedParams& p, uint32_t batch, const float* input, size_t in_stride, float* output,
                       size_t out_stride) {
   const int64_t steps = p.steps, window = p.window, left = p.window_left;
-  const size_t cin = p.in_channels, channels = p.out_channels, rows = size_t{p.window} * cin;
+  const size_t cin = p.in_channels, channels = p.out_channels;
   for (uint32_t b = 0; b < batch; ++b) {
     const float* x = input + b * in_stride;
     float* y = output + b * out_stride;
@@ -76,8 +76,8 @@ void FoldedI8TapPairs(const FoldedParams& p, uint32_t batch, const float* input,
         for (int64_t d = d_begin; d < d_end; ++d) {
           const float* xr = x + static_cast<size_t>(t - left + d) * cin;
           for (size_t i = 0; i < cin; ++i) {
-            const size_t r = static_cast<size_t>(d) * cin + i;
-            acc += static_cast<float>(p.kernels_i8[TapPairs4Index(p.num_kernels, rows, k, r, c)]) * xr[i];
+            const size_t row = FoldedRow(p, k, static_cast<size_t>(d)) + i;
+            acc += static_cast<float>(p.kernels_i8[TapPairs4Index(p.rows, row, c)]) * xr[i];
           }
         }
         const float v = acc * p.scales[k * channels + c] + p.bias[k * channels + c];

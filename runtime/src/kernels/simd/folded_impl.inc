@@ -41,13 +41,13 @@ constexpr int kGroup = kW == 8 ? 2 : 4;
 constexpr int kPairGroup = kW == 8 ? 1 : 2;  // the same for two vehicles at once
 
 // Where channel c's weight of row 0 is, and how far apart rows (k, d, i) are, in elements.
-// Plain: rows are C wide. Blocked16: a 16-wide row inside its block of num_kernels x R x Cin rows.
+// Plain: rows are C wide. Blocked16: a 16-wide row inside its block of p.rows rows.
 template <WeightLayout L>
 struct FoldedRows {
   size_t stride, block;
   explicit FoldedRows(const FoldedParams& p)
       : stride(L == WeightLayout::kPlain ? size_t{p.out_channels} : size_t{kLayoutBlock}),
-        block(size_t{p.num_kernels} * p.window * p.in_channels * kLayoutBlock) {}
+        block(size_t{p.rows} * kLayoutBlock) {}
   size_t Col(size_t c) const { return L == WeightLayout::kPlain ? c : (c / kLayoutBlock) * block + c % kLayoutBlock; }
 };
 
@@ -195,7 +195,7 @@ inline void InteriorGroup(const FoldedParams& p, const Wt* const* wc, size_t str
   const size_t cin = CIN > 0 ? size_t{CIN} : p.in_channels;
   const size_t k = p.kernel_of_step[t];
   V acc[P][NV];
-  GroupSums<NV, P, CIN>(p, wc, stride, k * p.window * cin, p.window, cin,
+  GroupSums<NV, P, CIN>(p, wc, stride, FoldedRow(p, k, 0), p.window, cin,
                         x + static_cast<size_t>(t - p.window_left) * cin, k * p.out_channels + c0, acc);
   TRAJCAST_UNROLL
   for (int q = 0; q < P; ++q) FoldMax(m, acc[q], first && q == 0);
@@ -228,16 +228,16 @@ inline void FoldedBlock(const FoldedParams& p, const FoldOrder& order, const Wt*
       // Prefetch the next pair's rows (or the interior kernel's, after the last pair).
       size_t pf_a, pf_b, pf_rows;
       if (i + 1 < order.edges) {
-        pf_a = p.kernel_of_step[i + 1] * per_kernel + static_cast<size_t>(TapsOf(p, i + 1).begin) * cin;
-        pf_b = p.kernel_of_step[steps - 2 - i] * per_kernel + static_cast<size_t>(TapsOf(p, steps - 2 - i).begin) * cin;
+        pf_a = FoldedRow(p, p.kernel_of_step[i + 1], static_cast<size_t>(TapsOf(p, i + 1).begin));
+        pf_b = FoldedRow(p, p.kernel_of_step[steps - 2 - i], static_cast<size_t>(TapsOf(p, steps - 2 - i).begin));
         pf_rows = static_cast<size_t>(TapsOf(p, i + 1).end - TapsOf(p, i + 1).begin) * cin;
       } else {
         pf_rows = (per_kernel + 1) / 2;  // two halves that cover the kernel's rows
-        pf_a = p.kernel_of_step[order.edges] * per_kernel;
+        pf_a = FoldedRow(p, p.kernel_of_step[order.edges], 0);  // a whole-window position: all taps stored
         pf_b = pf_a + per_kernel - pf_rows;
       }
-      EdgePairSums<NV, CIN>(p, wc, stride, ka * per_kernel + static_cast<size_t>(ra.begin) * cin,
-                            kb * per_kernel + static_cast<size_t>(rb.begin) * cin, ra.end - ra.begin, cin,
+      EdgePairSums<NV, CIN>(p, wc, stride, FoldedRow(p, ka, static_cast<size_t>(ra.begin)),
+                            FoldedRow(p, kb, static_cast<size_t>(rb.begin)), ra.end - ra.begin, cin,
                             x + static_cast<size_t>(ta - left + ra.begin) * cin,
                             x + static_cast<size_t>(tb - left + rb.begin) * cin, ka * channels + c0, kb * channels + c0,
                             a, bb, kPrefetchEdges<Wt> ? wc : nullptr, pf_a, pf_b, pf_rows);
@@ -252,7 +252,7 @@ inline void FoldedBlock(const FoldedParams& p, const FoldOrder& order, const Wt*
       if (!FullWindow(p, t)) {  // only without the edge-pair order (short sequences, odd windows)
         const Taps r = TapsOf(p, t);
         V acc[1][NV];
-        GroupSums<NV, 1, CIN>(p, wc, stride, k * per_kernel + static_cast<size_t>(r.begin) * cin, r.end - r.begin, cin,
+        GroupSums<NV, 1, CIN>(p, wc, stride, FoldedRow(p, k, static_cast<size_t>(r.begin)), r.end - r.begin, cin,
                               x + static_cast<size_t>(t - left + r.begin) * cin, k * channels + c0, acc);
         FoldMax(m, acc[0], first);
         ++t;
@@ -278,7 +278,7 @@ inline void FoldedPairBlock(const FoldedParams& p, const FoldOrder& order, const
   const int64_t steps = p.steps, left = p.window_left;
   const size_t cin = CIN > 0 ? size_t{CIN} : p.in_channels, channels = p.out_channels;
   const FoldedRows<L> rows(p);
-  const size_t stride = rows.stride, per_kernel = size_t{p.window} * cin;
+  const size_t stride = rows.stride;
   const Wt* wc[NV];
   TRAJCAST_UNROLL
   for (int v = 0; v < NV; ++v) wc[v] = weights + rows.Col(c0 + v * kW);
@@ -296,10 +296,10 @@ inline void FoldedPairBlock(const FoldedParams& p, const FoldOrder& order, const
       V a0[NV], a1[NV], b0[NV], b1[NV];
       TRAJCAST_UNROLL
       for (int v = 0; v < NV; ++v) a0[v] = a1[v] = b0[v] = b1[v] = SumStart<Wt>(p, k * channels + c0 + v * kW);
-      const size_t window = p.window;
+      const size_t window = p.window, row0 = FoldedRow(p, k, 0);
       for (size_t d = 0; d < window; ++d) {
         const size_t xrow = static_cast<size_t>(t - left + static_cast<int64_t>(d)) * cin;
-        const size_t row = k * per_kernel + d * cin;
+        const size_t row = row0 + d * cin;
         for (size_t i = 0; i < cin; ++i) {
           const V s0 = Set1(x0[xrow + i]), s1 = Set1(x1[xrow + i]);
           const V u0 = Set1(x0[xrow + cin + i]), u1 = Set1(x1[xrow + cin + i]);
@@ -331,9 +331,10 @@ inline void FoldedPairBlock(const FoldedParams& p, const FoldOrder& order, const
     V a0[NV], a1[NV];
     TRAJCAST_UNROLL
     for (int v = 0; v < NV; ++v) a0[v] = a1[v] = SumStart<Wt>(p, k * channels + c0 + v * kW);
+    const size_t row_begin = FoldedRow(p, k, static_cast<size_t>(r.begin));
     for (int64_t d = r.begin; d < r.end; ++d) {
       const size_t xrow = static_cast<size_t>(t - left + d) * cin;
-      const size_t row = k * per_kernel + static_cast<size_t>(d) * cin;
+      const size_t row = row_begin + static_cast<size_t>(d - r.begin) * cin;
       for (size_t i = 0; i < cin; ++i) {
         const V s0 = Set1(x0[xrow + i]), s1 = Set1(x1[xrow + i]);
         TRAJCAST_UNROLL
@@ -372,7 +373,7 @@ inline void FoldedQuadBlock(const FoldedParams& p, const FoldOrder& order, const
   const int64_t steps = p.steps, left = p.window_left;
   const size_t cin = CIN > 0 ? size_t{CIN} : p.in_channels, channels = p.out_channels;
   const FoldedRows<L> rows(p);
-  const size_t stride = rows.stride, per_kernel = size_t{p.window} * cin;
+  const size_t stride = rows.stride;
   const Wt* wc[NV];
   TRAJCAST_UNROLL
   for (int v = 0; v < NV; ++v) wc[v] = weights + rows.Col(c0 + v * kW);
@@ -399,8 +400,8 @@ inline void FoldedQuadBlock(const FoldedParams& p, const FoldOrder& order, const
         for (int b = 0; b < 4; ++b) a[b][v] = sa, u[b][v] = sb;
       }
       const size_t rows_n = static_cast<size_t>(r.end - r.begin) * cin;
-      const size_t row_a = k * per_kernel + static_cast<size_t>(r.begin) * cin;
-      const size_t row_b = kb * per_kernel + static_cast<size_t>(rb.begin) * cin;
+      const size_t row_a = FoldedRow(p, k, static_cast<size_t>(r.begin));
+      const size_t row_b = FoldedRow(p, kb, static_cast<size_t>(rb.begin));
       const size_t xa = static_cast<size_t>(t - left + r.begin) * cin, xb = static_cast<size_t>(tb - left + rb.begin) * cin;
       for (size_t s = 0; s < rows_n; ++s) {
         TRAJCAST_UNROLL
@@ -437,10 +438,10 @@ inline void FoldedQuadBlock(const FoldedParams& p, const FoldOrder& order, const
         TRAJCAST_UNROLL
         for (int b = 0; b < 4; ++b) a[b][v] = u[b][v] = s;
       }
-      const size_t window = p.window;
+      const size_t window = p.window, row0 = FoldedRow(p, k, 0);
       for (size_t d = 0; d < window; ++d) {
         const size_t xrow = static_cast<size_t>(t - left + static_cast<int64_t>(d)) * cin;
-        const size_t row = k * per_kernel + d * cin;
+        const size_t row = row0 + d * cin;
         for (size_t i = 0; i < cin; ++i) {
           TRAJCAST_UNROLL
           for (int v = 0; v < NV; ++v) {
@@ -473,9 +474,10 @@ inline void FoldedQuadBlock(const FoldedParams& p, const FoldOrder& order, const
       TRAJCAST_UNROLL
       for (int b = 0; b < 4; ++b) a[b][v] = s;
     }
+    const size_t row_begin = FoldedRow(p, k, static_cast<size_t>(r.begin));
     for (int64_t d = r.begin; d < r.end; ++d) {
       const size_t xrow = static_cast<size_t>(t - left + d) * cin;
-      const size_t row = k * per_kernel + static_cast<size_t>(d) * cin;
+      const size_t row = row_begin + static_cast<size_t>(d - r.begin) * cin;
       for (size_t i = 0; i < cin; ++i) {
         V s[4];
         TRAJCAST_UNROLL
@@ -505,7 +507,7 @@ inline void FoldedQuadBlock(const FoldedParams& p, const FoldOrder& order, const
 template <WeightLayout L, typename Wt>
 inline void FoldedTail(const FoldedParams& p, const FoldOrder& order, const Wt* weights, uint32_t c, uint32_t batch,
                        const float* input, size_t in_stride, float* output, size_t out_stride) {
-  const int64_t steps = p.steps, window = p.window, left = p.window_left;
+  const int64_t steps = p.steps, left = p.window_left;
   const size_t cin = p.in_channels, channels = p.out_channels;
   const FoldedRows<L> rows(p);
   const Wt* wc = weights + rows.Col(c);
@@ -517,9 +519,10 @@ inline void FoldedTail(const FoldedParams& p, const FoldOrder& order, const Wt* 
       const size_t k = p.kernel_of_step[t];
       float acc = kQuantisedWeights<Wt> ? 0.0f : p.bias[k * channels + c];
       const Taps r = TapsOf(p, t);
+      const size_t row_begin = FoldedRow(p, k, static_cast<size_t>(r.begin));
       for (int64_t d = r.begin; d < r.end; ++d) {
         const float* xr = x + static_cast<size_t>(t - left + d) * cin;
-        const size_t row = (k * static_cast<size_t>(window) + static_cast<size_t>(d)) * cin;
+        const size_t row = row_begin + static_cast<size_t>(d - r.begin) * cin;
         for (size_t i = 0; i < cin; ++i) acc += ScalarW(wc + (row + i) * rows.stride) * xr[i];
       }
       if (kQuantisedWeights<Wt>) acc = acc * p.scales[k * channels + c] + p.bias[k * channels + c];
