@@ -27,10 +27,11 @@ struct Named {
 
 // The folded form, which the Cortex-M7 kernel set runs (kernels/cortex_m7/): a linear model folded
 // with `weights` kernels (32 channels: Blocked16, and in the Cortex-M7 order TapPairs4 with int8
-// dense). The expected forecast is the float64 reference of the file itself.
+// dense); trimmed kernels (schema 1.7) unless `trim` is false. The expected forecast is the
+// float64 reference of the file itself.
 trajcast::formats::ModelSpec Folded(trajcast::formats::WeightType weights, uint32_t seed,
                                     std::vector<uint32_t> filters = {8, 16, 32}, uint32_t kernel = 3,
-                                    uint32_t alpha = 12) {
+                                    uint32_t alpha = 12, bool trim = true) {
   SmallModelOptions o;
   o.activation = trajcast::formats::Activation::kLinear;
   o.alpha = alpha;
@@ -42,14 +43,15 @@ trajcast::formats::ModelSpec Folded(trajcast::formats::WeightType weights, uint3
   trajcast::exporter::FoldOptions fo;
   fo.weights = weights;
   if (weights == trajcast::formats::WeightType::kInt8) fo.layout = trajcast::formats::WeightLayout::kTapPairs4;
+  fo.trim_taps = trim;
   return trajcast::exporter::FoldModel(SmallModel(o), fo);
 }
 
 // A FoldedConvPool the exporter never writes (an even window: 4 taps, 1 left of t), random int8
 // kernels in the Cortex-M7 order, so that kernel's even tap-pair counts run too (4 pairs inside,
-// an interior run of 8 positions: two groups of three and one of two).
+// an interior run of 8 positions: two groups of three and one of two), then trimmed.
 trajcast::formats::ModelSpec EvenWindow(uint32_t seed) {
-  trajcast::formats::ModelSpec m = Folded(trajcast::formats::WeightType::kInt8, seed, {8, 32}, 3, 11);
+  trajcast::formats::ModelSpec m = Folded(trajcast::formats::WeightType::kInt8, seed, {8, 32}, 3, 11, false);
   trajcast::formats::LayerSpec& f = m.networks[0].layers[0];
   const uint32_t steps = f.steps;
   const size_t kernels = 4, channels = f.out;
@@ -68,6 +70,7 @@ trajcast::formats::ModelSpec EvenWindow(uint32_t seed) {
   for (float& v : f.weight_scales) v = scale(rng);
   f.bias.resize(kernels * channels);
   for (float& v : f.bias) v = bias(rng);
+  trajcast::exporter::TrimFoldedKernels(&f);
   return m;
 }
 
@@ -134,6 +137,10 @@ std::vector<Named> Models() {
   m.push_back({"folded int8 tap pairs, window 1, alpha 2 (1.6)", Folded(WeightType::kInt8, 35, {8}, 1, 2),
                "kRelTolInt16Inputs"});
   m.push_back({"folded int8 tap pairs, even window 4 (1.6)", EvenWindow(37), "kRelTolInt16Inputs"});
+  // Files of 1.6 and before store every kernel's whole window: still read on every path.
+  m.push_back({"folded fp32 untrimmed (1.6)", Folded(WeightType::kFloat32, 39, {8, 16, 32}, 3, 12, false)});
+  m.push_back({"folded int8 tap pairs untrimmed (1.6)", Folded(WeightType::kInt8, 41, {8, 16, 32}, 3, 12, false),
+               "kRelTolInt16Inputs"});
   return m;
 }
 

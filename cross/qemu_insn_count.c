@@ -32,7 +32,8 @@
  *     depth; an assumption, not a measurement]. Taken / not taken is read at run time from
  *     the next block executed.
  * Build: cc -shared -fPIC -O2 -o libtrajcast_insn_count.so qemu_insn_count.c
- * Run:   qemu-system-arm ... -plugin ./libtrajcast_insn_count.so,mark=0x1234
+ * Run:   qemu-system-arm ... -plugin ./libtrajcast_insn_count.so,mark=0x1234[,profile=1]
+ *        (profile=1 also prints every block's runs and cost at exit, for a per-function profile)
  * The few qemu-plugin.h declarations it needs are restated here (Debian ships no header). */
 #include <ctype.h>
 #include <inttypes.h>
@@ -251,16 +252,26 @@ static void OnMark(unsigned int vcpu, void* userdata) {
 struct Entry {
   struct Block block;
   uint64_t start;
+  uint64_t insns;       /* instructions of the block */
+  uint64_t execs;       /* times run (profile=1) */
+  uint64_t penalties;   /* branch penalty cycles charged on entering it (profile=1) */
+  struct Entry* next;   /* every translated block (profile=1) */
 };
+static int g_profile;
+static struct Entry* g_entries;
 
 static void OnEntry(unsigned int vcpu, void* userdata) {
   (void)vcpu;
-  const struct Entry* e = userdata;
+  struct Entry* e = userdata;
   if (g_prev && g_prev->conditional) {
     const int taken = e->start != g_prev->end;
     const int backward = g_prev->target != 0 && g_prev->target < g_prev->end;
-    if (taken != backward) g_cycles += 4;  /* mispredicted under the static rule */
+    if (taken != backward) {  /* mispredicted under the static rule */
+      g_cycles += 4;
+      if (g_profile) e->penalties += 4;
+    }
   }
+  if (g_profile) e->execs++;
   g_cycles += e->block.cycles;
   g_prev = &e->block;
 }
@@ -271,6 +282,8 @@ static void OnTranslate(qemu_plugin_id_t id, struct qemu_plugin_tb* tb) {
   struct Entry* e = calloc(1, sizeof *e);  /* host memory of the plugin, kept for the run */
   if (!e) return;
   e->start = qemu_plugin_tb_vaddr(tb);
+  e->insns = n;
+  if (g_profile) e->next = g_entries, g_entries = e;
   struct Insn prev = {kLong, 2, 0, 0, 0};
   int prev_open = 0;  /* the previous instruction issued alone so far: the next may join it */
   for (size_t i = 0; i < n; ++i) {
@@ -306,6 +319,14 @@ static void OnExit(qemu_plugin_id_t id, void* userdata) {
   char line[96];
   snprintf(line, sizeof line, "insn_count total: %" PRIu64 " %" PRIu64 "\n", g_insns, g_cycles);
   qemu_plugin_outs(line);
+  /* profile=1: per block run, "insn_count block START EXECS INSNS CYCLES PENALTY" (instructions
+   * and issue cycles of one run, branch penalty cycles of all runs), to attribute to symbols. */
+  for (const struct Entry* e = g_entries; e; e = e->next) {
+    if (e->execs == 0) continue;
+    snprintf(line, sizeof line, "insn_count block %" PRIx64 " %" PRIu64 " %" PRIu64 " %" PRIu64 " %" PRIu64 "\n",
+             e->start, e->execs, e->insns, e->block.cycles, e->penalties);
+    qemu_plugin_outs(line);
+  }
 }
 
 __attribute__((visibility("default"))) int qemu_plugin_install(qemu_plugin_id_t id, const qemu_info_t* info,
@@ -313,6 +334,7 @@ __attribute__((visibility("default"))) int qemu_plugin_install(qemu_plugin_id_t 
   (void)info;
   for (int i = 0; i < argc; ++i) {
     if (strncmp(argv[i], "mark=", 5) == 0) g_mark = strtoull(argv[i] + 5, NULL, 16) & ~(uint64_t)1;
+    if (strcmp(argv[i], "profile=1") == 0) g_profile = 1;
   }
   qemu_plugin_register_vcpu_tb_trans_cb(id, OnTranslate);
   qemu_plugin_register_atexit_cb(id, OnExit, NULL);
