@@ -268,10 +268,10 @@ static void OnEntry(unsigned int vcpu, void* userdata) {
     const int backward = g_prev->target != 0 && g_prev->target < g_prev->end;
     if (taken != backward) {  /* mispredicted under the static rule */
       g_cycles += 4;
-      if (g_profile) e->penalties += 4;
+      if (g_profile && g_marks > 0) e->penalties += 4;
     }
   }
-  if (g_profile) e->execs++;
+  if (g_profile && g_marks > 0) e->execs++;  /* from the first mark on: the forecasts, not Init */
   g_cycles += e->block.cycles;
   g_prev = &e->block;
 }
@@ -319,8 +319,9 @@ static void OnExit(qemu_plugin_id_t id, void* userdata) {
   char line[96];
   snprintf(line, sizeof line, "insn_count total: %" PRIu64 " %" PRIu64 "\n", g_insns, g_cycles);
   qemu_plugin_outs(line);
-  /* profile=1: per block run, "insn_count block START EXECS INSNS CYCLES PENALTY" (instructions
-   * and issue cycles of one run, branch penalty cycles of all runs), to attribute to symbols. */
+  /* profile=1: per block run since the first mark, "insn_count block START EXECS INSNS CYCLES
+   * PENALTY" (instructions and issue cycles of one run, branch penalty cycles of all runs), to
+   * attribute to symbols. */
   for (const struct Entry* e = g_entries; e; e = e->next) {
     if (e->execs == 0) continue;
     snprintf(line, sizeof line, "insn_count block %" PRIx64 " %" PRIu64 " %" PRIu64 " %" PRIu64 " %" PRIu64 "\n",
