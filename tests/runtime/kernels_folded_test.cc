@@ -103,7 +103,7 @@ struct Weights {
                             precision == 8 ? stored8.data() : nullptr,
                             precision == 8 ? scales.data() : nullptr,
                             bias.data(), g.nk, blocked ? in::WeightLayout::kBlocked16 : in::WeightLayout::kPlain,
-                            nullptr, nullptr, g.nk * g.window * g.cin};
+                            nullptr, nullptr};
   }
 };
 
@@ -162,7 +162,6 @@ struct Trimmed {
     if (p->kernels_i8) p->kernels_i8 = spec.weights_i8.data();
     p->first_tap = spec.kernel_first_tap.data();
     p->first_row = spec.kernel_first_row.data();
-    p->rows = spec.kernel_first_row.back();
   }
 };
 
@@ -242,7 +241,7 @@ TEST_SUITE("runtime.kernels") {
           CAPTURE(int8);
           in::FoldedParams plain{g.steps, g.cin,   g.cout,  g.window,    g.left, g.kos, w.data(),
                                  nullptr, nullptr, nullptr, bias.data(), g.nk,   in::WeightLayout::kPlain,
-                                 nullptr, nullptr, g.nk * g.window * g.cin};
+                                 nullptr, nullptr};
           in::FoldedParams blk = plain;
           blk.kernels = blocked.data();
           blk.layout = in::WeightLayout::kBlocked16;

@@ -80,13 +80,18 @@ struct FoldedParams {
   uint32_t num_kernels;            // bias has num_kernels x C floats
   WeightLayout layout;             // the order of kernels / kernels_f16 / kernels_i8
   // Trimmed kernels (schema 1.7), else both null: kernel k stores the taps from first_tap[k] on,
-  // from row first_row[k] (a row = one tap and input channel). `rows` is the rows stored, R x Cin x
-  // num_kernels untrimmed; the layouts above read "[num_kernels][R][Cin]" as these rows
-  // (Plain [rows][C], Blocked16 [C / 16][rows][16], TapPairs4 [C / 4][rows / 2][2][2][2]).
+  // from row first_row[k] (a row = one tap and input channel). The layouts above read
+  // "[num_kernels][R][Cin]" as the FoldedStoredRows rows (Plain [rows][C], Blocked16
+  // [C / 16][rows][16], TapPairs4 [C / 4][rows / 2][2][2][2]).
   const uint32_t* first_tap;       // [num_kernels]
   const uint32_t* first_row;       // [num_kernels + 1]
-  uint32_t rows;
 };
+
+// The rows stored: first_row[num_kernels], or num_kernels x R x Cin untrimmed. (Computed, not a
+// field: every plan step holds a FoldedParams-sized union, so each field costs every step.)
+inline size_t FoldedStoredRows(const FoldedParams& p) {
+  return p.first_row != nullptr ? p.first_row[p.num_kernels] : size_t{p.num_kernels} * p.window * p.in_channels;
+}
 
 // The row of tap d, input channel 0, of kernel k; d is a tap some position of k reads inside the
 // sequence (the file is verified to store those).

@@ -128,7 +128,6 @@ void Build(const s::Layer& layer, LayerShape* shape, Step* step) {
   p.layout = step->layout;
   p.first_tap = DataOrNull(f->kernel_first_tap());
   p.first_row = DataOrNull(f->kernel_first_row());
-  p.rows = p.first_row != nullptr ? p.first_row[p.num_kernels] : p.num_kernels * f->window() * f->in_channels();
   shape->pooled = true;
   shape->width = f->out_channels();
 }

@@ -126,7 +126,7 @@ void FoldedBlocked(const FoldedParams& p, const W* weights, uint32_t batch, cons
                    float* output, size_t out_stride) {
   const auto steps = static_cast<int32_t>(p.steps), window = static_cast<int32_t>(p.window), left = static_cast<int32_t>(p.window_left);
   const size_t cin = p.in_channels, channels = p.out_channels;
-  const size_t block = size_t{p.rows} * kLayoutBlock;
+  const size_t block = FoldedStoredRows(p) * kLayoutBlock;
   for (uint32_t b = 0; b < batch; ++b) {
     const float* x = input + b * in_stride;
     float* y = output + b * out_stride;
@@ -559,7 +559,7 @@ void FoldedI8Pairs(const FoldedParams& p, uint32_t batch, const float* input, si
   }
   const auto steps = static_cast<int32_t>(p.steps), window = static_cast<int32_t>(p.window), left = static_cast<int32_t>(p.window_left);
   const size_t channels = p.out_channels;
-  const size_t block_bytes = size_t{p.rows} / 2 * 8;  // one 4-channel block: rows in pairs, 8 bytes each
+  const size_t block_bytes = FoldedStoredRows(p) / 2 * 8;  // one 4-channel block: rows in pairs, 8 bytes each
   alignas(8) int16_t xq[kMaxWindowInputs];
   const int16_t* group_x[kMaxAlpha / 3 + 1];
   for (uint32_t b = 0; b < batch; ++b) {

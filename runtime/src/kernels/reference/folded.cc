@@ -21,7 +21,7 @@ void Folded(const FoldedParams& p, const W* weights, uint32_t batch, const float
   const size_t cin = p.in_channels, channels = p.out_channels;
   const bool plain = L == WeightLayout::kPlain;
   const size_t stride = plain ? channels : kLayoutBlock;
-  const size_t block = size_t{p.rows} * kLayoutBlock;
+  const size_t block = FoldedStoredRows(p) * kLayoutBlock;
   for (uint32_t b = 0; b < batch; ++b) {
     const float* x = input + b * in_stride;
     float* y = output + b * out_stride;
@@ -77,7 +77,7 @@ void FoldedI8TapPairs(const FoldedParams& p, uint32_t batch, const float* input,
           const float* xr = x + static_cast<size_t>(t - left + d) * cin;
           for (size_t i = 0; i < cin; ++i) {
             const size_t row = FoldedRow(p, k, static_cast<size_t>(d)) + i;
-            acc += static_cast<float>(p.kernels_i8[TapPairs4Index(p.rows, row, c)]) * xr[i];
+            acc += static_cast<float>(p.kernels_i8[TapPairs4Index(FoldedStoredRows(p), row, c)]) * xr[i];
           }
         }
         const float v = acc * p.scales[k * channels + c] + p.bias[k * channels + c];

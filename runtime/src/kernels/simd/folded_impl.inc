@@ -41,13 +41,13 @@ constexpr int kGroup = kW == 8 ? 2 : 4;
 constexpr int kPairGroup = kW == 8 ? 1 : 2;  // the same for two vehicles at once
 
 // Where channel c's weight of row 0 is, and how far apart rows (k, d, i) are, in elements.
-// Plain: rows are C wide. Blocked16: a 16-wide row inside its block of p.rows rows.
+// Plain: rows are C wide. Blocked16: a 16-wide row inside its block of FoldedStoredRows(p) rows.
 template <WeightLayout L>
 struct FoldedRows {
   size_t stride, block;
   explicit FoldedRows(const FoldedParams& p)
       : stride(L == WeightLayout::kPlain ? size_t{p.out_channels} : size_t{kLayoutBlock}),
-        block(size_t{p.rows} * kLayoutBlock) {}
+        block(FoldedStoredRows(p) * kLayoutBlock) {}
   size_t Col(size_t c) const { return L == WeightLayout::kPlain ? c : (c / kLayoutBlock) * block + c % kLayoutBlock; }
 };
 
