@@ -48,6 +48,9 @@ if(TRAJCAST_BUILD_TOOLCHAIN OR TRAJCAST_BUILD_FIRMWARE_SIM OR TRAJCAST_BUILD_TES
   # the exporter itself is built there only with the toolchain, which it sits on top of.
   add_subdirectory(toolchain/export)
 endif()
+if(TRAJCAST_BUILD_TOOLCHAIN OR TRAJCAST_BUILD_FUZZ)
+  add_subdirectory(toolchain/onnx)  # ONNX in and out: the CLI's import/export onnx, and a fuzz target
+endif()
 if(TRAJCAST_BUILD_FIRMWARE_SIM)
   add_subdirectory(firmware_sim)
 endif()

@@ -8,7 +8,7 @@ add_test(NAME architecture.positive_control_finds_every_planted_violation
                  -P ${CMAKE_CURRENT_SOURCE_DIR}/check_layers.cmake)
 # One test per folder, so a failure names the room that broke the rules.
 foreach(folder schemas runtime formats host firmware_sim toolchain/synth toolchain/bootstrap toolchain/review
-               toolchain/nn toolchain/train toolchain/export toolchain/cli bench)
+               toolchain/nn toolchain/train toolchain/export toolchain/onnx toolchain/cli bench)
   string(REPLACE "/" "." name "${folder}")
   add_test(NAME architecture.${name}.uses_only_what_its_layer_may
            COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR} -DFOLDER=${folder}

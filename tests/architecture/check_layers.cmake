@@ -26,11 +26,12 @@ set(layers
   "toolchain/nn|host,formats,runtime"
   "toolchain/train|toolchain/nn,host,formats,runtime"
   "toolchain/export|toolchain/train,toolchain/nn,host,formats,runtime,schemas"
+  "toolchain/onnx|toolchain/export,host,formats,runtime"
   "toolchain/report|toolchain/train,toolchain/review,host,formats,runtime"
-  "toolchain/cli|toolchain/report,toolchain/export,toolchain/train,toolchain/nn,toolchain/review,toolchain/bootstrap,toolchain/synth,firmware_sim,host,formats,runtime"
+  "toolchain/cli|toolchain/report,toolchain/onnx,toolchain/export,toolchain/train,toolchain/nn,toolchain/review,toolchain/bootstrap,toolchain/synth,firmware_sim,host,formats,runtime"
   "bench|toolchain/export,toolchain/train,toolchain/nn,toolchain/bootstrap,toolchain/synth,firmware_sim,host,formats,runtime,schemas"
   "tests|*"
-  "fuzz|tests,toolchain/export,host,formats,runtime,schemas"
+  "fuzz|tests,toolchain/onnx,toolchain/export,host,formats,runtime,schemas"
   "cross|tests,toolchain/export,formats,runtime,schemas")
 set(opencv_ok "toolchain/synth;toolchain/bootstrap;tests;bench")
 set(eigen_ok "toolchain/nn;toolchain/train;toolchain/export;toolchain/report;toolchain/cli;tests;bench")
