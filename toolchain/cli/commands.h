@@ -14,7 +14,8 @@ namespace trajcast::cli {
 inline constexpr int kExitFailure = 1;
 inline constexpr int kExitUsage = 2;
 
-void SetupImportCommand(CLI::App& app);     // import kitti
+void SetupImportCommand(CLI::App& app);     // import kitti (and onnx, below)
+void SetupImportOnnxCommand(CLI::App& import);  // import onnx (import_onnx.cc), under `import`
 void SetupTrainCommand(CLI::App& app);      // train
 void SetupEvalCommand(CLI::App& app);       // eval
 void SetupExportCommand(CLI::App& app);     // export

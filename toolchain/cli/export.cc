@@ -1,4 +1,4 @@
-// trajcast export --checkpoint DIR/cnn_joint.ckpt --out model.tcm
+// trajcast export --checkpoint DIR/cnn_joint.ckpt --out model.tcm [--format tcm|onnx]
 #include <CLI/CLI.hpp>
 
 #include <algorithm>
@@ -10,6 +10,7 @@
 #include "toolchain/cli/choice_option.h"
 #include "toolchain/cli/commands.h"
 #include "toolchain/export/export.h"
+#include "toolchain/onnx/onnx.h"
 
 namespace trajcast::cli {
 namespace {
@@ -22,8 +23,12 @@ constexpr std::pair<const char*, formats::WeightLayout> kLayoutNames[] = {
     {"plain", formats::WeightLayout::kPlain},
     {"cortex-m7", formats::WeightLayout::kTapPairs4}};
 
+enum class Format { kTcm, kOnnx };
+constexpr std::pair<const char*, Format> kFormatNames[] = {{"tcm", Format::kTcm}, {"onnx", Format::kOnnx}};
+
 struct ExportOptions {
   std::string checkpoint, out;
+  Format format = Format::kTcm;
   double tolerance = 1e-3;
   exporter::ExportForm form;  // fold, weights, layout
   bool no_fold = false;
@@ -32,6 +37,21 @@ struct ExportOptions {
 void RunExport(ExportOptions o) {
   exporter::ExportForm& form = o.form;
   form.fold = !o.no_fold;
+  if (o.format == Format::kOnnx) {
+    // The layer form in fp32 (what an ONNX graph of Conv / Gemm holds), checked as a model file
+    // first, then written as ONNX and imported back (toolchain/onnx).
+    form.fold = false;
+    form.weights = formats::WeightType::kFloat32;
+    form.layout = formats::WeightLayout::kPlain;
+    form.fp16_when_within = false;
+    form.layer_batch = 1;
+    const exporter::ExportResult r = exporter::ExportCheckpointChecked(o.checkpoint, o.out, o.tolerance, form);
+    std::printf("layer form checked: runtime vs Eigen forward on %zu test windows: max abs error %.3g px (limit %.3g px)\n",
+                r.round_trip.windows, r.round_trip.max_abs_error, o.tolerance);
+    for (const std::string& note : r.notes) std::printf("%s\n", note.c_str());
+    for (const std::string& line : onnx_io::ExportOnnx(r.bytes, o.out, 1e-5)) std::printf("%s\n", line.c_str());
+    return;
+  }
   const exporter::ExportResult r = exporter::ExportCheckpoint(o.checkpoint, o.out, o.tolerance, form);
   std::printf("wrote %s (%zu bytes)\nround trip: runtime vs Eigen forward on %zu test windows: max abs error "
               "%.3g px (limit %.3g px), arena %zu bytes for 1 vehicle: OK\n",
@@ -48,7 +68,11 @@ void SetupExportCommand(CLI::App& app) {
                                                 "the runtime's forecasts against the Eigen forward pass");
   cmd->add_option("--checkpoint", opt->checkpoint, "DIR/cnn_<strategy>.ckpt from `trajcast train`")
       ->required()->check(CLI::ExistingFile);
-  cmd->add_option("--out", opt->out, "model file to write (.tcm)")->required();
+  cmd->add_option("--out", opt->out, "model file to write (.tcm, or .onnx with --format onnx)")->required();
+  AddChoiceOption(cmd, "--format", &opt->format, kFormatNames, "format",
+                  "tcm (the runtime's model file) or onnx (the layer form as ONNX opset 13 with the trajcast.* "
+                  "metadata keys, docs/ONNX.md; checked by importing it back)",
+                  true);
   cmd->add_option("--tolerance", opt->tolerance,
                   "largest allowed |runtime - Eigen| in px (fp16 weights: 0.25, int8 weights: 2 unless given)")
       ->capture_default_str()->check(CLI::PositiveNumber);
@@ -75,6 +99,9 @@ void SetupExportCommand(CLI::App& app) {
                   "tap pairs the Cortex-M7 SMLAD kernel reads and int8 dense layers, schema 1.6; else as blocked16)",
                   true);
   cmd->callback([opt, cmd] {
+    if (opt->format == Format::kOnnx && (cmd->count("--weights") + cmd->count("--weights-layout") + cmd->count("--layer-batch") > 0)) {
+      throw CLI::ValidationError("--format onnx", "writes the fp32 layer form; --weights, --weights-layout and --layer-batch do not apply");
+    }
     if (cmd->count("--tolerance") == 0) {
       if (opt->form.weights == formats::WeightType::kFloat16) opt->tolerance = 0.25;  // 0.14 px on a KITTI model, ADE unchanged
       if (opt->form.weights == formats::WeightType::kInt8) opt->tolerance = 2.0;

@@ -1,4 +1,4 @@
-// trajcast import kitti --labels DIR --out tracks.csv [--classes Car,Van,Truck]
+// trajcast import kitti --labels DIR --out tracks.csv [--classes Car,Van,Truck]; `import onnx`: import_onnx.cc
 #include <CLI/CLI.hpp>
 
 #include <iostream>
@@ -30,7 +30,7 @@ void RunImportKitti(const ImportKittiOptions& o) {
 }  // namespace
 
 void SetupImportCommand(CLI::App& app) {
-  CLI::App* imp = app.add_subcommand("import", "Convert trajectories from other formats to a tracks CSV");
+  CLI::App* imp = app.add_subcommand("import", "Convert trajectories (KITTI labels) to a tracks CSV, or an ONNX model to a model file");
   imp->require_subcommand(1);
   auto opt = std::make_shared<ImportKittiOptions>();
   CLI::App* kitti = imp->add_subcommand("kitti", "KITTI tracking labels (label_02/NNNN.txt) to a tracks CSV "
@@ -39,6 +39,7 @@ void SetupImportCommand(CLI::App& app) {
   kitti->add_option("--out", opt->out, "tracks CSV to write")->required();
   kitti->add_option("--classes", opt->classes, "object types to keep (case-insensitive)")->delimiter(',')->capture_default_str();
   kitti->callback([opt] { RunImportKitti(*opt); });
+  SetupImportOnnxCommand(*imp);
 }
 
 }  // namespace trajcast::cli

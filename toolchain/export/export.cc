@@ -268,6 +268,13 @@ ExportResult BuildChecked(const std::string& checkpoint, const ExportForm& form)
 
 ExportResult ExportCheckpoint(const std::string& checkpoint, const std::string& out, double tolerance,
                               const ExportForm& form) {
+  ExportResult r = ExportCheckpointChecked(checkpoint, out, tolerance, form);
+  formats::WriteFileAtomically(out, r.bytes);
+  return r;
+}
+
+ExportResult ExportCheckpointChecked(const std::string& checkpoint, const std::string& out, double tolerance,
+                                     const ExportForm& form) {
   ExportResult r = BuildChecked(checkpoint, form);
   if (form.fp16_when_within && form.weights == formats::WeightType::kFloat32) {
     const double limit = form.fp16_tolerance;
@@ -305,7 +312,6 @@ ExportResult ExportCheckpoint(const std::string& checkpoint, const std::string& 
         << " not written";
     throw std::runtime_error(msg.str());
   }
-  formats::WriteFileAtomically(out, r.bytes);
   return r;
 }
 

@@ -77,6 +77,10 @@ struct ExportForm {
 };
 ExportResult ExportCheckpoint(const std::string& checkpoint, const std::string& out, double tolerance,
                               const ExportForm& form);
+// The same checks without writing (`out` names the file in messages): `export --format onnx`
+// writes r.bytes, the layer form, as ONNX instead (toolchain/onnx).
+ExportResult ExportCheckpointChecked(const std::string& checkpoint, const std::string& out, double tolerance,
+                                     const ExportForm& form);
 
 // `trajcast inspect`: prints what the file holds, then verifies it with the runtime (Init with
 // one vehicle). Returns false (after printing why) when the runtime rejects it; throws when the
