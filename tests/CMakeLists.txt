@@ -6,11 +6,12 @@ include(doctest)
 set(TRAJCAST_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data" CACHE PATH
     "The shared data (KITTI labels, videos, detectors) of the tests that need it")
 
-# trajcast_add_test_suite(name SOURCES a.cc ... [LIBS lib ...] [LABELS l ...] [SERIAL])
+# trajcast_add_test_suite(name SOURCES a.cc ... [LIBS lib ...] [LABELS l ...] [SERIAL] [FIXTURES f])
 # SERIAL: the suite's cases run alone (they start threads of their own and time-share badly).
+# FIXTURES: CTest fixtures every case requires (run once before them, e.g. files a script writes).
 # A case that calls TRAJCAST_SKIP (tests/support/skip.h) exits 77 and CTest reports it skipped.
 function(trajcast_add_test_suite name)
-  cmake_parse_arguments(ARG "SERIAL" "" "SOURCES;LIBS;LABELS" ${ARGN})
+  cmake_parse_arguments(ARG "SERIAL" "FIXTURES" "SOURCES;LIBS;LABELS" ${ARGN})
   set(serial OFF)
   if(ARG_SERIAL)
     set(serial ON)
@@ -22,14 +23,20 @@ function(trajcast_add_test_suite name)
     TRAJCAST_SOURCE_DIR="${PROJECT_SOURCE_DIR}" TRAJCAST_BINARY_DIR="${PROJECT_BINARY_DIR}"
     TRAJCAST_SHARED_DATA_DIR="${TRAJCAST_SHARED_DATA_DIR}")
   trajcast_set_warnings(${name})
-  doctest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} TEST_PREFIX "${name}: "
-                         PROPERTIES LABELS "${ARG_LABELS}" RUN_SERIAL ${serial} SKIP_RETURN_CODE 77)
+  if(ARG_FIXTURES)  # (an empty property value would shift the PROPERTIES pairs)
+    doctest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} TEST_PREFIX "${name}: "
+                           PROPERTIES LABELS "${ARG_LABELS}" RUN_SERIAL ${serial} SKIP_RETURN_CODE 77
+                                      FIXTURES_REQUIRED "${ARG_FIXTURES}")
+  else()
+    doctest_discover_tests(${name} WORKING_DIRECTORY ${CMAKE_CURRENT_BINARY_DIR} TEST_PREFIX "${name}: "
+                           PROPERTIES LABELS "${ARG_LABELS}" RUN_SERIAL ${serial} SKIP_RETURN_CODE 77)
+  endif()
 endfunction()
 
 add_subdirectory(runtime)
 set(parts formats host architecture)
 if(TRAJCAST_BUILD_TOOLCHAIN)
-  list(APPEND parts nn train export synth review bootstrap toolchain report browser nothing_lost)
+  list(APPEND parts nn train export onnx synth review bootstrap toolchain report browser nothing_lost)
 endif()
 if(TRAJCAST_BUILD_FIRMWARE_SIM)
   list(APPEND parts firmware_sim)

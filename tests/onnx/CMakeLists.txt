@@ -1,0 +1,15 @@
+# ONNX in and out (toolchain/onnx, docs/ONNX.md). make_models.py writes every ONNX model the cases
+# read once per ctest run (fixture onnx_models: the issue's matrix of PyTorch 1.13 exports with
+# PyTorch's float64 forecasts, and the bad inputs); without torch or python3-onnx it writes
+# models/SKIPPED and the cases that need them report skipped.
+set(onnx_models ${CMAKE_CURRENT_BINARY_DIR}/models)
+add_test(NAME onnx.make_models COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/make_models.py ${onnx_models})
+set_tests_properties(onnx.make_models PROPERTIES FIXTURES_SETUP onnx_models LABELS onnx TIMEOUT 300)
+trajcast_add_test_suite(onnx_tests
+  SOURCES matrix_test.cc import_test.cc roundtrip_test.cc
+  LIBS trajcast_onnx trajcast_train trajcast_export trajcast_formats trajcast_runtime
+  LABELS onnx
+  FIXTURES onnx_models)
+target_compile_definitions(onnx_tests PRIVATE TRAJCAST_CLI_PATH="$<TARGET_FILE:trajcast>"
+                           TRAJCAST_ONNX_MODELS="${onnx_models}")
+add_dependencies(onnx_tests trajcast)

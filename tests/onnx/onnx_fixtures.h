@@ -1,0 +1,82 @@
+// What the ONNX cases share: the models make_models.py wrote (fixture onnx_models), whether they
+// are there (else the requirement to skip on), and the CLI run with its stderr.
+#ifndef TRAJCAST_TESTS_ONNX_ONNX_FIXTURES_H_
+#define TRAJCAST_TESTS_ONNX_ONNX_FIXTURES_H_
+
+#include <nlohmann/json.hpp>
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <string>
+#include <vector>
+
+#include "toolchain/onnx/onnx.h"
+
+namespace trajcast::testing {
+
+inline std::filesystem::path OnnxModels() { return TRAJCAST_ONNX_MODELS; }
+
+// "" when the models are there, else the requirement make_models.py named (torch or onnx).
+inline std::string OnnxModelsMissing() {
+  std::ifstream f(OnnxModels() / "SKIPPED");
+  if (f) {
+    std::string what;
+    std::getline(f, what, '\t');
+    return what;
+  }
+  return std::filesystem::exists(OnnxModels() / "matrix.tsv") ? "" : "torch";
+}
+
+inline std::vector<uint8_t> FileBytes(const std::filesystem::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  return std::vector<uint8_t>(std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>());
+}
+
+inline std::vector<std::string> Lines(const std::filesystem::path& p) {
+  std::ifstream f(p);
+  std::vector<std::string> out;
+  for (std::string line; std::getline(f, line);)
+    if (!line.empty()) out.push_back(line);
+  return out;
+}
+
+// The windows and PyTorch's float64 forecasts make_models.py stored beside <name>.onnx.
+struct Expected {
+  onnx_io::Windows windows;
+  std::vector<double> forecasts;  // [count][2 * horizon] px
+};
+inline Expected LoadExpected(const std::string& name) {
+  std::ifstream f(OnnxModels() / (name + ".json"));
+  const nlohmann::json j = nlohmann::json::parse(f);
+  Expected e;
+  e.windows.count = j.at("count");
+  e.windows.alpha = j.at("alpha");
+  e.windows.channels = j.at("channels");
+  e.windows.px = j.at("px").get<std::vector<float>>();
+  e.forecasts = j.at("expected").get<std::vector<double>>();
+  return e;
+}
+
+struct CliRun {
+  int exit_code = -1;
+  std::string out, err;
+};
+// Runs `trajcast ARGS` in a shell, stdout and stderr to files under dir.
+inline CliRun RunTrajcast(const std::string& args, const std::filesystem::path& dir) {
+  const std::filesystem::path o = dir / "cli.out", e = dir / "cli.err";
+  const std::string cmd = std::string(TRAJCAST_CLI_PATH) + " " + args + " > " + o.string() + " 2> " + e.string();
+  const int status = std::system(cmd.c_str());
+  CliRun r;
+  r.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+  const std::vector<uint8_t> ob = FileBytes(o), eb = FileBytes(e);
+  r.out.assign(ob.begin(), ob.end());
+  r.err.assign(eb.begin(), eb.end());
+  return r;
+}
+
+}  // namespace trajcast::testing
+
+#endif  // TRAJCAST_TESTS_ONNX_ONNX_FIXTURES_H_
