@@ -8,12 +8,20 @@
 #
 # Targets (fuzz/<target>_fuzz.cc): model_loader, model_struct (the loader's TestOneInput with the
 # structure-aware mutator of model_struct_mutator.cc, model_struct_ops.cc and model_struct_pack.cc),
-# sequence, tracks_csv, kitti_labels, decisions_csv, model_file_reader.
+# sequence, tracks_csv, kitti_labels, decisions_csv, model_file_reader, and onnx_import (the ONNX
+# importer, toolchain/onnx; where it is built: with the toolchain or in the fuzz build).
 set(fuzz_targets model_loader sequence tracks_csv kitti_labels decisions_csv model_file_reader)
+if(TARGET trajcast_onnx)
+  list(APPEND fuzz_targets onnx_import)
+endif()
 
 function(trajcast_fuzz_common target)
   target_include_directories(${target} PRIVATE ${PROJECT_SOURCE_DIR})
   target_link_libraries(${target} PRIVATE trajcast_formats trajcast_fold trajcast_runtime trajcast_runtime_planning)
+  if(TARGET trajcast_onnx)
+    target_link_libraries(${target} PRIVATE trajcast_onnx)
+    target_compile_definitions(${target} PRIVATE TRAJCAST_FUZZ_HAVE_ONNX=1)
+  endif()
   trajcast_set_warnings(${target})
 endfunction()
 

@@ -9,6 +9,11 @@
 #include <vector>
 
 #include "fuzz/fuzz_support.h"
+#if TRAJCAST_FUZZ_HAVE_ONNX
+#include <stdexcept>
+
+#include "toolchain/onnx/onnx.h"
+#endif
 
 namespace {
 
@@ -48,6 +53,20 @@ int main(int argc, char** argv) {
     const std::string name = "seed_" + std::to_string(i++) + ".tcm";
     for (const char* t : {"model_loader", "model_struct", "model_file_reader"}) Write(out / t, name, bytes);
   }
+#if TRAJCAST_FUZZ_HAVE_ONNX
+  // The importer's seeds: the same models in layer form as ONNX (WriteOnnx refuses folded ones).
+  i = 0;
+  for (const auto& spec : trajcast::fuzz::SeedModelSpecs()) {
+    try {
+      Write(out / "onnx_import", "seed_" + std::to_string(i++) + ".onnx", AsString(trajcast::onnx_io::WriteOnnx(spec)));
+    } catch (const std::runtime_error&) {
+    }
+  }
+  Write(out, "onnx_import.dict",
+        "\"Conv\"\n\"Relu\"\n\"MaxPool\"\n\"GlobalMaxPool\"\n\"ReduceMax\"\n\"Flatten\"\n\"Reshape\"\n\"Squeeze\"\n"
+        "\"Gemm\"\n\"MatMul\"\n\"Add\"\n\"Identity\"\n\"Constant\"\n\"kernel_shape\"\n\"pads\"\n\"transB\"\n"
+        "\"trajcast.alpha\"\n\"trajcast.strategy\"\n\"independent\"\n\"x,y,w,h\"\n\"trajcast.ensemble_size\"\n");
+#endif
   for (int m = 0; m < 8; ++m) Write(out / "sequence", "seed_" + std::to_string(m), SequenceSeed(uint8_t(m), uint8_t(m % 4), 3, 12));
 
   const char* csv[] = {

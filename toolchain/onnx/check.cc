@@ -205,7 +205,8 @@ std::vector<uint8_t> BuildModel(const OnnxModel& model, bool fold, std::vector<s
   p.created_utc = host::UtcNow();
   if (p.method.empty()) p.method = "onnx_import";
   if (p.settings_json.empty()) {
-    p.settings_json = nlohmann::json{{"onnx", model.name}, {"onnx_sha256", model.sha256}, {"producer", model.producer}, {"opset", model.opset}}.dump();
+    p.settings_json = nlohmann::json{{"onnx", model.name}, {"onnx_sha256", model.sha256}, {"producer", model.producer}, {"opset", model.opset}}
+                          .dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
   }
   std::sort(p.metrics.begin(), p.metrics.end());
   lines->push_back("read " + model.name + ": opset " + std::to_string(model.opset) + ", producer '" + model.producer + "', " +

@@ -16,6 +16,10 @@ const char* const kKeys[] = {
     "trajcast.provenance.method", "trajcast.provenance.training_data_sha256", "trajcast.provenance.settings_json",
     "trajcast.provenance.tool_version", "trajcast.provenance.created_utc", "trajcast.provenance.metrics"};
 
+// JSON text of a value for messages and metadata_props; bytes that are not UTF-8 (a hostile or
+// broken file's strings) are replaced rather than thrown on.
+std::string Show(const Json& v) { return v.dump(-1, ' ', false, Json::error_handler_t::replace); }
+
 // A metadata_props value: JSON text, or a bare word (joint, x,y) as a string.
 Json ParseValue(const std::string& text) {
   Json j = Json::parse(text, nullptr, false);
@@ -41,7 +45,7 @@ class Keys {
       check_known(k, "--meta");
       auto it = values_.find(k);
       if (it != values_.end() && it->second != v && !(v.is_string() && ParseValue(v.get<std::string>()) == it->second)) {
-        Bad(k, "contradictory values: " + it->second.dump() + " in metadata_props, " + v.dump() + " in --meta");
+        Bad(k, "contradictory values: " + Show(it->second) + " in metadata_props, " + Show(v) + " in --meta");
       }
       values_[k] = v;
     }
@@ -55,25 +59,25 @@ class Keys {
   }
   uint32_t UInt(const std::string& k) const {
     const Json& v = Get(k);
-    if (!v.is_number_integer() || v.get<int64_t>() < 0 || v.get<int64_t>() > 100000) Bad(k, "must be a non-negative integer, not " + v.dump());
+    if (!v.is_number_integer() || v.get<int64_t>() < 0 || v.get<int64_t>() > 100000) Bad(k, "must be a non-negative integer, not " + Show(v));
     return v.get<uint32_t>();
   }
   std::string String(const std::string& k) const {
     const Json& v = Get(k);
-    if (!v.is_string()) Bad(k, "must be a string, not " + v.dump());
+    if (!v.is_string()) Bad(k, "must be a string, not " + Show(v));
     return v.get<std::string>();
   }
   bool Bool(const std::string& k) const {
     const Json& v = Get(k);
-    if (!v.is_boolean()) Bad(k, "must be true or false, not " + v.dump());
+    if (!v.is_boolean()) Bad(k, "must be true or false, not " + Show(v));
     return v.get<bool>();
   }
   std::vector<float> Floats(const std::string& k, size_t n) const {
     const Json& v = Get(k);
-    if (!v.is_array() || v.size() != n) Bad(k, "must be a list of " + std::to_string(n) + " numbers, not " + v.dump());
+    if (!v.is_array() || v.size() != n) Bad(k, "must be a list of " + std::to_string(n) + " numbers, not " + Show(v));
     std::vector<float> out;
     for (const Json& x : v) {
-      if (!x.is_number() || !std::isfinite(x.get<double>())) Bad(k, "must hold finite numbers, not " + v.dump());
+      if (!x.is_number() || !std::isfinite(x.get<double>())) Bad(k, "must hold finite numbers, not " + Show(v));
       out.push_back(x.get<float>());
     }
     return out;
@@ -96,7 +100,7 @@ std::vector<formats::InputFeature> ParseFeatures(const Keys& keys) {
   }
   if (text == "x,y") return {formats::InputFeature::kX, formats::InputFeature::kY};
   if (text == "x,y,w,h") return formats::BoxInputFeatures();
-  keys.Bad(k, "must be \"x,y\" or \"x,y,w,h\" (the channel order of the input tensor), not " + v.dump());
+  keys.Bad(k, "must be \"x,y\" or \"x,y,w,h\" (the channel order of the input tensor), not " + Show(v));
 }
 
 }  // namespace
@@ -166,7 +170,7 @@ std::vector<std::pair<std::string, std::string>> WriteMetadata(const formats::Mo
   // A string is written bare unless it would read back as another JSON value (a hash of digits).
   auto put = [&](const char* k, const Json& v) {
     const bool bare = v.is_string() && ParseValue(v.get<std::string>()) == v;
-    kv.emplace_back(k, bare ? v.get<std::string>() : v.dump());
+    kv.emplace_back(k, bare ? v.get<std::string>() : Show(v));
   };
   put("trajcast.alpha", s.alpha);
   put("trajcast.beta", s.beta);
