@@ -64,6 +64,7 @@ Tensor Conv(const ::onnx::NodeProto& n, const Tensor& x, const Tensor& w, const 
   const int64_t group = detail::IntAttr(n, "group", 1), cg = C / group;
   const std::vector<int64_t> st = detail::IntsAttr(n, "strides"), dl = detail::IntsAttr(n, "dilations");
   const int64_t s = st.empty() ? 1 : st[0], d = dl.empty() ? 1 : dl[0];
+  if (s < 1 || s > T || d < 1 || d > T) throw std::runtime_error("Conv stride or dilation out of range");
   std::vector<int64_t> pads = detail::IntsAttr(n, "pads");
   const std::string ap = detail::StringAttr(n, "auto_pad", "NOTSET");
   if (pads.size() < 2) pads = {0, 0};
@@ -258,7 +259,7 @@ Tensor Run(const ::onnx::NodeProto& n, const std::vector<const Tensor*>& in) {
   if (op == "Squeeze") {
     Tensor y = arg(0);
     std::vector<int64_t> axes = detail::IntsAttr(n, "axes");
-    if (opt(1)) for (double a : opt(1)->data) axes.push_back(static_cast<int64_t>(a));
+    if (opt(1)) for (double a : opt(1)->data) axes.push_back(detail::ToInt(a));
     const int64_t r = static_cast<int64_t>(y.dims.size());
     std::vector<int64_t> dims;
     for (int64_t i = 0; i < r; ++i) {

@@ -130,11 +130,11 @@ void NetworkReader::Apply(int i, Value* v) {
       if (n.input_size() < 2 || !IsConst(n.input(1))) {
         Bad(i, "the shape is computed at run time; use a constant shape (x.reshape(-1, F) or nn.Flatten())");
       }
-      for (double d : consts_.at(n.input(1)).data) shape.push_back(static_cast<int64_t>(d));
+      for (double d : consts_.at(n.input(1)).data) shape.push_back(detail::ToInt(d));
     } else {
       std::vector<int64_t> axes = detail::IntsAttr(n, "axes");
       if (n.input_size() > 1) {
-        for (double d : Need(i, 1).data) axes.push_back(static_cast<int64_t>(d));
+        for (double d : Need(i, 1).data) axes.push_back(detail::ToInt(d));
       }
       if (v->kind != Value::kPooled || axes.size() != 1 || (axes[0] != 2 && axes[0] != -1)) {
         Bad(i, "only a Squeeze of the pooled time axis (axes [2] of [batch, channels, 1]) is read");
@@ -150,7 +150,7 @@ void NetworkReader::Apply(int i, Value* v) {
       const Const& c = Need(i, 2);
       LayerSpec& l = layers_.back();
       if (c.Size() != 1 && c.Size() != l.out) Bad(i, "bias C has " + std::to_string(c.Size()) + " values, " + std::to_string(l.out) + " outputs");
-      for (uint32_t o = 0; o < l.out; ++o) l.bias[o] = static_cast<float>(beta * c.data[c.Size() == 1 ? 0 : o]);
+      for (uint32_t o = 0; o < l.out; ++o) l.bias[o] = detail::ToFloat(beta * c.data[c.Size() == 1 ? 0 : o], name_);
     }
   } else if (op == "MatMul") {
     if (v->kind != Value::kFeat) Bad(i, "a MatMul needs [batch, features]; flatten or pool first");
@@ -165,7 +165,7 @@ void NetworkReader::Apply(int i, Value* v) {
     const Const& c = consts_.at(other);
     LayerSpec& l = layers_.back();
     if (c.Size() != 1 && c.Size() != l.out) Bad(i, "adds " + std::to_string(c.Size()) + " values to " + std::to_string(l.out) + " outputs");
-    for (uint32_t o = 0; o < l.out; ++o) l.bias[o] += static_cast<float>(c.data[c.Size() == 1 ? 0 : o]);
+    for (uint32_t o = 0; o < l.out; ++o) l.bias[o] += detail::ToFloat(c.data[c.Size() == 1 ? 0 : o], name_);
     v->layer_out = true;
   } else {
     Bad(i, "operator not supported (docs/ONNX.md lists Conv, Relu, MaxPool, GlobalMaxPool, ReduceMax, Flatten, "
@@ -215,12 +215,12 @@ void NetworkReader::Conv(int i, Value* v) {
   l.weights.resize(size_t{out} * k * in);
   for (uint32_t o = 0; o < out; ++o)
     for (uint32_t c = 0; c < in; ++c)
-      for (uint32_t j = 0; j < k; ++j) l.weights[(size_t{o} * k + j) * in + c] = static_cast<float>(w.data[(size_t{o} * in + c) * k + j]);
+      for (uint32_t j = 0; j < k; ++j) l.weights[(size_t{o} * k + j) * in + c] = detail::ToFloat(w.data[(size_t{o} * in + c) * k + j], name_);
   l.bias.assign(out, 0.0f);
   if (n.input_size() > 2 && !n.input(2).empty()) {
     const Const& b = Need(i, 2);
     if (b.Size() != out) Bad(i, "bias has " + std::to_string(b.Size()) + " values, " + std::to_string(out) + " output channels");
-    for (uint32_t o = 0; o < out; ++o) l.bias[o] = static_cast<float>(b.data[o]);
+    for (uint32_t o = 0; o < out; ++o) l.bias[o] = detail::ToFloat(b.data[o], name_);
   }
   layers_.push_back(std::move(l));
   v->c = out;
@@ -295,7 +295,7 @@ void NetworkReader::Dense(int i, Value* v, const Const& w, bool trans_b, double 
     for (uint32_t j = 0; j < in; ++j) {
       // ONNX's flattened index j = c * T + t is the runtime's t * C + c.
       const uint32_t r = v->flat_ct ? (j % v->t) * v->c + j / v->t : j;
-      l.weights[size_t{o} * in + r] = static_cast<float>(alpha * w.data[trans_b ? size_t{o} * in + j : size_t{j} * out + o]);
+      l.weights[size_t{o} * in + r] = detail::ToFloat(alpha * w.data[trans_b ? size_t{o} * in + j : size_t{j} * out + o], name_);
     }
   }
   layers_.push_back(std::move(l));

@@ -5,6 +5,7 @@
 
 #include <onnx/onnx_pb.h>
 
+#include <cmath>
 #include <cstdint>
 #include <map>
 #include <optional>
@@ -49,6 +50,16 @@ std::string StringAttr(const ::onnx::NodeProto& n, const std::string& attr, cons
 
 [[noreturn]] inline void Fail(const std::string& name, const std::string& problem) {
   throw std::runtime_error(name + ": " + problem);
+}
+
+// A constant's value as an index or dimension: integers beyond +-2^40 (no dimension of ours) and
+// non-numbers become -2, which every caller refuses (a plain cast of them would be undefined).
+inline int64_t ToInt(double v) { return v >= -1099511627776.0 && v <= 1099511627776.0 ? static_cast<int64_t>(v) : -2; }
+
+// A weight as float; a finite value beyond float's range is refused (its cast would be undefined).
+inline float ToFloat(double v, const std::string& name) {
+  if (std::isfinite(v) && std::fabs(v) > 3.4028234663852886e38) Fail(name, "a weight beyond float32's range");
+  return static_cast<float>(v);
 }
 
 }  // namespace trajcast::onnx_io::detail
