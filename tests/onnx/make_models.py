@@ -257,7 +257,7 @@ def write_bad(out):
     for k, v in dict(meta, **{"trajcast.alpha": 20, "trajcast.beta": 45}).items():
         m.metadata_props.add(key=k, value=v if isinstance(v, str) else json.dumps(v))
     onnx.save(m, os.path.join(bad, "dynamic_time.onnx"))
-    case("dynamic_time", "takes 400 features, its input has 320")
+    case("dynamic_time", "takes 400 features, its input has 320|'time') is dynamic, taken as trajcast.alpha = 20")
     save("opset_9", copy.deepcopy(good), "opset 9", opset=9)
     # External data: every tensor in a file beside the model.
     m = onnx.load(os.path.join(out, "o13_linear_max_k3_joint_c2.onnx"))

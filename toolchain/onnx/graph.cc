@@ -28,8 +28,8 @@ struct Value {
 class NetworkReader {
  public:
   NetworkReader(const ::onnx::GraphProto& g, const std::map<std::string, Const>& consts, int64_t opset,
-                const std::string& name, uint32_t channels, uint32_t steps)
-      : g_(g), consts_(consts), opset_(opset), name_(name), channels_(channels), steps_(steps) {
+                const std::string& name, uint32_t channels, uint32_t steps, const std::string& resolved)
+      : g_(g), consts_(consts), opset_(opset), name_(name), channels_(channels), steps_(steps), resolved_(resolved) {
     for (int i = 0; i < g.node_size(); ++i)
       for (const std::string& o : g.node(i).output()) producer_[o] = i;
   }
@@ -97,6 +97,7 @@ class NetworkReader {
   int64_t opset_;
   std::string name_;
   uint32_t channels_, steps_;
+  std::string resolved_;  // how dynamic input dimensions were taken, for shape mismatches
   std::map<std::string, int> producer_;
   std::vector<LayerSpec> layers_;
 };
@@ -193,7 +194,7 @@ void NetworkReader::Conv(int i, Value* v) {
     if (d != 1) Bad(i, "dilation " + std::to_string(d) + ": only dilation 1 is read");
   for (int64_t s : detail::IntsAttr(n, "strides"))
     if (s != 1) Bad(i, "stride " + std::to_string(s) + ": only stride 1 is read");
-  if (in != v->c) Bad(i, "weight [" + std::to_string(out) + ", " + std::to_string(in) + ", " + std::to_string(k) + "] takes " + std::to_string(in) + " channels, the input has " + std::to_string(v->c));
+  if (in != v->c) Bad(i, "weight [" + std::to_string(out) + ", " + std::to_string(in) + ", " + std::to_string(k) + "] takes " + std::to_string(in) + " channels, the input has " + std::to_string(v->c) + resolved_);
   if (!ks.empty() && ks[0] != k) Bad(i, "kernel_shape disagrees with the weight");
   // The runtime's zero 'same' padding: (k - 1) / 2 on the left, the rest on the right.
   const int64_t left = (k - 1) / 2, right = k - 1 - left;
@@ -283,7 +284,7 @@ void NetworkReader::Flatten(int i, Value* v, const std::vector<int64_t>* shape) 
 void NetworkReader::Dense(int i, Value* v, const Const& w, bool trans_b, double alpha) {
   if (w.dims.size() != 2) Bad(i, "the weight must be a matrix");
   const auto in = static_cast<uint32_t>(trans_b ? w.dims[1] : w.dims[0]), out = static_cast<uint32_t>(trans_b ? w.dims[0] : w.dims[1]);
-  if (in != v->f) Bad(i, "takes " + std::to_string(in) + " features, its input has " + std::to_string(v->f));
+  if (in != v->f) Bad(i, "takes " + std::to_string(in) + " features, its input has " + std::to_string(v->f) + resolved_);
   if (out < 1 || out > kMaxChannels * kMaxAlpha) Bad(i, "has " + std::to_string(out) + " outputs, beyond the runtime's limits");
   LayerSpec l;
   l.kind = LayerKind::kDense;
@@ -304,8 +305,9 @@ void NetworkReader::Dense(int i, Value* v, const Const& w, bool trans_b, double 
   v->layer_out = true;
 }
 
-// The input [batch, C, T] against the metadata: C = the input features, T = alpha.
-void CheckInput(const ::onnx::ValueInfoProto& in, const formats::ModelSpec& s, const std::string& name) {
+// The input [batch, C, T] against the metadata: C = the input features, T = alpha. Returns, for
+// the messages of the layers that then disagree, how dynamic dimensions were resolved ("" if none).
+std::string CheckInput(const ::onnx::ValueInfoProto& in, const formats::ModelSpec& s, const std::string& name) {
   const std::string label = "input '" + in.name() + "'";
   if (!in.type().has_tensor_type()) Fail(name, label + " is not a tensor");
   const auto& tt = in.type().tensor_type();
@@ -321,6 +323,7 @@ void CheckInput(const ::onnx::ValueInfoProto& in, const formats::ModelSpec& s, c
   const uint32_t want[3] = {0, static_cast<uint32_t>(s.input_features.size()), s.alpha};
   const char* what[3] = {"batch", "channels", "time"};
   const char* key[3] = {"", "trajcast.input_features", "trajcast.alpha"};
+  std::string resolved;
   for (int d = 1; d < 3; ++d) {
     const auto& dim = tt.shape().dim(d);
     if (dim.has_dim_value()) {
@@ -328,10 +331,12 @@ void CheckInput(const ::onnx::ValueInfoProto& in, const formats::ModelSpec& s, c
         Fail(name, label + " dimension " + std::to_string(d) + " (" + what[d] + ") is " + std::to_string(dim.dim_value()) +
                        ", metadata key '" + key[d] + "' says " + std::to_string(want[d]));
       }
-    } else if (want[d] == 0) {
-      Fail(name, label + " dimension " + std::to_string(d) + " ('" + dim.dim_param() + "') is dynamic and cannot be resolved");
+    } else {
+      resolved += std::string(resolved.empty() ? "" : ", ") + label + " dimension " + std::to_string(d) + " ('" +
+                  dim.dim_param() + "') is dynamic, taken as " + key[d] + " = " + std::to_string(want[d]);
     }
   }
+  return resolved.empty() ? "" : " (" + resolved + ")";
 }
 
 }  // namespace
@@ -354,10 +359,10 @@ OnnxModel ReadOnnx(const std::vector<uint8_t>& bytes, const std::string& name, c
                    std::to_string(s.beta - s.alpha) + " must be at most " + std::to_string(kMaxAlpha) + " and " +
                    std::to_string(kMaxHorizon));
   }
-  CheckInput(input, s, name);
+  const std::string resolved = CheckInput(input, s, name);
   r.input_channels = static_cast<uint32_t>(s.input_features.size());
   const std::map<std::string, Const> consts = detail::Constants(g, name);
-  NetworkReader reader(g, consts, r.opset, name, r.input_channels, s.alpha);
+  NetworkReader reader(g, consts, r.opset, name, r.input_channels, s.alpha, resolved);
   if (g.output_size() == 0) Fail(name, "the graph has no outputs");
   const uint32_t horizon = s.beta - s.alpha;
   uint32_t step = 0;
