@@ -91,7 +91,6 @@ Windows MakeWindows(size_t count, uint32_t alpha, uint32_t channels, uint32_t se
 std::vector<double> ReferenceForecasts(const std::vector<uint8_t>& bytes, const OnnxModel& model, const Windows& w) {
   const formats::ModelSpec& s = model.spec;
   const size_t C = w.channels, T = s.alpha, H = s.beta - s.alpha, K = s.ensemble_size;
-  const size_t per_member = s.networks.size() / K;
   std::vector<double> out(w.count * 2 * H, 0.0);
   std::vector<double> px(w.px.begin(), w.px.end());
   if (s.strategy != Strategy::kIterative) {
@@ -107,7 +106,6 @@ std::vector<double> ReferenceForecasts(const std::vector<uint8_t>& bytes, const 
           out[r * 2 * H + 2 * step + k % 2] += Denormalise(s, &px[r * T * C], C, k % 2, step, outputs[j][r * F + k]) / K;
         }
     }
-    (void)per_member;
     return out;
   }
   // Iterative: each member rolls out on its own (output j of the graph), the forecast is the mean.
