@@ -1,5 +1,6 @@
 // What the ONNX cases share: the models make_models.py wrote (fixture onnx_models), whether they
-// are there (else the requirement to skip on), and the CLI run with its stderr.
+// are there (else the requirement to skip on), the layer-form models written as ONNX, and the CLI
+// run with its stderr.
 #ifndef TRAJCAST_TESTS_ONNX_ONNX_FIXTURES_H_
 #define TRAJCAST_TESTS_ONNX_ONNX_FIXTURES_H_
 
@@ -13,6 +14,7 @@
 #include <string>
 #include <vector>
 
+#include "tests/support/model_fixtures.h"
 #include "toolchain/onnx/onnx.h"
 
 namespace trajcast::testing {
@@ -58,6 +60,32 @@ inline Expected LoadExpected(const std::string& name) {
   e.windows.px = j.at("px").get<std::vector<float>>();
   e.forecasts = j.at("expected").get<std::vector<double>>();
   return e;
+}
+
+// Layer-form models WriteOnnx takes: every strategy x max pool / flatten x linear / ReLU (4 input
+// channels for joint and independent ReLU, a constant-velocity residual for every third), and the
+// trainer's default ensemble of 5.
+inline std::vector<formats::ModelSpec> LayerFormVariants() {
+  std::vector<formats::ModelSpec> out;
+  for (Strategy st : {Strategy::kJoint, Strategy::kIndependent, Strategy::kIterative})
+    for (formats::LayerKind pool : {formats::LayerKind::kGlobalMaxPool1D, formats::LayerKind::kFlatten})
+      for (formats::Activation act : {formats::Activation::kLinear, formats::Activation::kRelu}) {
+        SmallModelOptions o;
+        o.strategy = st;
+        o.pool = pool;
+        o.activation = act;
+        o.block = 5;
+        o.box_inputs = st != Strategy::kIterative && act == formats::Activation::kRelu;  // iterative: (x, y) only
+        o.seed = static_cast<uint32_t>(out.size() + 3);
+        formats::ModelSpec s = SmallModel(o);
+        if (out.size() % 3 == 1) {
+          s.normalization.residual_base = formats::ResidualBase::kConstantVelocity;
+          s.normalization.velocity_span = 3;
+        }
+        out.push_back(s);
+      }
+  out.push_back(DefaultTrainModel());  // an ensemble of 5, flatten, ReLU, residual
+  return out;
 }
 
 struct CliRun {

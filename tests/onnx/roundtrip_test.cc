@@ -41,34 +41,11 @@ double WorstAgainst(const std::vector<uint8_t>& original, const std::vector<uint
   return worst;
 }
 
-std::vector<tf::ModelSpec> Variants() {
-  std::vector<tf::ModelSpec> out;
-  for (Strategy st : {Strategy::kJoint, Strategy::kIndependent, Strategy::kIterative})
-    for (tf::LayerKind pool : {tf::LayerKind::kGlobalMaxPool1D, tf::LayerKind::kFlatten})
-      for (tf::Activation act : {tf::Activation::kLinear, tf::Activation::kRelu}) {
-        trajcast::testing::SmallModelOptions o;
-        o.strategy = st;
-        o.pool = pool;
-        o.activation = act;
-        o.block = 5;
-        o.box_inputs = st != Strategy::kIterative && act == tf::Activation::kRelu;  // iterative: (x, y) only
-        o.seed = static_cast<uint32_t>(out.size() + 3);
-        tf::ModelSpec s = trajcast::testing::SmallModel(o);
-        if (out.size() % 3 == 1) {
-          s.normalization.residual_base = tf::ResidualBase::kConstantVelocity;
-          s.normalization.velocity_span = 3;
-        }
-        out.push_back(s);
-      }
-  out.push_back(trajcast::testing::DefaultTrainModel());  // an ensemble of 5, flatten, ReLU, residual
-  return out;
-}
-
 }  // namespace
 
 TEST_SUITE("onnx.roundtrip") {
   TEST_CASE("WriteOnnx of every layer form reads back with its metadata and forecasts within 1e-5 of the original") {
-    for (tf::ModelSpec spec : Variants()) {
+    for (tf::ModelSpec spec : trajcast::testing::LayerFormVariants()) {
       spec.provenance.training_data_sha256 = "0123456789";  // digits only: must stay a string
       spec.provenance.settings_json = "{\"epochs\": 3}";
       spec.provenance.metrics = {{"test_ade", 12.5}};
@@ -119,7 +96,7 @@ TEST_SUITE("onnx.roundtrip") {
     }
     const fs::path dir = trajcast::testing::FreshTempDir("onnx", "checker");
     int i = 0;
-    for (const tf::ModelSpec& spec : Variants()) {
+    for (const tf::ModelSpec& spec : trajcast::testing::LayerFormVariants()) {
       const fs::path p = dir / ("m" + std::to_string(i++) + ".onnx");
       tf::WriteFileAtomically(p.string(), tx::WriteOnnx(spec));
       const std::string cmd = "/usr/bin/python3 -c 'import onnx, sys; onnx.checker.check_model(onnx.load(sys.argv[1]), "
