@@ -6,8 +6,9 @@
 //   SKIP_RETURN_CODE 77 (tests/CMakeLists.txt), so the case is reported as skipped, not passed.
 // The requirement is one of the names scripts/check-skips knows how to look for itself:
 //   torch, sklearn, onnx (importable by /usr/bin/python3), browser (Chromium, node, puppeteer-core),
-//   valgrind, data:<path under ../shared/data>. After a run, scripts/check-skips fails when a
-//   case skipped although what it names is present (scripts/test runs it, and CI runs that).
+//   onnxruntime (node, tests/onnx/node_modules/onnxruntime-node), valgrind, data:<path under
+//   ../shared/data>. After a run, scripts/check-skips fails when a case skipped although what it
+//   names is present (scripts/test runs it, and CI runs that).
 #ifndef TRAJCAST_TESTS_SUPPORT_SKIP_H_
 #define TRAJCAST_TESTS_SUPPORT_SKIP_H_
 
