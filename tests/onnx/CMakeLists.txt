@@ -17,7 +17,8 @@ trajcast_add_test_suite(onnx_tests
   LABELS onnx
   FIXTURES onnx_models)
 target_compile_definitions(onnx_tests PRIVATE TRAJCAST_CLI_PATH="$<TARGET_FILE:trajcast>"
-                           TRAJCAST_ONNX_MODELS="${onnx_models}" TRAJCAST_ONNX_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")
+                           TRAJCAST_ONNX_MODELS="${onnx_models}"
+                           TRAJCAST_ONNX_SOURCE_DIR="${CMAKE_CURRENT_SOURCE_DIR}")  # ort_run.js, node_modules
 add_dependencies(onnx_tests trajcast)
 if(TARGET firmware_sim)  # the worked example ends in firmware_sim (examples/pytorch/README.md)
   target_sources(onnx_tests PRIVATE example_test.cc)
