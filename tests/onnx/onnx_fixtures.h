@@ -11,11 +11,14 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <sstream>
 #include <string>
 #include <vector>
 
 #include "tests/support/model_fixtures.h"
+#include "tests/support/train_fixtures.h"
 #include "toolchain/onnx/onnx.h"
+#include "toolchain/train/run.h"
 
 namespace trajcast::testing {
 
@@ -103,6 +106,32 @@ inline CliRun RunTrajcast(const std::string& args, const std::filesystem::path& 
   r.out.assign(ob.begin(), ob.end());
   r.err.assign(eb.begin(), eb.end());
   return r;
+}
+
+// A joint run of `trajcast train` small enough for a test (3 curved tracks of 100 frames, conv
+// 4, 6, dense 8, one epoch, an ensemble of 2) in dir/run; returns its cnn_joint.ckpt.
+inline std::string TrainSmallEnsemble(const std::filesystem::path& dir) {
+  CurvedTracks tracks;
+  tracks.tracks = 3;
+  tracks.frames = 100;
+  train::TrainSettings s;
+  s.tracks = WriteCurvedTracks(dir, tracks);
+  s.out = (dir / "run").string();
+  s.stride = 25;
+  s.strategies = {Strategy::kJoint};
+  s.cnn.cnn.filters = {4, 6};
+  s.cnn.cnn.dense = {8};
+  s.cnn.epochs = 1;
+  s.cnn.batch = 8;
+  s.cnn.threads = 1;
+  s.paper_row = false;
+  s.bootstrap = 100;
+  s.progress = false;
+  s.plots = false;
+  s.ensemble = 2;
+  std::ostringstream log;
+  train::RunTrain(s, log);
+  return (dir / "run" / "cnn_joint.ckpt").string();
 }
 
 }  // namespace trajcast::testing

@@ -228,27 +228,7 @@ TEST_SUITE("onnx.ort") {
   TEST_CASE("ONNX Runtime runs trajcast export --format onnx of a trained run as the runtime forecasts, within 1e-5") {
     if (const std::string why = OrtMissing(); !why.empty()) TRAJCAST_SKIP("onnxruntime", why);
     const fs::path dir = trajcast::testing::FreshTempDir("onnx", "ort_export");
-    trajcast::testing::CurvedTracks tracks;
-    tracks.tracks = 3;
-    tracks.frames = 100;
-    trajcast::train::TrainSettings s;
-    s.tracks = trajcast::testing::WriteCurvedTracks(dir, tracks);
-    s.out = (dir / "run").string();
-    s.stride = 25;
-    s.strategies = {Strategy::kJoint};
-    s.cnn.cnn.filters = {4, 6};
-    s.cnn.cnn.dense = {8};
-    s.cnn.epochs = 1;
-    s.cnn.batch = 8;
-    s.cnn.threads = 1;
-    s.paper_row = false;
-    s.bootstrap = 100;
-    s.progress = false;
-    s.plots = false;
-    s.ensemble = 2;
-    std::ostringstream log;
-    trajcast::train::RunTrain(s, log);
-    const std::string ckpt = (dir / "run" / "cnn_joint.ckpt").string();
+    const std::string ckpt = trajcast::testing::TrainSmallEnsemble(dir);
     const fs::path onnx = dir / "cli.onnx", tcm = dir / "cli.tcm";
     const auto e =
         trajcast::testing::RunTrajcast("export --checkpoint " + ckpt + " --format onnx --out " + onnx.string(), dir);

@@ -109,27 +109,7 @@ TEST_SUITE("onnx.roundtrip") {
 
   TEST_CASE("trajcast export --format onnx of a trained run imports back within 1e-5 of its model file") {
     const fs::path dir = trajcast::testing::FreshTempDir("onnx", "export");
-    trajcast::testing::CurvedTracks tracks;
-    tracks.tracks = 3;
-    tracks.frames = 100;
-    trajcast::train::TrainSettings s;
-    s.tracks = trajcast::testing::WriteCurvedTracks(dir, tracks);
-    s.out = (dir / "run").string();
-    s.stride = 25;
-    s.strategies = {Strategy::kJoint};
-    s.cnn.cnn.filters = {4, 6};
-    s.cnn.cnn.dense = {8};
-    s.cnn.epochs = 1;
-    s.cnn.batch = 8;
-    s.cnn.threads = 1;
-    s.paper_row = false;
-    s.bootstrap = 100;
-    s.progress = false;
-    s.plots = false;
-    s.ensemble = 2;
-    std::ostringstream log;
-    trajcast::train::RunTrain(s, log);
-    const std::string ckpt = (dir / "run" / "cnn_joint.ckpt").string();
+    const std::string ckpt = trajcast::testing::TrainSmallEnsemble(dir);
     const std::string onnx = (dir / "m.onnx").string(), tcm = (dir / "m.tcm").string(), back = (dir / "back.tcm").string();
     const auto e = trajcast::testing::RunTrajcast("export --checkpoint " + ckpt + " --format onnx --out " + onnx, dir);
     CAPTURE(e.err);
