@@ -33,6 +33,30 @@ std::vector<std::string> Split(const std::string& s, char sep) {
 }  // namespace
 
 TEST_SUITE("onnx.import") {
+  // The onnx_import fuzz target's first find: a metadata value that is neither JSON nor UTF-8
+  // made the error message's JSON dump throw nlohmann's type_error (not a runtime_error, so the
+  // CLI's handler missed it). Built here from WriteOnnx bytes, one byte of the value changed.
+  TEST_CASE("a metadata value that is not UTF-8 is refused by key with a runtime_error, not thrown on") {
+    const std::vector<uint8_t> good = tx::WriteOnnx(trajcast::testing::LayerFormVariants().front());
+    const std::string key = "trajcast.input_std";
+    std::vector<uint8_t> bad = good;
+    auto at = std::search(bad.begin(), bad.end(), key.begin(), key.end());
+    REQUIRE(at != bad.end());
+    at = std::find(at + static_cast<std::ptrdiff_t>(key.size()), bad.end(), uint8_t('['));  // the value's JSON list
+    REQUIRE(bad.end() - at > 2);
+    at[1] = 0xd4;  // a lone UTF-8 lead byte: the same length, so the protobuf still parses
+    CHECK_NOTHROW(tx::ReadOnnx(good, "good.onnx"));
+    std::string message;
+    try {
+      tx::ReadOnnx(bad, "bad.onnx");
+    } catch (const std::runtime_error& e) {
+      message = e.what();
+    }
+    CAPTURE(message);
+    CHECK(message.find("bad.onnx") != std::string::npos);
+    CHECK(message.find(key) != std::string::npos);
+  }
+
   TEST_CASE("each bad input is refused in one line naming the file and the problem, exit 1, nothing written") {
     const std::string missing = trajcast::testing::OnnxModelsMissing();
     if (!missing.empty()) TRAJCAST_SKIP(missing, "make_models.py needs PyTorch and python3-onnx for /usr/bin/python3");
